@@ -1,0 +1,44 @@
+//! Throughput benchmark: a 3D drop of fuel in air (surface tension on) in a
+//! periodic box, timed over a number of steps after a warm-up. Prints
+//! particle-steps per second, per core and the thread count; the last line
+//! is `particle_steps_per_s_per_core: N`.
+
+use crate::case::{Case, build};
+use anyhow::Result;
+
+/// The benchmark case: a liquid sphere of diameter L/2 in a periodic cube
+/// with `n` particles per side (n³ particles), fuel/air density ratio 83.
+pub fn case_text(n: usize) -> String {
+    // diameter 1 at n/2 particles per diameter in a box of side 2: n per side
+    crate::verify::cases::drop_case_text("bench", 3, n as f64 / 2.0, 82.9, 2.0, 0.05, 1.0, None)
+}
+
+pub struct BenchResult {
+    pub particles: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    pub threads: usize,
+}
+
+impl BenchResult {
+    pub fn per_s(&self) -> f64 {
+        self.particles as f64 * self.steps as f64 / self.seconds
+    }
+    pub fn per_s_per_core(&self) -> f64 {
+        self.per_s() / self.threads as f64
+    }
+}
+
+pub fn run(n: usize, steps: u64) -> Result<BenchResult> {
+    let case = Case::parse(&case_text(n), "bench", &[])?.resolve();
+    let mut sim = build::simulation::<3>(&case, "bench")?;
+    for _ in 0..3 {
+        sim.step(None)?;
+    }
+    let t0 = std::time::Instant::now();
+    for _ in 0..steps {
+        sim.step(None)?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(BenchResult { particles: sim.p.n_owned, steps, seconds, threads: rayon::current_num_threads() })
+}

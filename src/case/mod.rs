@@ -1,0 +1,649 @@
+//! Case files: schema, defaults, validation and `--set` overrides.
+//!
+//! A case file is TOML. Every table rejects unknown keys (serde
+//! `deny_unknown_fields`), and [`Case::validate`] checks the values; every
+//! error names the file, the key and what is allowed. [`Case::resolve`]
+//! fills every default in, so that the resolved case written to an output
+//! folder reproduces the run by itself.
+//!
+//! ```toml
+//! [case]
+//! name = "drop"
+//! dim = 2
+//! end_time = 1.0
+//! frame_interval = 0.1      # VTU frames; 0 = none
+//! history_interval = 0.01   # rows of history.csv
+//!
+//! [domain]
+//! lo = [0.0, 0.0]
+//! hi = [4.0, 4.0]
+//! periodic = [true, true]
+//!
+//! [resolution]
+//! particles_per_diameter = 30   # or: dx = 0.05
+//!
+//! [[fluid]]
+//! name = "air"
+//! density = 1.0
+//! viscosity = 0.01
+//!
+//! [[fluid]]
+//! name = "fuel"
+//! density = 83.0
+//! viscosity = 0.05
+//!
+//! [surface_tension]
+//! "air-fuel" = 1.0
+//!
+//! [initial]
+//! fluid = "air"                 # fills the domain
+//!
+//! [[region]]
+//! fluid = "fuel"
+//! shape = "sphere"              # a circle in 2D
+//! center = [2.0, 2.0]
+//! radius = 1.0
+//! ```
+
+pub mod build;
+pub mod sound;
+
+use crate::kernel::KernelKind;
+use crate::physics::ViscosityMean;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// An error in a case file, naming the file and the key.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {msg}")]
+pub struct CaseError {
+    pub file: String,
+    pub msg: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub case: Meta,
+    pub domain: DomainSpec,
+    pub resolution: Resolution,
+    #[serde(default)]
+    pub numerics: Numerics,
+    pub fluid: Vec<Fluid>,
+    #[serde(default)]
+    pub surface_tension: BTreeMap<String, f64>,
+    pub initial: Initial,
+    #[serde(default)]
+    pub region: Vec<Region>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Meta {
+    #[serde(default = "default_name")]
+    pub name: String,
+    pub dim: usize,
+    pub end_time: f64,
+    /// Simulated time between VTU frames; 0 writes only the first and last.
+    #[serde(default)]
+    pub frame_interval: Option<f64>,
+    /// Simulated time between rows of history.csv (default end_time/200).
+    #[serde(default)]
+    pub history_interval: Option<f64>,
+}
+
+fn default_name() -> String {
+    "case".into()
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DomainSpec {
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+    #[serde(default)]
+    pub periodic: Option<Vec<bool>>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Initial particle spacing [m].
+    #[serde(default)]
+    pub dx: Option<f64>,
+    /// Particles across the diameter of the smallest sphere region.
+    #[serde(default)]
+    pub particles_per_diameter: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    #[serde(default)]
+    pub kernel: Option<KernelKind>,
+    /// h / dx (default 2.0 for Wendland, 1.0 for the quintic spline).
+    #[serde(default)]
+    pub h_over_dx: Option<f64>,
+    /// Acoustic Courant number (default 0.25).
+    #[serde(default)]
+    pub cfl: Option<f64>,
+    /// Verlet skin as a fraction of the kernel support (default 0.15).
+    #[serde(default)]
+    pub skin: Option<f64>,
+    #[serde(default)]
+    pub viscosity_mean: Option<ViscosityMean>,
+    /// Background pressure [Pa] (default: the case's pressure scale, see
+    /// [`sound`]).
+    #[serde(default)]
+    pub background_pressure: Option<f64>,
+    /// Velocity scale U [m/s] for the sound-speed rule (default: derived).
+    #[serde(default)]
+    pub velocity_scale: Option<f64>,
+    /// Largest time step [s] (default: none).
+    #[serde(default)]
+    pub max_dt: Option<f64>,
+    /// Particle-shifting coefficient A (0 = off; default 0.5), see
+    /// `physics::shifting`.
+    #[serde(default)]
+    pub shifting: Option<f64>,
+    /// Constant body force (acceleration) [m/s²] (default zero).
+    #[serde(default)]
+    pub body_force: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    pub name: String,
+    /// Nominal density ρ_nom [kg/m³].
+    pub density: f64,
+    /// Dynamic viscosity μ [Pa s].
+    pub viscosity: f64,
+    /// Polytropic exponent γ of the Tait law (default 7).
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// Artificial sound speed c [m/s] (default: the sound-speed rule).
+    #[serde(default)]
+    pub sound_speed: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// The fluid that fills the domain outside all regions.
+    pub fluid: String,
+    /// Uniform initial velocity [m/s] (default zero).
+    #[serde(default)]
+    pub velocity: Option<Vec<f64>>,
+    /// An analytic initial velocity field added to the uniform one.
+    #[serde(default)]
+    pub field: Option<VelocityField>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum VelocityField {
+    /// u = U sin(kx) cos(ky), v = −U cos(kx) sin(ky) with k = 2π/L_x
+    /// (in the x–y plane; the domain must be square in x and y).
+    TaylorGreen { amplitude: f64 },
+}
+
+/// An initial region of one fluid. Keys by shape: `sphere` (a circle in
+/// 2D) takes `center`, `radius` and optionally a one-mode perturbation
+/// `mode` n, `amplitude` A — 2D `r(θ) = R (1 + A cos nθ)`, 3D
+/// `r(θ) = R (1 + A P_n(cos θ))`, θ from the x axis; `box` takes `lo`, `hi`.
+/// Later regions overwrite earlier ones.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    pub fluid: String,
+    pub shape: ShapeKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mode: Option<u32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lo: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hi: Option<Vec<f64>>,
+    /// Initial velocity of this region [m/s] (default: the initial one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeKind {
+    Sphere,
+    Box,
+}
+
+/// A validated region shape.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Sphere { center: Vec<f64>, radius: f64, mode: u32, amplitude: f64 },
+    Box { lo: Vec<f64>, hi: Vec<f64> },
+}
+
+impl Region {
+    /// The shape; call after validation.
+    pub fn shape(&self) -> Shape {
+        match self.shape {
+            ShapeKind::Sphere => Shape::Sphere {
+                center: self.center.clone().unwrap_or_default(),
+                radius: self.radius.unwrap_or(0.0),
+                mode: self.mode.unwrap_or(0),
+                amplitude: self.amplitude.unwrap_or(0.0),
+            },
+            ShapeKind::Box => Shape::Box { lo: self.lo.clone().unwrap_or_default(), hi: self.hi.clone().unwrap_or_default() },
+        }
+    }
+
+    fn validate(&self, i: usize, d: usize, dom: &DomainSpec) -> Result<(), String> {
+        let need = |key: &str, present: bool| {
+            if present { Ok(()) } else { Err(format!("key `region[{i}].{key}`: required for shape = {:?}", self.shape)) }
+        };
+        let forbid = |key: &str, present: bool| {
+            if present { Err(format!("key `region[{i}].{key}`: not allowed for shape = {:?}", self.shape)) } else { Ok(()) }
+        };
+        match self.shape {
+            ShapeKind::Sphere => {
+                need("center", self.center.is_some())?;
+                need("radius", self.radius.is_some())?;
+                forbid("lo", self.lo.is_some())?;
+                forbid("hi", self.hi.is_some())?;
+                let center = self.center.as_deref().unwrap_or_default();
+                let radius = self.radius.unwrap_or(0.0);
+                vec_len(&format!("region[{i}].center"), center, d)?;
+                positive(&format!("region[{i}].radius"), radius)?;
+                if let Some(a) = self.amplitude
+                    && !(a.abs() < 0.5)
+                {
+                    return Err(format!("key `region[{i}].amplitude`: allowed |A| < 0.5 (got {a})"));
+                }
+                if let Some(m) = self.mode
+                    && !(1..=12).contains(&m)
+                {
+                    return Err(format!("key `region[{i}].mode`: allowed 1 … 12 (got {m})"));
+                }
+                if self.amplitude.is_some() != self.mode.is_some() {
+                    return Err(format!("key `region[{i}].mode`: `mode` and `amplitude` go together"));
+                }
+                for k in 0..d {
+                    let l = dom.hi[k] - dom.lo[k];
+                    if 2.0 * radius > l {
+                        return Err(format!(
+                            "key `region[{i}].radius`: the sphere (diameter {}) does not fit in the domain (axis {k} length {l})",
+                            2.0 * radius
+                        ));
+                    }
+                }
+            }
+            ShapeKind::Box => {
+                need("lo", self.lo.is_some())?;
+                need("hi", self.hi.is_some())?;
+                for key in ["center", "radius", "mode", "amplitude"] {
+                    let present = match key {
+                        "center" => self.center.is_some(),
+                        "radius" => self.radius.is_some(),
+                        "mode" => self.mode.is_some(),
+                        _ => self.amplitude.is_some(),
+                    };
+                    forbid(key, present)?;
+                }
+                let (lo, hi) = (self.lo.as_deref().unwrap_or_default(), self.hi.as_deref().unwrap_or_default());
+                vec_len(&format!("region[{i}].lo"), lo, d)?;
+                vec_len(&format!("region[{i}].hi"), hi, d)?;
+                if (0..d).any(|k| !(hi[k] > lo[k])) {
+                    return Err(format!("key `region[{i}].hi`: must exceed `region[{i}].lo` on every axis"));
+                }
+            }
+        }
+        if let Some(v) = &self.velocity {
+            vec_len(&format!("region[{i}].velocity"), v, d)?;
+        }
+        Ok(())
+    }
+}
+
+impl Case {
+    /// Parses a case from TOML text; `file` names the source in errors.
+    /// `overrides` are `key.path=value` strings applied before parsing.
+    pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Case, CaseError> {
+        let err = |msg: String| CaseError { file: file.to_string(), msg };
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| err(format!("not valid TOML: {e}")))?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
+        }
+        let case: Case = Case::deserialize(toml::Value::Table(table))
+            .map_err(|e| err(format!("{}", e).trim_end().to_string()))?;
+        case.validate().map_err(err)?;
+        Ok(case)
+    }
+
+    /// Reads and parses a case file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CaseError { file: file.clone(), msg: format!("cannot read: {e}") })?;
+        Case::parse(&text, &file, overrides)
+    }
+
+    pub fn fluid_index(&self, name: &str) -> Option<usize> {
+        self.fluid.iter().position(|f| f.name == name)
+    }
+
+    /// σ of a pair of fluids, if given (either order of the names).
+    pub fn sigma(&self, a: usize, b: usize) -> Option<f64> {
+        let (na, nb) = (&self.fluid[a].name, &self.fluid[b].name);
+        self.surface_tension
+            .get(&format!("{na}-{nb}"))
+            .or_else(|| self.surface_tension.get(&format!("{nb}-{na}")))
+            .copied()
+    }
+
+    /// Checks every value; the message names the key and what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        let d = self.case.dim;
+        if d != 2 && d != 3 {
+            return Err(format!("key `case.dim`: must be 2 or 3 (got {d})"));
+        }
+        positive("case.end_time", self.case.end_time)?;
+        if let Some(v) = self.case.frame_interval
+            && !(v >= 0.0 && v.is_finite())
+        {
+            return Err(format!("key `case.frame_interval`: must be ≥ 0 (got {v})"));
+        }
+        if let Some(v) = self.case.history_interval {
+            positive("case.history_interval", v)?;
+        }
+        vec_len("domain.lo", &self.domain.lo, d)?;
+        vec_len("domain.hi", &self.domain.hi, d)?;
+        for k in 0..d {
+            if !(self.domain.hi[k] > self.domain.lo[k]) || !self.domain.lo[k].is_finite() || !self.domain.hi[k].is_finite() {
+                return Err(format!(
+                    "key `domain.hi`: must exceed `domain.lo` on every axis (axis {k}: lo {} hi {})",
+                    self.domain.lo[k], self.domain.hi[k]
+                ));
+            }
+        }
+        if let Some(p) = &self.domain.periodic
+            && p.len() != d
+        {
+            return Err(format!("key `domain.periodic`: needs {d} entries (one per axis), got {}", p.len()));
+        }
+        if self.domain.periodic.as_ref().is_some_and(|p| p.iter().any(|x| !x)) {
+            return Err(
+                "key `domain.periodic`: every axis must be periodic for now (walls and open boundaries are not implemented yet)"
+                    .into(),
+            );
+        }
+        match (self.resolution.dx, self.resolution.particles_per_diameter) {
+            (Some(_), Some(_)) => {
+                return Err("table `resolution`: give either `dx` or `particles_per_diameter`, not both".into());
+            }
+            (None, None) => return Err("table `resolution`: give `dx` [m] or `particles_per_diameter`".into()),
+            (Some(dx), None) => positive("resolution.dx", dx)?,
+            (None, Some(n)) => {
+                positive("resolution.particles_per_diameter", n)?;
+                if self.smallest_diameter().is_none() {
+                    return Err("key `resolution.particles_per_diameter`: needs a sphere region to measure the diameter; give `resolution.dx` instead".into());
+                }
+            }
+        }
+        let nu = &self.numerics;
+        if let Some(v) = nu.h_over_dx
+            && !(0.8..=3.0).contains(&v)
+        {
+            return Err(format!("key `numerics.h_over_dx`: allowed 0.8 … 3.0 (got {v})"));
+        }
+        if let Some(v) = nu.cfl
+            && !(v > 0.0 && v <= 1.0)
+        {
+            return Err(format!("key `numerics.cfl`: allowed (0, 1] (got {v})"));
+        }
+        if let Some(v) = nu.skin
+            && !(0.0..=1.0).contains(&v)
+        {
+            return Err(format!("key `numerics.skin`: allowed 0 … 1 (fraction of the kernel support; got {v})"));
+        }
+        if let Some(v) = nu.background_pressure
+            && !(v >= 0.0 && v.is_finite())
+        {
+            return Err(format!("key `numerics.background_pressure`: must be ≥ 0 (got {v})"));
+        }
+        if let Some(v) = nu.shifting
+            && !(0.0..=20.0).contains(&v)
+        {
+            return Err(format!("key `numerics.shifting`: allowed 0 … 20 (got {v})"));
+        }
+        if let Some(v) = nu.velocity_scale {
+            positive("numerics.velocity_scale", v)?;
+        }
+        if let Some(v) = nu.max_dt {
+            positive("numerics.max_dt", v)?;
+        }
+        if let Some(g) = &nu.body_force {
+            vec_len("numerics.body_force", g, d)?;
+        }
+        if self.fluid.is_empty() {
+            return Err("table `[[fluid]]`: at least one fluid is needed".into());
+        }
+        if self.fluid.len() > crate::particles::MAX_PHASES {
+            return Err(format!(
+                "table `[[fluid]]`: at most {} fluids are supported (got {})",
+                crate::particles::MAX_PHASES,
+                self.fluid.len()
+            ));
+        }
+        for (i, f) in self.fluid.iter().enumerate() {
+            if f.name.is_empty() || f.name.contains('-') {
+                return Err(format!("key `fluid[{i}].name`: must be non-empty and without '-' (got {:?})", f.name));
+            }
+            if self.fluid[..i].iter().any(|g| g.name == f.name) {
+                return Err(format!("key `fluid[{i}].name`: the name {:?} is used twice", f.name));
+            }
+            positive(&format!("fluid[{i}].density"), f.density)?;
+            if !(f.viscosity >= 0.0 && f.viscosity.is_finite()) {
+                return Err(format!("key `fluid[{i}].viscosity`: must be ≥ 0 Pa s (got {})", f.viscosity));
+            }
+            if let Some(g) = f.gamma
+                && !(1.0..=10.0).contains(&g)
+            {
+                return Err(format!("key `fluid[{i}].gamma`: allowed 1 … 10 (got {g})"));
+            }
+            if let Some(c) = f.sound_speed {
+                positive(&format!("fluid[{i}].sound_speed"), c)?;
+            }
+        }
+        for (key, &s) in &self.surface_tension {
+            let parts: Vec<&str> = key.split('-').collect();
+            let ok = parts.len() == 2 && parts.iter().all(|p| self.fluid_index(p).is_some()) && parts[0] != parts[1];
+            if !ok {
+                let names: Vec<&str> = self.fluid.iter().map(|f| f.name.as_str()).collect();
+                return Err(format!(
+                    "key `surface_tension.{key}`: must name two different fluids as \"a-b\" (fluids: {})",
+                    names.join(", ")
+                ));
+            }
+            if !(s >= 0.0 && s.is_finite()) {
+                return Err(format!("key `surface_tension.{key}`: must be ≥ 0 N/m (got {s})"));
+            }
+        }
+        if self.fluid_index(&self.initial.fluid).is_none() {
+            return Err(format!("key `initial.fluid`: unknown fluid {:?} (fluids: {})", self.initial.fluid, self.fluid_names()));
+        }
+        if let Some(v) = &self.initial.velocity {
+            vec_len("initial.velocity", v, d)?;
+        }
+        if let Some(VelocityField::TaylorGreen { amplitude }) = &self.initial.field {
+            if !amplitude.is_finite() {
+                return Err("key `initial.field.amplitude`: must be finite".into());
+            }
+            if ((self.domain.hi[0] - self.domain.lo[0]) - (self.domain.hi[1] - self.domain.lo[1])).abs()
+                > 1e-9 * (self.domain.hi[0] - self.domain.lo[0])
+            {
+                return Err("key `initial.field`: taylor-green needs a domain square in x and y".into());
+            }
+        }
+        for (i, r) in self.region.iter().enumerate() {
+            if self.fluid_index(&r.fluid).is_none() {
+                return Err(format!("key `region[{i}].fluid`: unknown fluid {:?} (fluids: {})", r.fluid, self.fluid_names()));
+            }
+            r.validate(i, d, &self.domain)?;
+        }
+        // resolution against geometry
+        let dx = self.dx();
+        if let Some(dmin) = self.smallest_diameter()
+            && dmin / dx < 8.0
+        {
+            return Err(format!(
+                "table `resolution`: dx = {dx:e} m gives only {:.1} particles across the smallest sphere (diameter {dmin:e} m); at least 8 are needed",
+                dmin / dx
+            ));
+        }
+        let hf = self.numerics.h_over_dx.unwrap_or(self.kernel().default_h_over_dx());
+        let support = self.kernel().support_factor() * hf * dx;
+        for k in 0..d {
+            let l = self.domain.hi[k] - self.domain.lo[k];
+            if l < 2.0 * support * (1.0 + self.numerics.skin.unwrap_or(0.15)) {
+                return Err(format!(
+                    "table `domain`: axis {k} is {l:e} m long, shorter than two kernel supports ({:e} m) at dx = {dx:e} m",
+                    2.0 * support
+                ));
+            }
+            if l / dx > 1e5 {
+                return Err(format!("table `resolution`: dx = {dx:e} m gives {:.0} particles along axis {k} (limit 1e5)", l / dx));
+            }
+        }
+        Ok(())
+    }
+
+    fn fluid_names(&self) -> String {
+        self.fluid.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+    }
+
+    pub fn kernel(&self) -> KernelKind {
+        self.numerics.kernel.unwrap_or(KernelKind::Wendland)
+    }
+
+    /// Diameter of the smallest sphere region.
+    pub fn smallest_diameter(&self) -> Option<f64> {
+        self.region
+            .iter()
+            .filter(|r| r.shape == ShapeKind::Sphere)
+            .filter_map(|r| r.radius.map(|x| 2.0 * x))
+            .reduce(f64::min)
+    }
+
+    /// The particle spacing.
+    pub fn dx(&self) -> f64 {
+        match (self.resolution.dx, self.resolution.particles_per_diameter) {
+            (Some(dx), _) => dx,
+            (None, Some(n)) => self.smallest_diameter().unwrap_or(1.0) / n,
+            _ => 1.0,
+        }
+    }
+
+    /// A copy with every default filled in (the sound speeds and background
+    /// pressure by the rule of [`sound`]).
+    pub fn resolve(&self) -> Case {
+        let mut c = self.clone();
+        let d = c.case.dim;
+        let dx = c.dx();
+        c.resolution = Resolution { dx: Some(dx), particles_per_diameter: self.resolution.particles_per_diameter };
+        c.case.frame_interval.get_or_insert(c.case.end_time / 20.0);
+        c.case.history_interval.get_or_insert(c.case.end_time / 200.0);
+        c.domain.periodic.get_or_insert(vec![true; d]);
+        let kind = c.kernel();
+        let n = &mut c.numerics;
+        n.kernel = Some(kind);
+        n.h_over_dx.get_or_insert(kind.default_h_over_dx());
+        n.cfl.get_or_insert(0.25);
+        n.shifting.get_or_insert(0.5);
+        n.skin.get_or_insert(0.15);
+        n.viscosity_mean.get_or_insert(ViscosityMean::Arithmetic);
+        n.body_force.get_or_insert(vec![0.0; d]);
+        for f in c.fluid.iter_mut() {
+            f.gamma.get_or_insert(7.0);
+        }
+        c.initial.velocity.get_or_insert(vec![0.0; d]);
+        let scales = sound::Scales::of(&c);
+        c.numerics.velocity_scale.get_or_insert(scales.velocity);
+        c.numerics.background_pressure.get_or_insert(scales.background_pressure());
+        for f in c.fluid.iter_mut() {
+            f.sound_speed.get_or_insert(scales.sound_speed(f.density));
+        }
+        c
+    }
+
+    /// The resolved case as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise the case: {e}\n"))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), String> {
+    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(format!("key `{key}`: must be a positive number (got {v})")) }
+}
+
+fn vec_len(key: &str, v: &[f64], d: usize) -> Result<(), String> {
+    if v.len() != d {
+        return Err(format!("key `{key}`: needs {d} components for a {d}D case (got {})", v.len()));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(format!("key `{key}`: components must be finite"));
+    }
+    Ok(())
+}
+
+/// Applies `a.b.0.c=value` to a TOML table. The value is read as TOML
+/// (number, boolean, array, quoted string) or else taken as a bare string.
+pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), String> {
+    let (path, raw) = spec.split_once('=').ok_or("expected key=value")?;
+    let path: Vec<&str> = path.trim().split('.').collect();
+    if path.iter().any(|p| p.is_empty()) {
+        return Err("empty key segment".into());
+    }
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.trim().into())),
+        Err(_) => toml::Value::String(raw.trim().into()),
+    };
+    if path.len() == 1 {
+        table.insert(path[0].to_string(), value);
+        return Ok(());
+    }
+    // missing tables are created; unknown keys are refused later by the schema
+    let mut cur: &mut toml::Value = table.entry(path[0]).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    for (depth, seg) in path[1..].iter().enumerate() {
+        let last = depth == path.len() - 2;
+        let next: &mut toml::Value = match cur {
+            toml::Value::Table(t) => {
+                if last {
+                    t.insert(seg.to_string(), value);
+                    return Ok(());
+                }
+                t.entry(*seg).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+            toml::Value::Array(a) => {
+                let idx: usize = seg.parse().map_err(|_| format!("`{seg}` is not an index of the array `{}`", path[..=depth].join(".")))?;
+                let len = a.len();
+                let slot = a
+                    .get_mut(idx)
+                    .ok_or_else(|| format!("index {idx} out of range for `{}` ({len} entries)", path[..=depth].join(".")))?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => return Err(format!("`{}` is not a table or array", path[..=depth].join("."))),
+        };
+        cur = next;
+    }
+    Ok(())
+}

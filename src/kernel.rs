@@ -1,0 +1,169 @@
+//! Smoothing kernels W(r, h) and their gradients, in 2D and 3D.
+//!
+//! Two kernels are provided:
+//!
+//! * **Wendland C2** (default, Wendland 1995; Dehnen & Aly 2012):
+//!   `W = α_D (1 - q/2)^4 (2q + 1)`, `q = r/h`, support `2h`,
+//!   `α_2 = 7/(4π h²)`, `α_3 = 21/(16π h³)`. It has no pairing instability,
+//!   which matters for the long relaxations of droplet cases.
+//! * **Quintic spline** (Morris 1997): support `3h`,
+//!   `W = α_D [(3-q)^5 - 6(2-q)^5 + 15(1-q)^5]` (each bracket only where
+//!   positive), `α_2 = 7/(478π h²)`, `α_3 = 1/(120π h³)`.
+//!
+//! The gradient is returned in the form `∇_i W(x_i - x_j) = F(r) (x_i - x_j)`
+//! so that the hot loops never divide by `r` (F is finite at r = 0).
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Kernel family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum KernelKind {
+    /// Wendland C2, support 2h (default).
+    Wendland,
+    /// Quintic spline, support 3h.
+    Quintic,
+}
+
+impl KernelKind {
+    /// Support radius in units of h.
+    pub fn support_factor(self) -> f64 {
+        match self {
+            KernelKind::Wendland => 2.0,
+            KernelKind::Quintic => 3.0,
+        }
+    }
+    /// The default ratio h/dx for this kernel.
+    pub fn default_h_over_dx(self) -> f64 {
+        match self {
+            KernelKind::Wendland => 2.0,
+            KernelKind::Quintic => 1.0,
+        }
+    }
+}
+
+/// A kernel of a given family, smoothing length and dimension, with its
+/// normalisation precomputed.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernel {
+    pub kind: KernelKind,
+    pub h: f64,
+    pub dim: usize,
+    inv_h: f64,
+    alpha: f64,
+    /// Support radius (2h or 3h).
+    pub support: f64,
+}
+
+impl Kernel {
+    pub fn new(kind: KernelKind, h: f64, dim: usize) -> Self {
+        assert!(dim == 2 || dim == 3, "dimension must be 2 or 3");
+        let hd = h.powi(dim as i32);
+        let alpha = match (kind, dim) {
+            (KernelKind::Wendland, 2) => 7.0 / (4.0 * PI * hd),
+            (KernelKind::Wendland, _) => 21.0 / (16.0 * PI * hd),
+            (KernelKind::Quintic, 2) => 7.0 / (478.0 * PI * hd),
+            (KernelKind::Quintic, _) => 1.0 / (120.0 * PI * hd),
+        };
+        Kernel {
+            kind,
+            h,
+            dim,
+            inv_h: 1.0 / h,
+            alpha,
+            support: kind.support_factor() * h,
+        }
+    }
+
+    /// W(r); zero beyond the support.
+    #[inline(always)]
+    pub fn w(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        match self.kind {
+            KernelKind::Wendland => {
+                if q >= 2.0 {
+                    return 0.0;
+                }
+                let t = 1.0 - 0.5 * q;
+                let t2 = t * t;
+                self.alpha * t2 * t2 * (2.0 * q + 1.0)
+            }
+            KernelKind::Quintic => {
+                let p5 = |x: f64| {
+                    if x > 0.0 {
+                        let x2 = x * x;
+                        x2 * x2 * x
+                    } else {
+                        0.0
+                    }
+                };
+                self.alpha * (p5(3.0 - q) - 6.0 * p5(2.0 - q) + 15.0 * p5(1.0 - q))
+            }
+        }
+    }
+
+    /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond
+    /// the support.
+    #[inline(always)]
+    pub fn f(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        match self.kind {
+            KernelKind::Wendland => {
+                if q >= 2.0 {
+                    return 0.0;
+                }
+                let t = 1.0 - 0.5 * q;
+                // dW/dr = -5 α q t³ / h ;  F = dW/dr / r = -5 α t³ / h²
+                -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
+            }
+            KernelKind::Quintic => {
+                if q >= 3.0 {
+                    return 0.0;
+                }
+                let p4 = |x: f64| {
+                    if x > 0.0 {
+                        let x2 = x * x;
+                        x2 * x2
+                    } else {
+                        0.0
+                    }
+                };
+                // dW/dq = -5 α [(3-q)^4 - 6(2-q)^4 + 15(1-q)^4]
+                let dwdq = -5.0 * self.alpha * (p4(3.0 - q) - 6.0 * p4(2.0 - q) + 15.0 * p4(1.0 - q));
+                if q < 1e-12 {
+                    // Limit r→0: the bracket's second derivative at 0 is
+                    // 20[3³ - 6·2³ + 15] = -120, so dW/dq ≈ -120 α q.
+                    return -120.0 * self.alpha * self.inv_h * self.inv_h;
+                }
+                dwdq / (q * self.h * self.h)
+            }
+        }
+    }
+
+    /// dW/dr (≤ 0).
+    #[inline(always)]
+    pub fn dwdr(&self, r: f64) -> f64 {
+        self.f(r) * r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wendland_gradient_matches_finite_difference() {
+        for &kind in &[KernelKind::Wendland, KernelKind::Quintic] {
+            for dim in [2, 3] {
+                let k = Kernel::new(kind, 0.7, dim);
+                for i in 1..50 {
+                    let r = k.support * i as f64 / 50.0;
+                    let e = 1e-6;
+                    let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
+                    assert!((fd - k.dwdr(r)).abs() < 1e-6 * k.w(0.0) / k.h, "{kind:?} {dim} r={r}");
+                }
+            }
+        }
+    }
+}

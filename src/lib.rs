@@ -1,0 +1,22 @@
+//! dropsph — a weakly compressible multiphase SPH solver for liquid
+//! droplets in air streams (see README.md and DESIGN.md).
+//!
+//! Data flows one way: case file ([`case`]) → particles ([`particles`]) →
+//! time loop ([`sim`], [`integrate`]: neighbours ([`neighbors`]) → density →
+//! pressure → normals/curvature → forces ([`physics`])) → diagnostics →
+//! writers ([`output`]). [`run`] drives a case from the command line,
+//! [`verify`] holds the analytic verification cases, [`bench`] the
+//! throughput benchmark.
+
+pub mod bench;
+pub mod case;
+pub mod integrate;
+pub mod kernel;
+pub mod neighbors;
+pub mod output;
+pub mod particles;
+pub mod physics;
+pub mod run;
+pub mod sim;
+pub mod vector;
+pub mod verify;

@@ -1,0 +1,151 @@
+//! The `dropsph` command line: parses arguments, calls the library, maps
+//! errors to exit codes (0 success, 1 error, 2 usage, 3 verification
+//! failed, 130 interrupted).
+
+use clap::{Parser, Subcommand};
+use dropsph::case::Case;
+use dropsph::run::{Ending, RunOptions};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The built-in default case (cases/default.toml).
+const DEFAULT_CASE: &str = include_str!("../cases/default.toml");
+
+#[derive(Parser)]
+#[command(name = "dropsph", version, about = "Multiphase SPH for liquid droplets in air streams")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a case file (without CASE: the built-in default, cases/default.toml: a 2D fuel
+    /// drop in air oscillating in mode 2, about a minute on 2 cores).
+    Run {
+        /// The case file (TOML). Without it the built-in default case runs.
+        case: Option<PathBuf>,
+        /// Output folder [default: runs/<case name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a case key before validation, e.g. `--set case.end_time=1e-4`
+        /// or `--set fluid.1.density=800` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Print the resolved case (every default filled in) and exit.
+        #[arg(long)]
+        dry_run: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Run the verification cases against their analytic values and print a table;
+    /// exits with status 3 if any case fails.
+    Verify {
+        /// Reduced sizes (under 3 minutes on 2 cores).
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Throughput benchmark: a 3D fuel drop in air (surface tension on) in a periodic box;
+    /// prints particle-steps per second per core.
+    Bench {
+        /// Particles per side of the cube (n³ particles; default 60 → 216 000).
+        #[arg(long, default_value_t = 60)]
+        n: usize,
+        /// Timed steps (after 3 warm-up steps).
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let code = match cli.cmd {
+        Cmd::Run { case, out, set, dry_run, quiet } => run(case, out, set, dry_run, quiet),
+        Cmd::Verify { quick } => verify(quick),
+        Cmd::Bench { n, steps } => bench(n, steps),
+    };
+    std::process::exit(code);
+}
+
+fn run(case: Option<PathBuf>, out: Option<PathBuf>, set: Vec<String>, dry_run: bool, quiet: bool) -> i32 {
+    let (parsed, file) = match &case {
+        Some(p) => (Case::load(p, &set), p.display().to_string()),
+        None => (Case::parse(DEFAULT_CASE, "built-in default case (cases/default.toml)", &set), "built-in default case".to_string()),
+    };
+    let case = match parsed {
+        Ok(c) => c.resolve(),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    if dry_run {
+        print!("{}", case.to_toml());
+        return 0;
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&case.case.name));
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                eprintln!("\nsecond interrupt: exiting at once");
+                std::process::exit(130);
+            }
+            eprintln!("\ninterrupt: stopping after this step and writing the current frame");
+        });
+    }
+    eprintln!("dropsph: {file} → {}", out.display());
+    let opts = RunOptions { out: out.clone(), progress: !quiet, stop };
+    match dropsph::run::run_case(&case, &file, &opts) {
+        Ok(s) => {
+            eprintln!(
+                "{} at t = {:.4e} s after {} steps: {} particles, {} frames, {:.1} s wall ({:.3e} particle-steps/s)",
+                if s.ending == Ending::Finished { "finished" } else { "interrupted" },
+                s.t,
+                s.steps,
+                s.particles,
+                s.frames,
+                s.wall_s,
+                s.particles as f64 * s.steps as f64 / s.wall_s
+            );
+            eprintln!("output: {0}/history.csv, {0}/frames.pvd, {0}/case.toml", out.display());
+            if s.ending == Ending::Finished { 0 } else { 130 }
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
+}
+
+fn verify(quick: bool) -> i32 {
+    let t0 = std::time::Instant::now();
+    let checks = dropsph::verify::suite(quick, |c| eprintln!("  {c} …"));
+    print!("{}", dropsph::verify::table(&checks));
+    let failed = checks.iter().filter(|c| !c.pass()).count();
+    println!("{} passed, {} failed ({:.0} s)", checks.len() - failed, failed, t0.elapsed().as_secs_f64());
+    if failed > 0 { 3 } else { 0 }
+}
+
+fn bench(n: usize, steps: u64) -> i32 {
+    match dropsph::bench::run(n, steps) {
+        Ok(r) => {
+            println!("case: 3D fuel drop in air (density ratio 83, surface tension on), periodic box");
+            println!("particles: {}", r.particles);
+            println!("steps: {}", r.steps);
+            println!("threads: {}", r.threads);
+            println!("seconds: {:.3}", r.seconds);
+            println!("us_per_particle_step_per_core: {:.3}", 1e6 / r.per_s_per_core());
+            println!("particle_steps_per_s: {:.0}", r.per_s());
+            println!("particle_steps_per_s_per_core: {:.0}", r.per_s_per_core());
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
+}

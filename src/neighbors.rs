@@ -1,0 +1,363 @@
+//! Neighbour search: cell-linked list, particles re-sorted by cell, and a
+//! Verlet neighbour list with a skin.
+//!
+//! At each *rebuild* the owned particles are wrapped into the periodic box,
+//! counting-sorted by cell (so neighbours are near in memory), periodic halo
+//! copies are made of the particles within `radius` of a periodic face, and
+//! a CSR neighbour list of radius `support + skin` is built for every owned
+//! particle (itself excluded). The list stays valid while no particle has
+//! moved more than `skin / 2` since the rebuild; [`NeighborSearch::needs_rebuild`]
+//! checks that. The pair loops then scan ~1.3× the true neighbours instead
+//! of all 3^D cells' candidates.
+//!
+//! Everything is deterministic: the order of neighbours depends only on the
+//! particle positions, never on the thread count.
+
+use crate::particles::Particles;
+use crate::vector::norm2;
+use rayon::prelude::*;
+
+/// The simulation box and which axes are periodic.
+#[derive(Clone, Copy, Debug)]
+pub struct Domain<const D: usize> {
+    pub lo: [f64; D],
+    pub hi: [f64; D],
+    pub periodic: [bool; D],
+}
+
+impl<const D: usize> Domain<D> {
+    pub fn length(&self, k: usize) -> f64 {
+        self.hi[k] - self.lo[k]
+    }
+}
+
+/// Compressed neighbour list: the neighbours of owned particle `i` are
+/// `idx[offsets[i]..offsets[i+1]]`, indices into the particle arrays (owned
+/// or halo).
+#[derive(Clone, Debug, Default)]
+pub struct NeighborList {
+    pub offsets: Vec<u32>,
+    pub idx: Vec<u32>,
+}
+
+impl NeighborList {
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.idx[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+}
+
+/// Error raised when the particle cloud cannot be gridded (a particle has
+/// left the domain or a value is not finite).
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    #[error("particle {id} at {pos:?} is not finite")]
+    NotFinite { id: u32, pos: Vec<f64> },
+    #[error("the particle cloud spans {cells} cells (more than the limit {limit}): a particle has flown far outside the domain")]
+    TooManyCells { cells: usize, limit: usize },
+}
+
+/// Neighbour search state.
+#[derive(Clone, Debug)]
+pub struct NeighborSearch<const D: usize> {
+    pub support: f64,
+    pub skin: f64,
+    pub list: NeighborList,
+    /// Positions of the owned particles at the last rebuild.
+    x_ref: Vec<[f64; D]>,
+    pub rebuilds: u64,
+}
+
+impl<const D: usize> NeighborSearch<D> {
+    pub fn new(support: f64, skin: f64) -> Self {
+        NeighborSearch {
+            support,
+            skin,
+            list: NeighborList::default(),
+            x_ref: Vec::new(),
+            rebuilds: 0,
+        }
+    }
+
+    pub fn radius(&self) -> f64 {
+        self.support + self.skin
+    }
+
+    /// True when some particle moved more than skin/2 since the last rebuild
+    /// (or the particle count changed).
+    pub fn needs_rebuild(&self, p: &Particles<D>) -> bool {
+        if self.x_ref.len() != p.n_owned {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        p.x[..p.n_owned]
+            .par_iter()
+            .zip(self.x_ref.par_iter())
+            .any(|(x, x0)| norm2(&crate::vector::sub(x, x0)) > lim)
+    }
+
+    /// Wraps, sorts, makes periodic halos and builds the neighbour list.
+    pub fn rebuild(&mut self, p: &mut Particles<D>, dom: &Domain<D>) -> Result<(), SearchError> {
+        let radius = self.radius();
+        p.clear_halo();
+        let n = p.n_owned;
+        // 1. wrap periodic axes
+        for x in p.x.iter_mut() {
+            for k in 0..D {
+                if dom.periodic[k] {
+                    let l = dom.length(k);
+                    if x[k] < dom.lo[k] || x[k] >= dom.hi[k] {
+                        x[k] = dom.lo[k] + (x[k] - dom.lo[k]).rem_euclid(l);
+                        if x[k] >= dom.hi[k] {
+                            x[k] = dom.lo[k];
+                        }
+                    }
+                }
+            }
+        }
+        // 2. sort owned particles by cell
+        if n > 0 {
+            let grid = Grid::around(&p.x[..n], radius, &p.id)?;
+            let keys: Vec<u32> = p.x[..n].iter().map(|x| grid.cell_of(x) as u32).collect();
+            let order = counting_sort(&keys, grid.ncells);
+            p.permute_owned(&order);
+        }
+        // 3. periodic halo copies (axis by axis, so corners get their copies)
+        for k in 0..D {
+            if !dom.periodic[k] {
+                continue;
+            }
+            let l = dom.length(k);
+            let cur = p.len();
+            for i in 0..cur {
+                let xi = p.x[i][k];
+                let src = if i < n { i } else { p.halo_src[i - n] as usize };
+                let base = if i < n { [0.0; D] } else { p.halo_shift[i - n] };
+                if xi < dom.lo[k] + radius {
+                    let mut s = base;
+                    s[k] += l;
+                    p.push_halo(src, s);
+                }
+                if xi >= dom.hi[k] - radius {
+                    let mut s = base;
+                    s[k] -= l;
+                    p.push_halo(src, s);
+                }
+            }
+        }
+        // 4. bucket everything and build the list
+        self.list = build_list(&p.x, n, radius, &p.id)?;
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(&p.x[..n]);
+        self.rebuilds += 1;
+        Ok(())
+    }
+}
+
+/// A uniform grid of cubic cells over a bounding box.
+struct Grid<const D: usize> {
+    lo: [f64; D],
+    inv: f64,
+    dims: [usize; D],
+    ncells: usize,
+}
+
+const MAX_CELLS: usize = 1 << 27;
+
+impl<const D: usize> Grid<D> {
+    fn around(x: &[[f64; D]], cell: f64, ids: &[u32]) -> Result<Self, SearchError> {
+        let mut lo = [f64::INFINITY; D];
+        let mut hi = [f64::NEG_INFINITY; D];
+        for (i, xi) in x.iter().enumerate() {
+            for k in 0..D {
+                if !xi[k].is_finite() {
+                    return Err(SearchError::NotFinite { id: ids[i], pos: xi.to_vec() });
+                }
+                lo[k] = lo[k].min(xi[k]);
+                hi[k] = hi[k].max(xi[k]);
+            }
+        }
+        let mut dims = [1usize; D];
+        let mut ncells = 1usize;
+        for k in 0..D {
+            let nk = ((hi[k] - lo[k]) / cell).floor() + 1.0;
+            if nk > MAX_CELLS as f64 {
+                return Err(SearchError::TooManyCells { cells: usize::MAX, limit: MAX_CELLS });
+            }
+            dims[k] = nk as usize;
+            ncells = ncells.saturating_mul(dims[k]);
+        }
+        if ncells > MAX_CELLS {
+            return Err(SearchError::TooManyCells { cells: ncells, limit: MAX_CELLS });
+        }
+        Ok(Grid { lo, inv: 1.0 / cell, dims, ncells })
+    }
+
+    #[inline]
+    fn coords(&self, x: &[f64; D]) -> [usize; D] {
+        std::array::from_fn(|k| (((x[k] - self.lo[k]) * self.inv) as usize).min(self.dims[k] - 1))
+    }
+
+    #[inline]
+    fn linear(&self, c: &[usize; D]) -> usize {
+        let mut idx = 0;
+        for k in 0..D {
+            idx = idx * self.dims[k] + c[k];
+        }
+        idx
+    }
+
+    #[inline]
+    fn cell_of(&self, x: &[f64; D]) -> usize {
+        self.linear(&self.coords(x))
+    }
+}
+
+/// Stable counting sort: returns the permutation that orders `keys`.
+fn counting_sort(keys: &[u32], nbins: usize) -> Vec<u32> {
+    let mut start = vec![0u32; nbins + 1];
+    for &k in keys {
+        start[k as usize + 1] += 1;
+    }
+    for b in 0..nbins {
+        start[b + 1] += start[b];
+    }
+    let mut order = vec![0u32; keys.len()];
+    for (i, &k) in keys.iter().enumerate() {
+        let s = &mut start[k as usize];
+        order[*s as usize] = i as u32;
+        *s += 1;
+    }
+    order
+}
+
+fn build_list<const D: usize>(x: &[[f64; D]], n_owned: usize, radius: f64, ids: &[u32]) -> Result<NeighborList, SearchError> {
+    if n_owned == 0 {
+        return Ok(NeighborList { offsets: vec![0], idx: Vec::new() });
+    }
+    let grid = Grid::around(x, radius, ids)?;
+    let keys: Vec<u32> = x.iter().map(|xi| grid.cell_of(xi) as u32).collect();
+    let mut cell_start = vec![0u32; grid.ncells + 1];
+    for &k in &keys {
+        cell_start[k as usize + 1] += 1;
+    }
+    for b in 0..grid.ncells {
+        cell_start[b + 1] += cell_start[b];
+    }
+    let items = counting_sort(&keys, grid.ncells);
+    let r2 = radius * radius;
+    const CHUNK: usize = 2048;
+    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n_owned.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let i0 = c * CHUNK;
+            let i1 = (i0 + CHUNK).min(n_owned);
+            let mut counts = Vec::with_capacity(i1 - i0);
+            let mut idx = Vec::with_capacity((i1 - i0) * 64);
+            for i in i0..i1 {
+                let xi = x[i];
+                let ci = grid.coords(&xi);
+                let before = idx.len();
+                // iterate the 3^D block of cells around ci
+                let mut off = [0usize; D];
+                loop {
+                    let mut cc = [0usize; D];
+                    let mut ok = true;
+                    for k in 0..D {
+                        let v = ci[k] as isize + off[k] as isize - 1;
+                        if v < 0 || v >= grid.dims[k] as isize {
+                            ok = false;
+                            break;
+                        }
+                        cc[k] = v as usize;
+                    }
+                    if ok {
+                        let cell = grid.linear(&cc);
+                        for &j in &items[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
+                            let j = j as usize;
+                            if j == i {
+                                continue;
+                            }
+                            let d = crate::vector::sub(&xi, &x[j]);
+                            if norm2(&d) < r2 {
+                                idx.push(j as u32);
+                            }
+                        }
+                    }
+                    // next offset
+                    let mut k = 0;
+                    loop {
+                        if k == D {
+                            break;
+                        }
+                        off[k] += 1;
+                        if off[k] < 3 {
+                            break;
+                        }
+                        off[k] = 0;
+                        k += 1;
+                    }
+                    if k == D {
+                        break;
+                    }
+                }
+                counts.push((idx.len() - before) as u32);
+            }
+            (counts, idx)
+        })
+        .collect();
+    let total: usize = chunks.iter().map(|c| c.1.len()).sum();
+    let mut offsets = Vec::with_capacity(n_owned + 1);
+    let mut idx = Vec::with_capacity(total);
+    offsets.push(0u32);
+    for (counts, ids) in chunks {
+        for c in counts {
+            let last = *offsets.last().unwrap_or(&0);
+            offsets.push(last + c);
+        }
+        idx.extend_from_slice(&ids);
+    }
+    Ok(NeighborList { offsets, idx })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn list_matches_brute_force_with_periodic_images() {
+        // pseudo-random points in a periodic unit square
+        let n = 500;
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let x: Vec<[f64; 2]> = (0..n).map(|_| [rnd(), rnd()]).collect();
+        let mut p = Particles::new(1, x.clone(), vec![[0.0; 2]; n], vec![1.0; n], vec![1.0; n], vec![0; n]);
+        let dom = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true; 2] };
+        let mut ns = NeighborSearch::new(0.08, 0.02);
+        ns.rebuild(&mut p, &dom).unwrap();
+        let r = 0.1;
+        for i in 0..n {
+            let mut found: Vec<u32> = ns.list.of(i).iter().map(|&j| p.id[j as usize]).collect();
+            found.sort();
+            let xi = p.x[i];
+            let mut brute: Vec<u32> = (0..n)
+                .filter(|&j| j != i)
+                .filter(|&j| {
+                    let mut d2 = 0.0;
+                    for k in 0..2 {
+                        let mut d = xi[k] - p.x[j][k];
+                        d -= d.round();
+                        d2 += d * d;
+                    }
+                    d2 < r * r
+                })
+                .map(|j| p.id[j])
+                .collect();
+            brute.sort();
+            assert_eq!(found, brute, "particle {i}");
+        }
+    }
+}

@@ -1,0 +1,196 @@
+//! Particle storage in structure-of-arrays form.
+//!
+//! Every per-particle quantity is its own `Vec`. The first `n_owned` entries
+//! are the particles this process owns and integrates; they are followed by
+//! *halo* copies (periodic images now, MPI neighbours later), each of which
+//! records the owned particle it copies (`halo_src`) and the shift added to
+//! its position (`halo_shift`). Passes that read neighbours run after a
+//! [`Particles::refresh_halo`] of the fields they read.
+
+/// Largest number of fluids (phases) a case may have.
+pub const MAX_PHASES: usize = 4;
+
+/// Which fields a halo refresh copies from the owned originals.
+#[derive(Clone, Copy, Debug)]
+pub enum HaloFields {
+    /// Positions (source + shift) and velocities.
+    Kinematics,
+    /// Density, volume and pressure (after the density pass).
+    Thermo,
+    /// Interface normals (after the normal pass).
+    Normals,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Particles<const D: usize> {
+    /// Number of owned particles; entries beyond are halo copies.
+    pub n_owned: usize,
+    pub x: Vec<[f64; D]>,
+    pub v: Vec<[f64; D]>,
+    /// Acceleration of the last force evaluation (owned entries only).
+    pub a: Vec<[f64; D]>,
+    pub m: Vec<f64>,
+    pub rho: Vec<f64>,
+    /// Particle volume V = 1/Σ_j W_ij (number-density form of (4)).
+    pub vol: Vec<f64>,
+    pub p: Vec<f64>,
+    pub phase: Vec<u8>,
+    /// Stable particle identifier, carried through sorting.
+    pub id: Vec<u32>,
+    /// Number of phases; `normal` and `nmag` hold `nphase` entries per
+    /// particle (flat, index `i * nphase + k`).
+    pub nphase: usize,
+    /// Unit colour-gradient normal (9) from this particle's phase towards
+    /// phase k; zero for the own phase and where the normal is unreliable.
+    pub normal: Vec<[f64; D]>,
+    /// |n| of the colour gradient (9) towards phase k (an approximation of
+    /// the interface delta function); zero where unreliable.
+    pub nmag: Vec<f64>,
+    /// Curvature of the particle's strongest interface (for output).
+    pub curv: Vec<f64>,
+    /// Index of the strongest interface's other phase (for output), or 255.
+    pub dominant: Vec<u8>,
+    /// Gradient of the particle concentration, Σ_j V_j ∇W_ij, of the last
+    /// force pass (owned entries only; drives particle shifting).
+    pub grad_c: Vec<[f64; D]>,
+    pub halo_src: Vec<u32>,
+    pub halo_shift: Vec<[f64; D]>,
+}
+
+impl<const D: usize> Particles<D> {
+    /// Builds an owned-only particle set.
+    pub fn new(nphase: usize, x: Vec<[f64; D]>, v: Vec<[f64; D]>, m: Vec<f64>, rho: Vec<f64>, phase: Vec<u8>) -> Self {
+        let n = x.len();
+        assert!(v.len() == n && m.len() == n && rho.len() == n && phase.len() == n);
+        assert!((1..=MAX_PHASES).contains(&nphase));
+        let vol = m.iter().zip(&rho).map(|(m, r)| m / r).collect();
+        Particles {
+            n_owned: n,
+            x,
+            v,
+            a: vec![[0.0; D]; n],
+            m,
+            rho,
+            vol,
+            p: vec![0.0; n],
+            phase,
+            id: (0..n as u32).collect(),
+            nphase,
+            normal: vec![[0.0; D]; n * nphase],
+            nmag: vec![0.0; n * nphase],
+            curv: vec![0.0; n],
+            dominant: vec![255; n],
+            grad_c: vec![[0.0; D]; n],
+            halo_src: Vec::new(),
+            halo_shift: Vec::new(),
+        }
+    }
+
+    /// Total number of entries (owned + halo).
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Drops all halo entries.
+    pub fn clear_halo(&mut self) {
+        let n = self.n_owned;
+        self.x.truncate(n);
+        self.v.truncate(n);
+        self.a.truncate(n);
+        self.m.truncate(n);
+        self.rho.truncate(n);
+        self.vol.truncate(n);
+        self.p.truncate(n);
+        self.phase.truncate(n);
+        self.id.truncate(n);
+        self.normal.truncate(n * self.nphase);
+        self.nmag.truncate(n * self.nphase);
+        self.curv.truncate(n);
+        self.dominant.truncate(n);
+        self.halo_src.clear();
+        self.halo_shift.clear();
+    }
+
+    /// Appends a halo copy of owned particle `src` shifted by `shift`.
+    pub fn push_halo(&mut self, src: usize, shift: [f64; D]) {
+        let x = crate::vector::add(&self.x[src], &shift);
+        self.x.push(x);
+        self.v.push(self.v[src]);
+        self.a.push(self.a[src]);
+        self.m.push(self.m[src]);
+        self.rho.push(self.rho[src]);
+        self.vol.push(self.vol[src]);
+        self.p.push(self.p[src]);
+        self.phase.push(self.phase[src]);
+        self.id.push(self.id[src]);
+        let np = self.nphase;
+        for k in 0..np {
+            self.normal.push(self.normal[src * np + k]);
+            self.nmag.push(self.nmag[src * np + k]);
+        }
+        self.curv.push(self.curv[src]);
+        self.dominant.push(self.dominant[src]);
+        self.halo_src.push(src as u32);
+        self.halo_shift.push(shift);
+    }
+
+    /// Copies the given fields from the owned originals to their halo copies.
+    pub fn refresh_halo(&mut self, fields: HaloFields) {
+        let n = self.n_owned;
+        for (k, &s) in self.halo_src.iter().enumerate() {
+            let s = s as usize;
+            let g = n + k;
+            match fields {
+                HaloFields::Kinematics => {
+                    self.x[g] = crate::vector::add(&self.x[s], &self.halo_shift[k]);
+                    self.v[g] = self.v[s];
+                }
+                HaloFields::Thermo => {
+                    self.rho[g] = self.rho[s];
+                    self.vol[g] = self.vol[s];
+                    self.p[g] = self.p[s];
+                }
+                HaloFields::Normals => {
+                    let np = self.nphase;
+                    for q in 0..np {
+                        self.normal[g * np + q] = self.normal[s * np + q];
+                        self.nmag[g * np + q] = self.nmag[s * np + q];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Reorders the owned particles by `order` (a permutation of 0..n_owned).
+    /// Halo entries must have been cleared.
+    pub fn permute_owned(&mut self, order: &[u32]) {
+        debug_assert!(self.halo_src.is_empty());
+        fn perm<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            let new: Vec<T> = order.iter().map(|&i| v[i as usize]).collect();
+            *v = new;
+        }
+        perm(&mut self.x, order);
+        perm(&mut self.v, order);
+        perm(&mut self.a, order);
+        perm(&mut self.m, order);
+        perm(&mut self.rho, order);
+        perm(&mut self.vol, order);
+        perm(&mut self.p, order);
+        perm(&mut self.phase, order);
+        perm(&mut self.id, order);
+        let np = self.nphase;
+        let flat: Vec<u32> = order
+            .iter()
+            .flat_map(|&i| (0..np as u32).map(move |k| i * np as u32 + k))
+            .collect();
+        perm(&mut self.normal, &flat);
+        perm(&mut self.nmag, &flat);
+        perm(&mut self.curv, order);
+        perm(&mut self.dominant, order);
+        perm(&mut self.grad_c, order);
+    }
+}

@@ -1,0 +1,136 @@
+//! The momentum equation's right-hand side in one gather pass: pressure
+//! gradient (5), Morris viscosity (6), CSF surface tension (8)–(10) and a
+//! constant body force. Particle i reads its neighbours and writes only its
+//! own acceleration, so the pass is lock-free and deterministic.
+
+use super::{Model, pressure, viscosity};
+use crate::neighbors::NeighborList;
+use crate::particles::{MAX_PHASES, Particles};
+use crate::vector::{axpy, dot, norm2, sub};
+use rayon::prelude::*;
+
+pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    let n = p.n_owned;
+    let np = p.nphase;
+    let k = model.kernel;
+    let eta2 = model.eta2;
+    let dim = D as f64;
+    let surface = model.surface_tension;
+    let (x, v, vol, pr, phase, m) = (&p.x, &p.v, &p.vol, &p.p, &p.phase, &p.m);
+    let (normal, nmag) = (&p.normal, &p.nmag);
+    let mut g = [0.0; D];
+    g.copy_from_slice(&model.body_force[..D]);
+    p.grad_c.resize(n, [0.0; D]);
+    p.a[..n]
+        .par_iter_mut()
+        .zip(p.grad_c[..n].par_iter_mut())
+        .zip(p.curv[..n].par_iter_mut())
+        .zip(p.dominant[..n].par_iter_mut())
+        .enumerate()
+        .with_min_len(128)
+        .for_each(|(i, (((ai, gc_i), curv_i), dom_i))| {
+            let xi = x[i];
+            let vi_ = v[i];
+            let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
+            let mui = model.mu[phi];
+            let mut f = [0.0; D];
+            let mut gc = [0.0; D];
+            // does i sit at an interface?
+            let mut iface = false;
+            if surface {
+                for q in 0..np {
+                    iface |= nmag[i * np + q] > 0.0;
+                }
+            }
+            if !iface {
+                for &j in nl.of(i) {
+                    let j = j as usize;
+                    let d = sub(&xi, &x[j]);
+                    let r2 = norm2(&d);
+                    let fk = k.f(r2.sqrt());
+                    if fk == 0.0 {
+                        continue;
+                    }
+                    let volj = vol[j];
+                    axpy(&mut gc, volj * fk, &d);
+                    let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
+                    axpy(&mut f, sp, &d);
+                    let mu = model.visc_mean.combine(mui, model.mu[phase[j] as usize]);
+                    let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
+                    let dv = sub(&vi_, &v[j]);
+                    axpy(&mut f, sv, &dv);
+                }
+                *curv_i = 0.0;
+                *dom_i = 255;
+            } else {
+                let mut num = [0.0; MAX_PHASES];
+                let mut den = [0.0; MAX_PHASES];
+                for &j in nl.of(i) {
+                    let j = j as usize;
+                    let d = sub(&xi, &x[j]);
+                    let r2 = norm2(&d);
+                    let fk = k.f(r2.sqrt());
+                    if fk == 0.0 {
+                        continue;
+                    }
+                    let volj = vol[j];
+                    let phj = phase[j] as usize;
+                    let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
+                    axpy(&mut f, sp, &d);
+                    let mu = model.visc_mean.combine(mui, model.mu[phj]);
+                    let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
+                    let dv = sub(&vi_, &v[j]);
+                    axpy(&mut f, sv, &dv);
+                    // curvature sums for each interface of i
+                    for q in 0..np {
+                        if nmag[i * np + q] == 0.0 {
+                            continue;
+                        }
+                        // oriented neighbour normal of the (phi | q) interface
+                        let (sign, idx) = if phj == phi {
+                            (1.0, j * np + q)
+                        } else if phj == q {
+                            (-1.0, j * np + phi)
+                        } else {
+                            continue;
+                        };
+                        if nmag[idx] == 0.0 {
+                            continue;
+                        }
+                        let ni = &normal[i * np + q];
+                        let nj = &normal[idx];
+                        let mut diff = [0.0; D];
+                        for c in 0..D {
+                            diff[c] = ni[c] - sign * nj[c];
+                        }
+                        num[q] += dot(&diff, &d) * fk * volj;
+                        // tangential part of |r| |∇W| V_j (see surface.rs)
+                        let rn = dot(&d, ni);
+                        den[q] += fk.abs() * (r2 - rn * rn) * volj;
+                    }
+                }
+                let mut best = 0.0;
+                *curv_i = 0.0;
+                *dom_i = 255;
+                for q in 0..np {
+                    let mag = nmag[i * np + q];
+                    if mag == 0.0 || den[q] == 0.0 {
+                        continue;
+                    }
+                    let kappa = -(dim - 1.0) * num[q] / den[q];
+                    let sigma = model.sigma[phi][q];
+                    axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
+                    if mag > best {
+                        best = mag;
+                        *curv_i = kappa;
+                        *dom_i = q as u8;
+                    }
+                }
+            }
+            *gc_i = gc;
+            let inv_m = 1.0 / m[i];
+            for c in 0..D {
+                ai[c] = f[c] * inv_m + g[c];
+            }
+        });
+}

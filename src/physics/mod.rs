@@ -1,0 +1,58 @@
+//! The physics of weakly compressible multiphase SPH, one module per term:
+//! [`eos`] (7), [`density`] (4), [`pressure`] (5), [`viscosity`] (6),
+//! [`surface`] (8)–(10); [`forces`] runs (5), (6) and (10) in one gather pass.
+
+pub mod density;
+pub mod eos;
+pub mod forces;
+pub mod pressure;
+pub mod shifting;
+pub mod surface;
+pub mod viscosity;
+
+use crate::kernel::Kernel;
+use crate::neighbors::NeighborList;
+use crate::particles::{HaloFields, MAX_PHASES, Particles};
+pub use eos::Tait;
+pub use viscosity::ViscosityMean;
+
+/// Everything the physics passes need to know about the fluids and numerics.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub kernel: Kernel,
+    /// Equation of state of each phase.
+    pub eos: Vec<Tait>,
+    /// Dynamic viscosity of each phase.
+    pub mu: Vec<f64>,
+    /// σ for each pair of phases (symmetric, zero diagonal).
+    pub sigma: [[f64; MAX_PHASES]; MAX_PHASES],
+    pub p_background: f64,
+    /// η² of eq. (6).
+    pub eta2: f64,
+    pub visc_mean: ViscosityMean,
+    /// Constant body force (acceleration); only the first D entries are used.
+    pub body_force: [f64; 3],
+    /// Whether any σ is non-zero.
+    pub surface_tension: bool,
+    /// Coefficient A of particle shifting (0 = off), see [`shifting`].
+    pub shifting: f64,
+}
+
+impl Model {
+    pub fn nphase(&self) -> usize {
+        self.eos.len()
+    }
+}
+
+/// Evaluates density, pressure, normals and accelerations of all owned
+/// particles from the current positions and velocities. The halo's
+/// kinematics must be fresh.
+pub fn evaluate<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    density::density_pass(p, nl, model);
+    p.refresh_halo(HaloFields::Thermo);
+    if model.surface_tension {
+        surface::normal_pass(p, nl, model);
+        p.refresh_halo(HaloFields::Normals);
+    }
+    forces::force_pass(p, nl, model);
+}

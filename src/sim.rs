@@ -1,0 +1,198 @@
+//! A running simulation: particles, model, neighbour search and the time
+//! loop (see [`crate::integrate`] for the scheme).
+
+use crate::integrate::{self, DtControl, DtLimit};
+use crate::neighbors::{Domain, NeighborSearch, SearchError};
+use crate::particles::{HaloFields, Particles};
+use crate::physics::{self, Model};
+use crate::vector::norm2;
+use rayon::prelude::*;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("neighbour search failed at t = {t:e} (step {step}): {source}")]
+    Search {
+        t: f64,
+        step: u64,
+        #[source]
+        source: SearchError,
+    },
+    #[error(
+        "the run became unstable at t = {t:e} (step {step}): particle {id} (fluid {phase}) at {pos:?} has {what}"
+    )]
+    Unstable { t: f64, step: u64, id: u32, phase: u8, pos: Vec<f64>, what: String },
+    #[error("the time step collapsed to {dt:e} s at t = {t:e} (step {step}), below the floor {floor:e} s")]
+    DtCollapse { t: f64, step: u64, dt: f64, floor: f64 },
+}
+
+/// Whole-system diagnostics, one sample.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    pub kinetic_energy: f64,
+    pub mass: f64,
+    pub momentum: [f64; 3],
+    /// Σ m |v| (scale for judging momentum drift).
+    pub abs_momentum: f64,
+    pub max_speed: f64,
+    pub per_phase: Vec<PhaseDiagnostics>,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct PhaseDiagnostics {
+    pub count: usize,
+    pub volume: f64,
+    pub mass: f64,
+    pub centroid: [f64; 3],
+    pub velocity: [f64; 3],
+    pub kinetic_energy: f64,
+    pub mean_pressure: f64,
+}
+
+pub struct Simulation<const D: usize> {
+    pub p: Particles<D>,
+    pub model: Model,
+    pub domain: Domain<D>,
+    pub search: NeighborSearch<D>,
+    pub ctl: DtControl,
+    pub t: f64,
+    pub step: u64,
+    pub dt: f64,
+    pub dt_limit: DtLimit,
+    /// A time step below this stops the run.
+    pub dt_floor: f64,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Sets up neighbours, evaluates the initial forces and the first dt.
+    /// `skin` is the Verlet skin (absolute length).
+    pub fn new(p: Particles<D>, model: Model, domain: Domain<D>, ctl: DtControl, skin: f64) -> Result<Self, SimError> {
+        let search = NeighborSearch::new(model.kernel.support, skin);
+        let mut s = Simulation {
+            p,
+            model,
+            domain,
+            search,
+            ctl,
+            t: 0.0,
+            step: 0,
+            dt: 0.0,
+            dt_limit: DtLimit::Acoustic,
+            dt_floor: 0.0,
+        };
+        s.search
+            .rebuild(&mut s.p, &s.domain)
+            .map_err(|e| SimError::Search { t: 0.0, step: 0, source: e })?;
+        physics::evaluate(&mut s.p, &s.search.list, &s.model);
+        let (dt, lim) = integrate::stable_dt(&s.p, &s.model, &s.ctl);
+        s.dt = dt;
+        s.dt_limit = lim;
+        s.dt_floor = dt * 1e-4;
+        Ok(s)
+    }
+
+    /// Advances one time step of size `self.dt` (optionally clipped so as
+    /// not to step past `t_stop`).
+    pub fn step(&mut self, t_stop: Option<f64>) -> Result<(), SimError> {
+        let mut dt = self.dt;
+        if let Some(ts) = t_stop
+            && self.t + dt > ts
+            && ts > self.t
+        {
+            dt = ts - self.t;
+        }
+        integrate::kick(&mut self.p, 0.5 * dt);
+        integrate::drift(&mut self.p, dt);
+        if self.search.needs_rebuild(&self.p) {
+            self.search
+                .rebuild(&mut self.p, &self.domain)
+                .map_err(|e| SimError::Search { t: self.t, step: self.step, source: e })?;
+        } else {
+            self.p.refresh_halo(HaloFields::Kinematics);
+        }
+        physics::evaluate(&mut self.p, &self.search.list, &self.model);
+        integrate::kick(&mut self.p, 0.5 * dt);
+        physics::shifting::shift(&mut self.p, &self.model, dt);
+        self.t += dt;
+        self.step += 1;
+        self.check()?;
+        let (dt_new, lim) = integrate::stable_dt(&self.p, &self.model, &self.ctl);
+        if dt_new > 1.05 * self.dt {
+            self.dt *= 1.05;
+            self.dt_limit = DtLimit::Growth;
+        } else {
+            self.dt = dt_new;
+            self.dt_limit = lim;
+        }
+        if self.dt < self.dt_floor {
+            return Err(SimError::DtCollapse { t: self.t, step: self.step, dt: self.dt, floor: self.dt_floor });
+        }
+        Ok(())
+    }
+
+    /// Runs until `t_end` (exactly).
+    pub fn run_until(&mut self, t_end: f64) -> Result<(), SimError> {
+        while self.t < t_end * (1.0 - 1e-12) {
+            self.step(Some(t_end))?;
+        }
+        Ok(())
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let n = self.p.n_owned;
+        let bad = (0..n).into_par_iter().find_first(|&i| {
+            let a = norm2(&self.p.a[i]);
+            let v = norm2(&self.p.v[i]);
+            !(a.is_finite() && v.is_finite() && self.p.rho[i].is_finite())
+        });
+        if let Some(i) = bad {
+            return Err(SimError::Unstable {
+                t: self.t,
+                step: self.step,
+                id: self.p.id[i],
+                phase: self.p.phase[i],
+                pos: self.p.x[i].to_vec(),
+                what: format!(
+                    "a non-finite value (v = {:?}, a = {:?}, rho = {})",
+                    self.p.v[i], self.p.a[i], self.p.rho[i]
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Whole-system and per-phase diagnostics of the owned particles.
+    pub fn diagnostics(&self) -> Diagnostics {
+        let p = &self.p;
+        let np = p.nphase;
+        let mut d = Diagnostics { per_phase: vec![PhaseDiagnostics::default(); np], ..Default::default() };
+        for i in 0..p.n_owned {
+            let m = p.m[i];
+            let v2 = norm2(&p.v[i]);
+            d.kinetic_energy += 0.5 * m * v2;
+            d.mass += m;
+            d.abs_momentum += m * v2.sqrt();
+            d.max_speed = d.max_speed.max(v2.sqrt());
+            let ph = &mut d.per_phase[p.phase[i] as usize];
+            ph.count += 1;
+            ph.volume += p.vol[i];
+            ph.mass += m;
+            ph.kinetic_energy += 0.5 * m * v2;
+            ph.mean_pressure += p.p[i];
+            for k in 0..D {
+                d.momentum[k] += m * p.v[i][k];
+                ph.velocity[k] += m * p.v[i][k];
+                ph.centroid[k] += m * p.x[i][k];
+            }
+        }
+        for ph in d.per_phase.iter_mut() {
+            if ph.mass > 0.0 {
+                for k in 0..3 {
+                    ph.centroid[k] /= ph.mass;
+                    ph.velocity[k] /= ph.mass;
+                }
+                ph.mean_pressure /= ph.count as f64;
+            }
+        }
+        d
+    }
+}

@@ -1,0 +1,98 @@
+//! Verification cases with analytic answers, shared by `cargo test` and
+//! `dropsph verify`. Each case builds its case file in nondimensional SI
+//! units (R, σ, ρ of order one), runs it and returns [`Check`]s: a measured
+//! number, its analytic value and the tolerance it must meet.
+//!
+//! * kernel consistency: Σ_j W_ij V_j = 1 and Σ_j f_j V_j ∇W_ij = ∇f on a
+//!   lattice (2D, 3D);
+//! * static drop: Laplace jump σ/R (2D), 2σ/R (3D);
+//! * oscillating drop, 2D mode 2: ω² = (n³ − n) σ / ((ρ_i + ρ_o) R³);
+//! * Taylor–Green vortex, Re 100: E_k ∝ exp(−4 ν k² t).
+
+pub mod cases;
+
+use serde::Serialize;
+
+/// One verified number.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    pub case: String,
+    pub quantity: String,
+    pub measured: f64,
+    pub expected: f64,
+    /// Allowed |measured − expected| / |expected| (or absolute when
+    /// `expected` is 0).
+    pub tolerance: f64,
+    /// Extra figures reported beside the check (e.g. capillary number).
+    pub note: String,
+}
+
+impl Check {
+    pub fn error(&self) -> f64 {
+        if self.expected == 0.0 {
+            (self.measured - self.expected).abs()
+        } else {
+            ((self.measured - self.expected) / self.expected).abs()
+        }
+    }
+    pub fn pass(&self) -> bool {
+        self.error() <= self.tolerance && self.measured.is_finite()
+    }
+}
+
+/// Formats checks as a table: case, quantity, measured, expected, error,
+/// tolerance, pass/fail.
+pub fn table(checks: &[Check]) -> String {
+    let mut s = format!(
+        "{:<34} {:<22} {:>13} {:>13} {:>10} {:>9}  {}\n",
+        "case", "quantity", "measured", "expected", "rel.error", "tol", "result"
+    );
+    for c in checks {
+        s += &format!(
+            "{:<34} {:<22} {:>13.6e} {:>13.6e} {:>10.3e} {:>9.1e}  {}{}\n",
+            c.case,
+            c.quantity,
+            c.measured,
+            c.expected,
+            c.error(),
+            c.tolerance,
+            if c.pass() { "pass" } else { "FAIL" },
+            if c.note.is_empty() { String::new() } else { format!("  ({})", c.note) }
+        );
+    }
+    s
+}
+
+/// The verification suite: acceptance sizes, or reduced ones with `quick`.
+/// `progress` is told the name of each case before it runs.
+pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
+    let mut out = Vec::new();
+    progress("kernel consistency");
+    out.extend(cases::kernel_consistency());
+    if quick {
+        progress("Taylor-Green 2D, 50x50");
+        out.extend(cases::taylor_green(50, 0.5, 0.02));
+        progress("static drop 2D, 20 per diameter, ratio 1");
+        out.extend(cases::static_drop(2, 20.0, 1.0, 0.04));
+        progress("static drop 2D, 20 per diameter, ratio 83");
+        out.extend(cases::static_drop(2, 20.0, 83.0, 0.04));
+        progress("oscillating drop 2D, 20 per diameter, ratio 1");
+        out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
+    } else {
+        progress("Taylor-Green 2D, 100x100");
+        out.extend(cases::taylor_green(100, 0.5, 0.02));
+        for ratio in [1.0, 83.0] {
+            progress(&format!("static drop 2D, 30 per diameter, ratio {ratio}"));
+            out.extend(cases::static_drop(2, 30.0, ratio, 0.02));
+        }
+        for ratio in [1.0, 83.0] {
+            progress(&format!("static drop 3D, 30 per diameter, ratio {ratio}"));
+            out.extend(cases::static_drop(3, 30.0, ratio, 0.03));
+        }
+        for ratio in [1.0, 83.0] {
+            progress(&format!("oscillating drop 2D, 30 per diameter, ratio {ratio}"));
+            out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
+        }
+    }
+    out
+}
