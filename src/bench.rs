@@ -40,5 +40,10 @@ pub fn run(n: usize, steps: u64) -> Result<BenchResult> {
         sim.step(None)?;
     }
     let seconds = t0.elapsed().as_secs_f64();
-    Ok(BenchResult { particles: sim.p.n_owned, steps, seconds, threads: rayon::current_num_threads() })
+    Ok(BenchResult {
+        particles: sim.p.n_owned,
+        steps,
+        seconds,
+        threads: rayon::current_num_threads(),
+    })
 }

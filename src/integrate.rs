@@ -39,7 +39,11 @@ pub struct DtControl {
 }
 
 /// The stable time step for the current state.
-pub fn stable_dt<const D: usize>(p: &Particles<D>, model: &Model, ctl: &DtControl) -> (f64, DtLimit) {
+pub fn stable_dt<const D: usize>(
+    p: &Particles<D>,
+    model: &Model,
+    ctl: &DtControl,
+) -> (f64, DtLimit) {
     let n = p.n_owned;
     let h = model.kernel.h;
     let (v2, a2) = p.v[..n]
@@ -65,7 +69,10 @@ pub fn stable_dt<const D: usize>(p: &Particles<D>, model: &Model, ctl: &DtContro
             let s = model.sigma[a][b];
             if s > 0.0 {
                 let rho = 0.5 * (model.eos[a].rho0 + model.eos[b].rho0);
-                consider(0.25 * (rho * h * h * h / (2.0 * std::f64::consts::PI * s)).sqrt(), DtLimit::Capillary);
+                consider(
+                    0.25 * (rho * h * h * h / (2.0 * std::f64::consts::PI * s)).sqrt(),
+                    DtLimit::Capillary,
+                );
             }
         }
     }
@@ -79,19 +86,27 @@ pub fn stable_dt<const D: usize>(p: &Particles<D>, model: &Model, ctl: &DtContro
 /// v += s a for the owned particles.
 pub fn kick<const D: usize>(p: &mut Particles<D>, s: f64) {
     let n = p.n_owned;
-    p.v[..n].par_iter_mut().zip(p.a[..n].par_iter()).with_min_len(4096).for_each(|(v, a)| {
-        for k in 0..D {
-            v[k] += s * a[k];
-        }
-    });
+    p.v[..n]
+        .par_iter_mut()
+        .zip(p.a[..n].par_iter())
+        .with_min_len(4096)
+        .for_each(|(v, a)| {
+            for k in 0..D {
+                v[k] += s * a[k];
+            }
+        });
 }
 
 /// x += dt v for the owned particles.
 pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
     let n = p.n_owned;
-    p.x[..n].par_iter_mut().zip(p.v[..n].par_iter()).with_min_len(4096).for_each(|(x, v)| {
-        for k in 0..D {
-            x[k] += dt * v[k];
-        }
-    });
+    p.x[..n]
+        .par_iter_mut()
+        .zip(p.v[..n].par_iter())
+        .with_min_len(4096)
+        .for_each(|(x, v)| {
+            for k in 0..D {
+                x[k] += dt * v[k];
+            }
+        });
 }

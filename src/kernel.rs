@@ -130,7 +130,8 @@ impl Kernel {
                     }
                 };
                 // dW/dq = -5 α [(3-q)^4 - 6(2-q)^4 + 15(1-q)^4]
-                let dwdq = -5.0 * self.alpha * (p4(3.0 - q) - 6.0 * p4(2.0 - q) + 15.0 * p4(1.0 - q));
+                let dwdq =
+                    -5.0 * self.alpha * (p4(3.0 - q) - 6.0 * p4(2.0 - q) + 15.0 * p4(1.0 - q));
                 if q < 1e-12 {
                     // Limit r→0: the bracket's second derivative at 0 is
                     // 20[3³ - 6·2³ + 15] = -120, so dW/dq ≈ -120 α q.
@@ -161,7 +162,10 @@ mod tests {
                     let r = k.support * i as f64 / 50.0;
                     let e = 1e-6;
                     let fd = (k.w(r + e) - k.w(r - e)) / (2.0 * e);
-                    assert!((fd - k.dwdr(r)).abs() < 1e-6 * k.w(0.0) / k.h, "{kind:?} {dim} r={r}");
+                    assert!(
+                        (fd - k.dwdr(r)).abs() < 1e-6 * k.w(0.0) / k.h,
+                        "{kind:?} {dim} r={r}"
+                    );
                 }
             }
         }

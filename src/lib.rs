@@ -8,6 +8,10 @@
 //! [`verify`] holds the analytic verification cases, [`bench`] the
 //! throughput benchmark.
 
+// Index loops over the D components of small vectors read more clearly than
+// iterator chains; negated comparisons are deliberate (they reject NaN).
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod bench;
 pub mod case;
 pub mod integrate;

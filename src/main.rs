@@ -13,7 +13,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 const DEFAULT_CASE: &str = include_str!("../cases/default.toml");
 
 #[derive(Parser)]
-#[command(name = "dropsph", version, about = "Multiphase SPH for liquid droplets in air streams")]
+#[command(
+    name = "dropsph",
+    version,
+    about = "Multiphase SPH for liquid droplets in air streams"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -62,17 +66,36 @@ enum Cmd {
 fn main() {
     let cli = Cli::parse();
     let code = match cli.cmd {
-        Cmd::Run { case, out, set, dry_run, quiet } => run(case, out, set, dry_run, quiet),
+        Cmd::Run {
+            case,
+            out,
+            set,
+            dry_run,
+            quiet,
+        } => run(case, out, set, dry_run, quiet),
         Cmd::Verify { quick } => verify(quick),
         Cmd::Bench { n, steps } => bench(n, steps),
     };
     std::process::exit(code);
 }
 
-fn run(case: Option<PathBuf>, out: Option<PathBuf>, set: Vec<String>, dry_run: bool, quiet: bool) -> i32 {
+fn run(
+    case: Option<PathBuf>,
+    out: Option<PathBuf>,
+    set: Vec<String>,
+    dry_run: bool,
+    quiet: bool,
+) -> i32 {
     let (parsed, file) = match &case {
         Some(p) => (Case::load(p, &set), p.display().to_string()),
-        None => (Case::parse(DEFAULT_CASE, "built-in default case (cases/default.toml)", &set), "built-in default case".to_string()),
+        None => (
+            Case::parse(
+                DEFAULT_CASE,
+                "built-in default case (cases/default.toml)",
+                &set,
+            ),
+            "built-in default case".to_string(),
+        ),
     };
     let case = match parsed {
         Ok(c) => c.resolve(),
@@ -98,12 +121,20 @@ fn run(case: Option<PathBuf>, out: Option<PathBuf>, set: Vec<String>, dry_run: b
         });
     }
     eprintln!("dropsph: {file} → {}", out.display());
-    let opts = RunOptions { out: out.clone(), progress: !quiet, stop };
+    let opts = RunOptions {
+        out: out.clone(),
+        progress: !quiet,
+        stop,
+    };
     match dropsph::run::run_case(&case, &file, &opts) {
         Ok(s) => {
             eprintln!(
                 "{} at t = {:.4e} s after {} steps: {} particles, {} frames, {:.1} s wall ({:.3e} particle-steps/s)",
-                if s.ending == Ending::Finished { "finished" } else { "interrupted" },
+                if s.ending == Ending::Finished {
+                    "finished"
+                } else {
+                    "interrupted"
+                },
                 s.t,
                 s.steps,
                 s.particles,
@@ -111,7 +142,10 @@ fn run(case: Option<PathBuf>, out: Option<PathBuf>, set: Vec<String>, dry_run: b
                 s.wall_s,
                 s.particles as f64 * s.steps as f64 / s.wall_s
             );
-            eprintln!("output: {0}/history.csv, {0}/frames.pvd, {0}/case.toml", out.display());
+            eprintln!(
+                "output: {0}/history.csv, {0}/frames.pvd, {0}/case.toml",
+                out.display()
+            );
             if s.ending == Ending::Finished { 0 } else { 130 }
         }
         Err(e) => {
@@ -126,19 +160,29 @@ fn verify(quick: bool) -> i32 {
     let checks = dropsph::verify::suite(quick, |c| eprintln!("  {c} …"));
     print!("{}", dropsph::verify::table(&checks));
     let failed = checks.iter().filter(|c| !c.pass()).count();
-    println!("{} passed, {} failed ({:.0} s)", checks.len() - failed, failed, t0.elapsed().as_secs_f64());
+    println!(
+        "{} passed, {} failed ({:.0} s)",
+        checks.len() - failed,
+        failed,
+        t0.elapsed().as_secs_f64()
+    );
     if failed > 0 { 3 } else { 0 }
 }
 
 fn bench(n: usize, steps: u64) -> i32 {
     match dropsph::bench::run(n, steps) {
         Ok(r) => {
-            println!("case: 3D fuel drop in air (density ratio 83, surface tension on), periodic box");
+            println!(
+                "case: 3D fuel drop in air (density ratio 83, surface tension on), periodic box"
+            );
             println!("particles: {}", r.particles);
             println!("steps: {}", r.steps);
             println!("threads: {}", r.threads);
             println!("seconds: {:.3}", r.seconds);
-            println!("us_per_particle_step_per_core: {:.3}", 1e6 / r.per_s_per_core());
+            println!(
+                "us_per_particle_step_per_core: {:.3}",
+                1e6 / r.per_s_per_core()
+            );
             println!("particle_steps_per_s: {:.0}", r.per_s());
             println!("particle_steps_per_s_per_core: {:.0}", r.per_s_per_core());
             0

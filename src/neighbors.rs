@@ -53,7 +53,9 @@ impl NeighborList {
 pub enum SearchError {
     #[error("particle {id} at {pos:?} is not finite")]
     NotFinite { id: u32, pos: Vec<f64> },
-    #[error("the particle cloud spans {cells} cells (more than the limit {limit}): a particle has flown far outside the domain")]
+    #[error(
+        "the particle cloud spans {cells} cells (more than the limit {limit}): a particle has flown far outside the domain"
+    )]
     TooManyCells { cells: usize, limit: usize },
 }
 
@@ -171,7 +173,10 @@ impl<const D: usize> Grid<D> {
         for (i, xi) in x.iter().enumerate() {
             for k in 0..D {
                 if !xi[k].is_finite() {
-                    return Err(SearchError::NotFinite { id: ids[i], pos: xi.to_vec() });
+                    return Err(SearchError::NotFinite {
+                        id: ids[i],
+                        pos: xi.to_vec(),
+                    });
                 }
                 lo[k] = lo[k].min(xi[k]);
                 hi[k] = hi[k].max(xi[k]);
@@ -182,15 +187,26 @@ impl<const D: usize> Grid<D> {
         for k in 0..D {
             let nk = ((hi[k] - lo[k]) / cell).floor() + 1.0;
             if nk > MAX_CELLS as f64 {
-                return Err(SearchError::TooManyCells { cells: usize::MAX, limit: MAX_CELLS });
+                return Err(SearchError::TooManyCells {
+                    cells: usize::MAX,
+                    limit: MAX_CELLS,
+                });
             }
             dims[k] = nk as usize;
             ncells = ncells.saturating_mul(dims[k]);
         }
         if ncells > MAX_CELLS {
-            return Err(SearchError::TooManyCells { cells: ncells, limit: MAX_CELLS });
+            return Err(SearchError::TooManyCells {
+                cells: ncells,
+                limit: MAX_CELLS,
+            });
         }
-        Ok(Grid { lo, inv: 1.0 / cell, dims, ncells })
+        Ok(Grid {
+            lo,
+            inv: 1.0 / cell,
+            dims,
+            ncells,
+        })
     }
 
     #[inline]
@@ -231,9 +247,17 @@ fn counting_sort(keys: &[u32], nbins: usize) -> Vec<u32> {
     order
 }
 
-fn build_list<const D: usize>(x: &[[f64; D]], n_owned: usize, radius: f64, ids: &[u32]) -> Result<NeighborList, SearchError> {
+fn build_list<const D: usize>(
+    x: &[[f64; D]],
+    n_owned: usize,
+    radius: f64,
+    ids: &[u32],
+) -> Result<NeighborList, SearchError> {
     if n_owned == 0 {
-        return Ok(NeighborList { offsets: vec![0], idx: Vec::new() });
+        return Ok(NeighborList {
+            offsets: vec![0],
+            idx: Vec::new(),
+        });
     }
     let grid = Grid::around(x, radius, ids)?;
     let keys: Vec<u32> = x.iter().map(|xi| grid.cell_of(xi) as u32).collect();
@@ -330,12 +354,25 @@ mod tests {
         let n = 500;
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         let x: Vec<[f64; 2]> = (0..n).map(|_| [rnd(), rnd()]).collect();
-        let mut p = Particles::new(1, x.clone(), vec![[0.0; 2]; n], vec![1.0; n], vec![1.0; n], vec![0; n]);
-        let dom = Domain { lo: [0.0; 2], hi: [1.0; 2], periodic: [true; 2] };
+        let mut p = Particles::new(
+            1,
+            x.clone(),
+            vec![[0.0; 2]; n],
+            vec![1.0; n],
+            vec![1.0; n],
+            vec![0; n],
+        );
+        let dom = Domain {
+            lo: [0.0; 2],
+            hi: [1.0; 2],
+            periodic: [true; 2],
+        };
         let mut ns = NeighborSearch::new(0.08, 0.02);
         ns.rebuild(&mut p, &dom).unwrap();
         let r = 0.1;

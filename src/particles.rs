@@ -59,7 +59,14 @@ pub struct Particles<const D: usize> {
 
 impl<const D: usize> Particles<D> {
     /// Builds an owned-only particle set.
-    pub fn new(nphase: usize, x: Vec<[f64; D]>, v: Vec<[f64; D]>, m: Vec<f64>, rho: Vec<f64>, phase: Vec<u8>) -> Self {
+    pub fn new(
+        nphase: usize,
+        x: Vec<[f64; D]>,
+        v: Vec<[f64; D]>,
+        m: Vec<f64>,
+        rho: Vec<f64>,
+        phase: Vec<u8>,
+    ) -> Self {
         let n = x.len();
         assert!(v.len() == n && m.len() == n && rho.len() == n && phase.len() == n);
         assert!((1..=MAX_PHASES).contains(&nphase));

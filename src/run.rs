@@ -51,13 +51,31 @@ pub fn run_case(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary
 
 /// Column names of history.csv after `t` and `step`.
 pub fn history_columns(case: &Case) -> Vec<String> {
-    let mut c: Vec<String> =
-        ["dt", "kinetic_energy", "total_mass", "momentum_x", "momentum_y", "momentum_z", "max_speed"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+    let mut c: Vec<String> = [
+        "dt",
+        "kinetic_energy",
+        "total_mass",
+        "momentum_x",
+        "momentum_y",
+        "momentum_z",
+        "max_speed",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for f in &case.fluid {
-        for q in ["volume", "mass", "x_c", "y_c", "z_c", "u_c", "v_c", "w_c", "kinetic_energy", "mean_pressure"] {
+        for q in [
+            "volume",
+            "mass",
+            "x_c",
+            "y_c",
+            "z_c",
+            "u_c",
+            "v_c",
+            "w_c",
+            "kinetic_energy",
+            "mean_pressure",
+        ] {
             c.push(format!("{}_{q}", f.name));
         }
     }
@@ -92,13 +110,17 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
     let n = p.n_owned;
     let np = p.nphase;
     let pts: Vec<[f64; 3]> = p.x[..n].iter().map(to3).collect();
-    let vel: Vec<f64> = p.v[..n].iter().flat_map(|v| to3(v)).collect();
+    let vel: Vec<f64> = p.v[..n].iter().flat_map(to3).collect();
     let fluid: Vec<i32> = p.phase[..n].iter().map(|&x| x as i32).collect();
     let id: Vec<i32> = p.id[..n].iter().map(|&x| x as i32).collect();
     let normal: Vec<f64> = (0..n)
         .flat_map(|i| {
             let q = p.dominant[i];
-            if q == 255 { [0.0; 3] } else { to3(&p.normal[i * np + q as usize]) }
+            if q == 255 {
+                [0.0; 3]
+            } else {
+                to3(&p.normal[i * np + q as usize])
+            }
         })
         .collect();
     use vtu::{Field, FieldValues::*};
@@ -106,13 +128,41 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
         path,
         &pts,
         &[
-            Field { name: "velocity", ncomp: 3, values: F64(&vel) },
-            Field { name: "density", ncomp: 1, values: F64(&p.rho[..n]) },
-            Field { name: "pressure", ncomp: 1, values: F64(&p.p[..n]) },
-            Field { name: "fluid", ncomp: 1, values: I32(&fluid) },
-            Field { name: "normal", ncomp: 3, values: F64(&normal) },
-            Field { name: "curvature", ncomp: 1, values: F64(&p.curv[..n]) },
-            Field { name: "id", ncomp: 1, values: I32(&id) },
+            Field {
+                name: "velocity",
+                ncomp: 3,
+                values: F64(&vel),
+            },
+            Field {
+                name: "density",
+                ncomp: 1,
+                values: F64(&p.rho[..n]),
+            },
+            Field {
+                name: "pressure",
+                ncomp: 1,
+                values: F64(&p.p[..n]),
+            },
+            Field {
+                name: "fluid",
+                ncomp: 1,
+                values: I32(&fluid),
+            },
+            Field {
+                name: "normal",
+                ncomp: 3,
+                values: F64(&normal),
+            },
+            Field {
+                name: "curvature",
+                ncomp: 1,
+                values: F64(&p.curv[..n]),
+            },
+            Field {
+                name: "id",
+                ncomp: 1,
+                values: I32(&id),
+            },
         ],
     )
 }
@@ -120,7 +170,8 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
 fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
     let wall = std::time::Instant::now();
     let out = &opts.out;
-    std::fs::create_dir_all(out.join("frames")).with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    std::fs::create_dir_all(out.join("frames"))
+        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     crate::output::atomic::write_atomic(&out.join("case.toml"), case.to_toml().as_bytes())?;
     let mut sim = build::simulation::<D>(case, file)?;
     let mut hist = HistoryWriter::create(&out.join("history.csv"), &history_columns(case))?;
@@ -139,12 +190,18 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     hist.append(&history_row(&sim))?;
     write(&sim, &mut pvd, &mut frames)?;
     let mut next_hist = dt_hist;
-    let mut next_frame = if dt_frame > 0.0 { dt_frame } else { f64::INFINITY };
+    let mut next_frame = if dt_frame > 0.0 {
+        dt_frame
+    } else {
+        f64::INFINITY
+    };
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(1000);
         b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         Some(b)
     } else {
@@ -155,7 +212,8 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let mut ending = Ending::Finished;
     while sim.t < t_end * (1.0 - 1e-12) {
         let target = next_hist.min(next_frame).min(t_end);
-        sim.step(Some(target)).map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
+        sim.step(Some(target))
+            .map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
         if sim.t >= next_hist || close(sim.t, next_hist) || close(sim.t, t_end) {
             hist.append(&history_row(&sim))?;
@@ -176,7 +234,10 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
                 last_steps = (std::time::Instant::now(), sim.step);
             }
             b.set_position((1000.0 * sim.t / t_end) as u64);
-            b.set_message(format!("{:.4e} s of {:.4e} s, step {}, {:.0} steps/s", sim.t, t_end, sim.step, rate));
+            b.set_message(format!(
+                "{:.4e} s of {:.4e} s, step {}, {:.0} steps/s",
+                sim.t, t_end, sim.step, rate
+            ));
         }
         if opts.stop.load(Ordering::SeqCst) {
             ending = Ending::Interrupted;
@@ -190,5 +251,12 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     if let Some(b) = bar {
         b.finish();
     }
-    Ok(RunSummary { ending, steps: sim.step, t: sim.t, particles: sim.p.n_owned, frames, wall_s: wall.elapsed().as_secs_f64() })
+    Ok(RunSummary {
+        ending,
+        steps: sim.step,
+        t: sim.t,
+        particles: sim.p.n_owned,
+        frames,
+        wall_s: wall.elapsed().as_secs_f64(),
+    })
 }

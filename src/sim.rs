@@ -20,9 +20,23 @@ pub enum SimError {
     #[error(
         "the run became unstable at t = {t:e} (step {step}): particle {id} (fluid {phase}) at {pos:?} has {what}"
     )]
-    Unstable { t: f64, step: u64, id: u32, phase: u8, pos: Vec<f64>, what: String },
-    #[error("the time step collapsed to {dt:e} s at t = {t:e} (step {step}), below the floor {floor:e} s")]
-    DtCollapse { t: f64, step: u64, dt: f64, floor: f64 },
+    Unstable {
+        t: f64,
+        step: u64,
+        id: u32,
+        phase: u8,
+        pos: Vec<f64>,
+        what: String,
+    },
+    #[error(
+        "the time step collapsed to {dt:e} s at t = {t:e} (step {step}), below the floor {floor:e} s"
+    )]
+    DtCollapse {
+        t: f64,
+        step: u64,
+        dt: f64,
+        floor: f64,
+    },
 }
 
 /// Whole-system diagnostics, one sample.
@@ -65,7 +79,13 @@ pub struct Simulation<const D: usize> {
 impl<const D: usize> Simulation<D> {
     /// Sets up neighbours, evaluates the initial forces and the first dt.
     /// `skin` is the Verlet skin (absolute length).
-    pub fn new(p: Particles<D>, model: Model, domain: Domain<D>, ctl: DtControl, skin: f64) -> Result<Self, SimError> {
+    pub fn new(
+        p: Particles<D>,
+        model: Model,
+        domain: Domain<D>,
+        ctl: DtControl,
+        skin: f64,
+    ) -> Result<Self, SimError> {
         let search = NeighborSearch::new(model.kernel.support, skin);
         let mut s = Simulation {
             p,
@@ -81,7 +101,11 @@ impl<const D: usize> Simulation<D> {
         };
         s.search
             .rebuild(&mut s.p, &s.domain)
-            .map_err(|e| SimError::Search { t: 0.0, step: 0, source: e })?;
+            .map_err(|e| SimError::Search {
+                t: 0.0,
+                step: 0,
+                source: e,
+            })?;
         physics::evaluate(&mut s.p, &s.search.list, &s.model);
         let (dt, lim) = integrate::stable_dt(&s.p, &s.model, &s.ctl);
         s.dt = dt;
@@ -105,7 +129,11 @@ impl<const D: usize> Simulation<D> {
         if self.search.needs_rebuild(&self.p) {
             self.search
                 .rebuild(&mut self.p, &self.domain)
-                .map_err(|e| SimError::Search { t: self.t, step: self.step, source: e })?;
+                .map_err(|e| SimError::Search {
+                    t: self.t,
+                    step: self.step,
+                    source: e,
+                })?;
         } else {
             self.p.refresh_halo(HaloFields::Kinematics);
         }
@@ -124,7 +152,12 @@ impl<const D: usize> Simulation<D> {
             self.dt_limit = lim;
         }
         if self.dt < self.dt_floor {
-            return Err(SimError::DtCollapse { t: self.t, step: self.step, dt: self.dt, floor: self.dt_floor });
+            return Err(SimError::DtCollapse {
+                t: self.t,
+                step: self.step,
+                dt: self.dt,
+                floor: self.dt_floor,
+            });
         }
         Ok(())
     }
@@ -164,7 +197,10 @@ impl<const D: usize> Simulation<D> {
     pub fn diagnostics(&self) -> Diagnostics {
         let p = &self.p;
         let np = p.nphase;
-        let mut d = Diagnostics { per_phase: vec![PhaseDiagnostics::default(); np], ..Default::default() };
+        let mut d = Diagnostics {
+            per_phase: vec![PhaseDiagnostics::default(); np],
+            ..Default::default()
+        };
         for i in 0..p.n_owned {
             let m = p.m[i];
             let v2 = norm2(&p.v[i]);

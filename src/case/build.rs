@@ -33,7 +33,12 @@ fn legendre(n: u32, x: f64) -> f64 {
 /// Whether point `x` lies in `shape`.
 pub fn inside(shape: &Shape, x: &[f64]) -> bool {
     match shape {
-        Shape::Sphere { center, radius, mode, amplitude } => {
+        Shape::Sphere {
+            center,
+            radius,
+            mode,
+            amplitude,
+        } => {
             let d: Vec<f64> = x.iter().zip(center).map(|(a, b)| a - b).collect();
             let r = d.iter().map(|v| v * v).sum::<f64>().sqrt();
             let rs = if *mode == 0 || *amplitude == 0.0 || r == 0.0 {
@@ -59,7 +64,13 @@ pub fn model(c: &Case) -> Model {
     let eos = c
         .fluid
         .iter()
-        .map(|f| Tait::new(f.density, f.sound_speed.unwrap_or(1.0), f.gamma.unwrap_or(7.0)))
+        .map(|f| {
+            Tait::new(
+                f.density,
+                f.sound_speed.unwrap_or(1.0),
+                f.gamma.unwrap_or(7.0),
+            )
+        })
         .collect();
     let mu = c.fluid.iter().map(|f| f.viscosity).collect();
     let mut sigma = [[0.0; MAX_PHASES]; MAX_PHASES];
@@ -83,7 +94,9 @@ pub fn model(c: &Case) -> Model {
         sigma,
         p_background: n.background_pressure.unwrap_or(0.0),
         eta2: 0.01 * h * h,
-        visc_mean: n.viscosity_mean.unwrap_or(crate::physics::ViscosityMean::Arithmetic),
+        visc_mean: n
+            .viscosity_mean
+            .unwrap_or(crate::physics::ViscosityMean::Arithmetic),
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
     }
@@ -94,14 +107,22 @@ pub fn particles<const D: usize>(c: &Case) -> (Particles<D>, Domain<D>) {
     let dx = c.dx();
     let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
-    let periodic: [bool; D] = std::array::from_fn(|k| c.domain.periodic.as_ref().is_none_or(|p| p[k]));
-    let counts: [usize; D] = std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
+    let periodic: [bool; D] =
+        std::array::from_fn(|k| c.domain.periodic.as_ref().is_none_or(|p| p[k]));
+    let counts: [usize; D] =
+        std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
     let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
     let dv: f64 = spacing.iter().product();
     let shapes: Vec<(usize, Shape, Option<Vec<f64>>)> = c
         .region
         .iter()
-        .map(|r| (c.fluid_index(&r.fluid).unwrap_or(0), r.shape(), r.velocity.clone()))
+        .map(|r| {
+            (
+                c.fluid_index(&r.fluid).unwrap_or(0),
+                r.shape(),
+                r.velocity.clone(),
+            )
+        })
         .collect();
     let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
     let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
@@ -140,7 +161,11 @@ pub fn particles<const D: usize>(c: &Case) -> (Particles<D>, Domain<D>) {
             vv[1] -= amplitude * (kw * xx).cos() * (kw * yy).sin();
             // the analytic pressure p = −ρU²/4 (cos 2kx + cos 2ky), carried
             // by the particle mass (density by summation is m_i Σ W_ij)
-            let pr = -0.25 * r0 * amplitude * amplitude * ((2.0 * kw * xx).cos() + (2.0 * kw * yy).cos());
+            let pr = -0.25
+                * r0
+                * amplitude
+                * amplitude
+                * ((2.0 * kw * xx).cos() + (2.0 * kw * yy).cos());
             r0 = eos[fluid].density(pr);
         }
         x.push(pos);
@@ -156,7 +181,10 @@ pub fn particles<const D: usize>(c: &Case) -> (Particles<D>, Domain<D>) {
 /// Builds the simulation of a resolved case, refusing a case in which two
 /// fluids touch without a σ for their pair. `file` names the case in errors.
 pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>, CaseError> {
-    let err = |msg: String| CaseError { file: file.to_string(), msg };
+    let err = |msg: String| CaseError {
+        file: file.to_string(),
+        msg,
+    };
     let (mut p, dom) = particles::<D>(c);
     let model = model(c);
     // which pairs of fluids touch (within the kernel support)?
@@ -186,11 +214,23 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     for i in 0..p.n_owned {
         let xi = p.x[i];
         let s: f64 = model.kernel.w(0.0)
-            + ns.list.of(i).iter().map(|&j| model.kernel.w(crate::vector::norm2(&crate::vector::sub(&xi, &p.x[j as usize])).sqrt())).sum::<f64>();
+            + ns.list
+                .of(i)
+                .iter()
+                .map(|&j| {
+                    model
+                        .kernel
+                        .w(crate::vector::norm2(&crate::vector::sub(&xi, &p.x[j as usize])).sqrt())
+                })
+                .sum::<f64>();
         p.m[i] = p.rho[i] / s;
     }
     p.clear_halo();
-    let ctl = DtControl { cfl: c.numerics.cfl.unwrap_or(0.25), max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY) };
+    let ctl = DtControl {
+        cfl: c.numerics.cfl.unwrap_or(0.25),
+        max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY),
+    };
     let skin = c.numerics.skin.unwrap_or(0.15) * model.kernel.support;
-    Simulation::new(p, model, dom, ctl, skin).map_err(|e| err(format!("the initial state is invalid: {e}")))
+    Simulation::new(p, model, dom, ctl, skin)
+        .map_err(|e| err(format!("the initial state is invalid: {e}")))
 }

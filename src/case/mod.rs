@@ -226,8 +226,16 @@ pub enum ShapeKind {
 /// A validated region shape.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Sphere { center: Vec<f64>, radius: f64, mode: u32, amplitude: f64 },
-    Box { lo: Vec<f64>, hi: Vec<f64> },
+    Sphere {
+        center: Vec<f64>,
+        radius: f64,
+        mode: u32,
+        amplitude: f64,
+    },
+    Box {
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    },
 }
 
 impl Region {
@@ -240,16 +248,33 @@ impl Region {
                 mode: self.mode.unwrap_or(0),
                 amplitude: self.amplitude.unwrap_or(0.0),
             },
-            ShapeKind::Box => Shape::Box { lo: self.lo.clone().unwrap_or_default(), hi: self.hi.clone().unwrap_or_default() },
+            ShapeKind::Box => Shape::Box {
+                lo: self.lo.clone().unwrap_or_default(),
+                hi: self.hi.clone().unwrap_or_default(),
+            },
         }
     }
 
     fn validate(&self, i: usize, d: usize, dom: &DomainSpec) -> Result<(), String> {
         let need = |key: &str, present: bool| {
-            if present { Ok(()) } else { Err(format!("key `region[{i}].{key}`: required for shape = {:?}", self.shape)) }
+            if present {
+                Ok(())
+            } else {
+                Err(format!(
+                    "key `region[{i}].{key}`: required for shape = {:?}",
+                    self.shape
+                ))
+            }
         };
         let forbid = |key: &str, present: bool| {
-            if present { Err(format!("key `region[{i}].{key}`: not allowed for shape = {:?}", self.shape)) } else { Ok(()) }
+            if present {
+                Err(format!(
+                    "key `region[{i}].{key}`: not allowed for shape = {:?}",
+                    self.shape
+                ))
+            } else {
+                Ok(())
+            }
         };
         match self.shape {
             ShapeKind::Sphere => {
@@ -264,7 +289,9 @@ impl Region {
                 if let Some(a) = self.amplitude
                     && !(a.abs() < 0.5)
                 {
-                    return Err(format!("key `region[{i}].amplitude`: allowed |A| < 0.5 (got {a})"));
+                    return Err(format!(
+                        "key `region[{i}].amplitude`: allowed |A| < 0.5 (got {a})"
+                    ));
                 }
                 if let Some(m) = self.mode
                     && !(1..=12).contains(&m)
@@ -272,7 +299,9 @@ impl Region {
                     return Err(format!("key `region[{i}].mode`: allowed 1 … 12 (got {m})"));
                 }
                 if self.amplitude.is_some() != self.mode.is_some() {
-                    return Err(format!("key `region[{i}].mode`: `mode` and `amplitude` go together"));
+                    return Err(format!(
+                        "key `region[{i}].mode`: `mode` and `amplitude` go together"
+                    ));
                 }
                 for k in 0..d {
                     let l = dom.hi[k] - dom.lo[k];
@@ -296,11 +325,16 @@ impl Region {
                     };
                     forbid(key, present)?;
                 }
-                let (lo, hi) = (self.lo.as_deref().unwrap_or_default(), self.hi.as_deref().unwrap_or_default());
+                let (lo, hi) = (
+                    self.lo.as_deref().unwrap_or_default(),
+                    self.hi.as_deref().unwrap_or_default(),
+                );
                 vec_len(&format!("region[{i}].lo"), lo, d)?;
                 vec_len(&format!("region[{i}].hi"), hi, d)?;
                 if (0..d).any(|k| !(hi[k] > lo[k])) {
-                    return Err(format!("key `region[{i}].hi`: must exceed `region[{i}].lo` on every axis"));
+                    return Err(format!(
+                        "key `region[{i}].hi`: must exceed `region[{i}].lo` on every axis"
+                    ));
                 }
             }
         }
@@ -315,8 +349,12 @@ impl Case {
     /// Parses a case from TOML text; `file` names the source in errors.
     /// `overrides` are `key.path=value` strings applied before parsing.
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Case, CaseError> {
-        let err = |msg: String| CaseError { file: file.to_string(), msg };
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| err(format!("not valid TOML: {e}")))?;
+        let err = |msg: String| CaseError {
+            file: file.to_string(),
+            msg,
+        };
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| err(format!("not valid TOML: {e}")))?;
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
         }
@@ -329,7 +367,10 @@ impl Case {
     /// Reads and parses a case file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CaseError { file: file.clone(), msg: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| CaseError {
+            file: file.clone(),
+            msg: format!("cannot read: {e}"),
+        })?;
         Case::parse(&text, &file, overrides)
     }
 
@@ -364,7 +405,10 @@ impl Case {
         vec_len("domain.lo", &self.domain.lo, d)?;
         vec_len("domain.hi", &self.domain.hi, d)?;
         for k in 0..d {
-            if !(self.domain.hi[k] > self.domain.lo[k]) || !self.domain.lo[k].is_finite() || !self.domain.hi[k].is_finite() {
+            if !(self.domain.hi[k] > self.domain.lo[k])
+                || !self.domain.lo[k].is_finite()
+                || !self.domain.hi[k].is_finite()
+            {
                 return Err(format!(
                     "key `domain.hi`: must exceed `domain.lo` on every axis (axis {k}: lo {} hi {})",
                     self.domain.lo[k], self.domain.hi[k]
@@ -374,9 +418,17 @@ impl Case {
         if let Some(p) = &self.domain.periodic
             && p.len() != d
         {
-            return Err(format!("key `domain.periodic`: needs {d} entries (one per axis), got {}", p.len()));
+            return Err(format!(
+                "key `domain.periodic`: needs {d} entries (one per axis), got {}",
+                p.len()
+            ));
         }
-        if self.domain.periodic.as_ref().is_some_and(|p| p.iter().any(|x| !x)) {
+        if self
+            .domain
+            .periodic
+            .as_ref()
+            .is_some_and(|p| p.iter().any(|x| !x))
+        {
             return Err(
                 "key `domain.periodic`: every axis must be periodic for now (walls and open boundaries are not implemented yet)"
                     .into(),
@@ -384,9 +436,14 @@ impl Case {
         }
         match (self.resolution.dx, self.resolution.particles_per_diameter) {
             (Some(_), Some(_)) => {
-                return Err("table `resolution`: give either `dx` or `particles_per_diameter`, not both".into());
+                return Err(
+                    "table `resolution`: give either `dx` or `particles_per_diameter`, not both"
+                        .into(),
+                );
             }
-            (None, None) => return Err("table `resolution`: give `dx` [m] or `particles_per_diameter`".into()),
+            (None, None) => {
+                return Err("table `resolution`: give `dx` [m] or `particles_per_diameter`".into());
+            }
             (Some(dx), None) => positive("resolution.dx", dx)?,
             (None, Some(n)) => {
                 positive("resolution.particles_per_diameter", n)?;
@@ -399,7 +456,9 @@ impl Case {
         if let Some(v) = nu.h_over_dx
             && !(0.8..=3.0).contains(&v)
         {
-            return Err(format!("key `numerics.h_over_dx`: allowed 0.8 … 3.0 (got {v})"));
+            return Err(format!(
+                "key `numerics.h_over_dx`: allowed 0.8 … 3.0 (got {v})"
+            ));
         }
         if let Some(v) = nu.cfl
             && !(v > 0.0 && v <= 1.0)
@@ -409,12 +468,16 @@ impl Case {
         if let Some(v) = nu.skin
             && !(0.0..=1.0).contains(&v)
         {
-            return Err(format!("key `numerics.skin`: allowed 0 … 1 (fraction of the kernel support; got {v})"));
+            return Err(format!(
+                "key `numerics.skin`: allowed 0 … 1 (fraction of the kernel support; got {v})"
+            ));
         }
         if let Some(v) = nu.background_pressure
             && !(v >= 0.0 && v.is_finite())
         {
-            return Err(format!("key `numerics.background_pressure`: must be ≥ 0 (got {v})"));
+            return Err(format!(
+                "key `numerics.background_pressure`: must be ≥ 0 (got {v})"
+            ));
         }
         if let Some(v) = nu.shifting
             && !(0.0..=20.0).contains(&v)
@@ -442,14 +505,23 @@ impl Case {
         }
         for (i, f) in self.fluid.iter().enumerate() {
             if f.name.is_empty() || f.name.contains('-') {
-                return Err(format!("key `fluid[{i}].name`: must be non-empty and without '-' (got {:?})", f.name));
+                return Err(format!(
+                    "key `fluid[{i}].name`: must be non-empty and without '-' (got {:?})",
+                    f.name
+                ));
             }
             if self.fluid[..i].iter().any(|g| g.name == f.name) {
-                return Err(format!("key `fluid[{i}].name`: the name {:?} is used twice", f.name));
+                return Err(format!(
+                    "key `fluid[{i}].name`: the name {:?} is used twice",
+                    f.name
+                ));
             }
             positive(&format!("fluid[{i}].density"), f.density)?;
             if !(f.viscosity >= 0.0 && f.viscosity.is_finite()) {
-                return Err(format!("key `fluid[{i}].viscosity`: must be ≥ 0 Pa s (got {})", f.viscosity));
+                return Err(format!(
+                    "key `fluid[{i}].viscosity`: must be ≥ 0 Pa s (got {})",
+                    f.viscosity
+                ));
             }
             if let Some(g) = f.gamma
                 && !(1.0..=10.0).contains(&g)
@@ -462,7 +534,9 @@ impl Case {
         }
         for (key, &s) in &self.surface_tension {
             let parts: Vec<&str> = key.split('-').collect();
-            let ok = parts.len() == 2 && parts.iter().all(|p| self.fluid_index(p).is_some()) && parts[0] != parts[1];
+            let ok = parts.len() == 2
+                && parts.iter().all(|p| self.fluid_index(p).is_some())
+                && parts[0] != parts[1];
             if !ok {
                 let names: Vec<&str> = self.fluid.iter().map(|f| f.name.as_str()).collect();
                 return Err(format!(
@@ -471,11 +545,17 @@ impl Case {
                 ));
             }
             if !(s >= 0.0 && s.is_finite()) {
-                return Err(format!("key `surface_tension.{key}`: must be ≥ 0 N/m (got {s})"));
+                return Err(format!(
+                    "key `surface_tension.{key}`: must be ≥ 0 N/m (got {s})"
+                ));
             }
         }
         if self.fluid_index(&self.initial.fluid).is_none() {
-            return Err(format!("key `initial.fluid`: unknown fluid {:?} (fluids: {})", self.initial.fluid, self.fluid_names()));
+            return Err(format!(
+                "key `initial.fluid`: unknown fluid {:?} (fluids: {})",
+                self.initial.fluid,
+                self.fluid_names()
+            ));
         }
         if let Some(v) = &self.initial.velocity {
             vec_len("initial.velocity", v, d)?;
@@ -484,15 +564,22 @@ impl Case {
             if !amplitude.is_finite() {
                 return Err("key `initial.field.amplitude`: must be finite".into());
             }
-            if ((self.domain.hi[0] - self.domain.lo[0]) - (self.domain.hi[1] - self.domain.lo[1])).abs()
+            if ((self.domain.hi[0] - self.domain.lo[0]) - (self.domain.hi[1] - self.domain.lo[1]))
+                .abs()
                 > 1e-9 * (self.domain.hi[0] - self.domain.lo[0])
             {
-                return Err("key `initial.field`: taylor-green needs a domain square in x and y".into());
+                return Err(
+                    "key `initial.field`: taylor-green needs a domain square in x and y".into(),
+                );
             }
         }
         for (i, r) in self.region.iter().enumerate() {
             if self.fluid_index(&r.fluid).is_none() {
-                return Err(format!("key `region[{i}].fluid`: unknown fluid {:?} (fluids: {})", r.fluid, self.fluid_names()));
+                return Err(format!(
+                    "key `region[{i}].fluid`: unknown fluid {:?} (fluids: {})",
+                    r.fluid,
+                    self.fluid_names()
+                ));
             }
             r.validate(i, d, &self.domain)?;
         }
@@ -506,7 +593,10 @@ impl Case {
                 dmin / dx
             ));
         }
-        let hf = self.numerics.h_over_dx.unwrap_or(self.kernel().default_h_over_dx());
+        let hf = self
+            .numerics
+            .h_over_dx
+            .unwrap_or(self.kernel().default_h_over_dx());
         let support = self.kernel().support_factor() * hf * dx;
         for k in 0..d {
             let l = self.domain.hi[k] - self.domain.lo[k];
@@ -517,14 +607,21 @@ impl Case {
                 ));
             }
             if l / dx > 1e5 {
-                return Err(format!("table `resolution`: dx = {dx:e} m gives {:.0} particles along axis {k} (limit 1e5)", l / dx));
+                return Err(format!(
+                    "table `resolution`: dx = {dx:e} m gives {:.0} particles along axis {k} (limit 1e5)",
+                    l / dx
+                ));
             }
         }
         Ok(())
     }
 
     fn fluid_names(&self) -> String {
-        self.fluid.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+        self.fluid
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     pub fn kernel(&self) -> KernelKind {
@@ -555,9 +652,14 @@ impl Case {
         let mut c = self.clone();
         let d = c.case.dim;
         let dx = c.dx();
-        c.resolution = Resolution { dx: Some(dx), particles_per_diameter: self.resolution.particles_per_diameter };
+        c.resolution = Resolution {
+            dx: Some(dx),
+            particles_per_diameter: None,
+        };
         c.case.frame_interval.get_or_insert(c.case.end_time / 20.0);
-        c.case.history_interval.get_or_insert(c.case.end_time / 200.0);
+        c.case
+            .history_interval
+            .get_or_insert(c.case.end_time / 200.0);
         c.domain.periodic.get_or_insert(vec![true; d]);
         let kind = c.kernel();
         let n = &mut c.numerics;
@@ -574,7 +676,9 @@ impl Case {
         c.initial.velocity.get_or_insert(vec![0.0; d]);
         let scales = sound::Scales::of(&c);
         c.numerics.velocity_scale.get_or_insert(scales.velocity);
-        c.numerics.background_pressure.get_or_insert(scales.background_pressure());
+        c.numerics
+            .background_pressure
+            .get_or_insert(scales.background_pressure());
         for f in c.fluid.iter_mut() {
             f.sound_speed.get_or_insert(scales.sound_speed(f.density));
         }
@@ -583,17 +687,25 @@ impl Case {
 
     /// The resolved case as TOML text.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise the case: {e}\n"))
+        toml::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("# could not serialise the case: {e}\n"))
     }
 }
 
 fn positive(key: &str, v: f64) -> Result<(), String> {
-    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(format!("key `{key}`: must be a positive number (got {v})")) }
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("key `{key}`: must be a positive number (got {v})"))
+    }
 }
 
 fn vec_len(key: &str, v: &[f64], d: usize) -> Result<(), String> {
     if v.len() != d {
-        return Err(format!("key `{key}`: needs {d} components for a {d}D case (got {})", v.len()));
+        return Err(format!(
+            "key `{key}`: needs {d} components for a {d}D case (got {})",
+            v.len()
+        ));
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err(format!("key `{key}`: components must be finite"));
@@ -610,7 +722,9 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), String>
         return Err("empty key segment".into());
     }
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(raw.trim().into())),
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(raw.trim().into())),
         Err(_) => toml::Value::String(raw.trim().into()),
     };
     if path.len() == 1 {
@@ -618,7 +732,9 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), String>
         return Ok(());
     }
     // missing tables are created; unknown keys are refused later by the schema
-    let mut cur: &mut toml::Value = table.entry(path[0]).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let mut cur: &mut toml::Value = table
+        .entry(path[0])
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
     for (depth, seg) in path[1..].iter().enumerate() {
         let last = depth == path.len() - 2;
         let next: &mut toml::Value = match cur {
@@ -627,21 +743,35 @@ pub fn apply_override(table: &mut toml::Table, spec: &str) -> Result<(), String>
                     t.insert(seg.to_string(), value);
                     return Ok(());
                 }
-                t.entry(*seg).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                t.entry(*seg)
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             }
             toml::Value::Array(a) => {
-                let idx: usize = seg.parse().map_err(|_| format!("`{seg}` is not an index of the array `{}`", path[..=depth].join(".")))?;
+                let idx: usize = seg.parse().map_err(|_| {
+                    format!(
+                        "`{seg}` is not an index of the array `{}`",
+                        path[..=depth].join(".")
+                    )
+                })?;
                 let len = a.len();
-                let slot = a
-                    .get_mut(idx)
-                    .ok_or_else(|| format!("index {idx} out of range for `{}` ({len} entries)", path[..=depth].join(".")))?;
+                let slot = a.get_mut(idx).ok_or_else(|| {
+                    format!(
+                        "index {idx} out of range for `{}` ({len} entries)",
+                        path[..=depth].join(".")
+                    )
+                })?;
                 if last {
                     *slot = value;
                     return Ok(());
                 }
                 slot
             }
-            _ => return Err(format!("`{}` is not a table or array", path[..=depth].join("."))),
+            _ => {
+                return Err(format!(
+                    "`{}` is not a table or array",
+                    path[..=depth].join(".")
+                ));
+            }
         };
         cur = next;
     }

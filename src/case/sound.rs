@@ -36,7 +36,9 @@ pub struct Scales {
 }
 
 fn speed(v: &Option<Vec<f64>>) -> f64 {
-    v.as_ref().map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt()).unwrap_or(0.0)
+    v.as_ref()
+        .map(|v| v.iter().map(|x| x * x).sum::<f64>().sqrt())
+        .unwrap_or(0.0)
 }
 
 impl Scales {
@@ -56,14 +58,25 @@ impl Scales {
         }
         for r in &c.region {
             if let Some(a) = c.fluid_index(&r.fluid) {
-                let u = if r.velocity.is_some() { speed(&r.velocity) + tg } else { u0 };
+                let u = if r.velocity.is_some() {
+                    speed(&r.velocity) + tg
+                } else {
+                    u0
+                };
                 u_fluid[a] = u_fluid[a].max(u);
             }
         }
         let sigma_max = c.surface_tension.values().copied().fold(0.0, f64::max);
         let r_min = c.smallest_diameter().map(|x| 0.5 * x);
-        let g = c.numerics.body_force.as_ref().map(|g| g.iter().map(|x| x * x).sum::<f64>().sqrt()).unwrap_or(0.0);
-        let l = (0..c.case.dim).map(|k| c.domain.hi[k] - c.domain.lo[k]).fold(0.0, f64::max);
+        let g = c
+            .numerics
+            .body_force
+            .as_ref()
+            .map(|g| g.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .unwrap_or(0.0);
+        let l = (0..c.case.dim)
+            .map(|k| c.domain.hi[k] - c.domain.lo[k])
+            .fold(0.0, f64::max);
         let mut u_extra = 0.0f64;
         let mut p: f64 = 0.0;
         if let Some(r) = r_min
@@ -76,16 +89,26 @@ impl Scales {
             u_extra = u_extra.max((g * l).sqrt());
             p = p.max(rho_max * g * l);
         }
-        let u = c.numerics.velocity_scale.unwrap_or_else(|| u_fluid.iter().copied().fold(u_extra, f64::max));
+        let u = c
+            .numerics
+            .velocity_scale
+            .unwrap_or_else(|| u_fluid.iter().copied().fold(u_extra, f64::max));
         for (a, f) in c.fluid.iter().enumerate() {
-            let ua = if c.numerics.velocity_scale.is_some() { u } else { u_fluid[a].max(u_extra) };
+            let ua = if c.numerics.velocity_scale.is_some() {
+                u
+            } else {
+                u_fluid[a].max(u_extra)
+            };
             p = p.max(f.density * ua * ua);
         }
         let u = if u > 0.0 { u } else { 1.0 };
         if p <= 0.0 {
             p = rho_max * u * u;
         }
-        Scales { velocity: u, pressure: p }
+        Scales {
+            velocity: u,
+            pressure: p,
+        }
     }
 
     /// `c_a = max(10 U, 10 sqrt(P/ρ_a))`.

@@ -19,8 +19,18 @@ pub struct Tait {
 
 impl Tait {
     pub fn new(rho0: f64, c: f64, gamma: f64) -> Self {
-        let int_gamma = if gamma.fract() == 0.0 && gamma.abs() < 32.0 { Some(gamma as i32) } else { None };
-        Tait { rho0, c, gamma, b: rho0 * c * c / gamma, int_gamma }
+        let int_gamma = if gamma.fract() == 0.0 && gamma.abs() < 32.0 {
+            Some(gamma as i32)
+        } else {
+            None
+        };
+        Tait {
+            rho0,
+            c,
+            gamma,
+            b: rho0 * c * c / gamma,
+            int_gamma,
+        }
     }
 
     /// Pressure without the background pressure.
@@ -47,7 +57,8 @@ mod tests {
     fn tait_linearises_to_c_squared() {
         let e = Tait::new(1000.0, 20.0, 7.0);
         let d = 1e-6;
-        let dpdrho = (e.pressure(1000.0 * (1.0 + d)) - e.pressure(1000.0 * (1.0 - d))) / (2000.0 * d);
+        let dpdrho =
+            (e.pressure(1000.0 * (1.0 + d)) - e.pressure(1000.0 * (1.0 - d))) / (2000.0 * d);
         assert!((dpdrho / 400.0 - 1.0).abs() < 1e-6);
         assert!((e.density(e.pressure(1010.0)) - 1010.0).abs() < 1e-9);
         assert_eq!(e.pressure(1000.0), 0.0);

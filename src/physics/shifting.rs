@@ -30,24 +30,28 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
     let cap = 0.05 * h;
     let a = model.shifting;
     let (v, gc, normal, nmag) = (&p.v, &p.grad_c, &p.normal, &p.nmag);
-    p.x[..n].par_iter_mut().enumerate().with_min_len(1024).for_each(|(i, x)| {
-        let speed = norm2(&v[i]).sqrt();
-        let _ = (speed, dt);
-        let coef = -a * h * h;
-        let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
-        for q in 0..np {
-            if nmag[i * np + q] > 0.0 {
-                let nn = &normal[i * np + q];
-                let s = dot(&dr, nn);
-                for k in 0..D {
-                    dr[k] -= s * nn[k];
+    p.x[..n]
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(i, x)| {
+            let speed = norm2(&v[i]).sqrt();
+            let _ = (speed, dt);
+            let coef = -a * h * h;
+            let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
+            for q in 0..np {
+                if nmag[i * np + q] > 0.0 {
+                    let nn = &normal[i * np + q];
+                    let s = dot(&dr, nn);
+                    for k in 0..D {
+                        dr[k] -= s * nn[k];
+                    }
                 }
             }
-        }
-        let l = norm2(&dr).sqrt();
-        let f = if l > cap { cap / l } else { 1.0 };
-        for k in 0..D {
-            x[k] += f * dr[k];
-        }
-    });
+            let l = norm2(&dr).sqrt();
+            let f = if l > cap { cap / l } else { 1.0 };
+            for k in 0..D {
+                x[k] += f * dr[k];
+            }
+        });
 }

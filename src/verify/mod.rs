@@ -57,7 +57,11 @@ pub fn table(checks: &[Check]) -> String {
             c.error(),
             c.tolerance,
             if c.pass() { "pass" } else { "FAIL" },
-            if c.note.is_empty() { String::new() } else { format!("  ({})", c.note) }
+            if c.note.is_empty() {
+                String::new()
+            } else {
+                format!("  ({})", c.note)
+            }
         );
     }
     s
@@ -90,7 +94,9 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             out.extend(cases::static_drop(3, 30.0, ratio, 0.03));
         }
         for ratio in [1.0, 83.0] {
-            progress(&format!("oscillating drop 2D, 30 per diameter, ratio {ratio}"));
+            progress(&format!(
+                "oscillating drop 2D, 30 per diameter, ratio {ratio}"
+            ));
             out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
         }
     }

@@ -1,0 +1,132 @@
+//! Conservation, determinism, case validation and output of the engine.
+
+use dropsph::case::{Case, build};
+use dropsph::run::{RunOptions, run_case};
+use dropsph::verify::cases;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+fn drop_case(end: f64) -> Case {
+    let text = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, end, None);
+    Case::parse(&text, "drop", &[]).unwrap().resolve()
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("dropsph-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn opts(out: &std::path::Path) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
+        progress: false,
+        stop: Arc::new(AtomicBool::new(false)),
+    }
+}
+
+#[test]
+fn mass_is_conserved_exactly_and_drop_momentum_drift_is_small() {
+    let case = drop_case(0.2);
+    let mut sim = build::simulation::<2>(&case, "drop").unwrap();
+    let d0 = sim.diagnostics();
+    sim.run_until(0.2).unwrap();
+    let d1 = sim.diagnostics();
+    assert_eq!(sim.p.n_owned, 29 * 29);
+    // masses never change: the sum is bit-identical
+    let m0: f64 = d0.per_phase.iter().map(|p| p.mass).sum();
+    let m1: f64 = d1.per_phase.iter().map(|p| p.mass).sum();
+    assert_eq!(m0, m1);
+    // CSF is not pairwise antisymmetric: report the drift relative to Σ m|v|
+    let mom = (d1.momentum[0].powi(2) + d1.momentum[1].powi(2)).sqrt();
+    println!(
+        "static drop momentum drift {mom:.3e}, sum m|v| {:.3e}",
+        d1.abs_momentum
+    );
+    assert!(
+        mom <= 1e-6 * d1.abs_momentum.max(1e-300) + 1e-12,
+        "momentum drift {mom:e}"
+    );
+}
+
+#[test]
+fn same_case_twice_gives_identical_history() {
+    let case = drop_case(0.02);
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    run_case(&case, "drop", &opts(&a)).unwrap();
+    run_case(&case, "drop", &opts(&b)).unwrap();
+    let ha = std::fs::read(a.join("history.csv")).unwrap();
+    let hb = std::fs::read(b.join("history.csv")).unwrap();
+    assert!(ha.len() > 1000);
+    assert_eq!(ha, hb);
+    // the resolved case re-parses to itself
+    let text = std::fs::read_to_string(a.join("case.toml")).unwrap();
+    let back = Case::parse(&text, "case.toml", &[]).unwrap();
+    assert_eq!(back.resolve(), case);
+    // frames: the pvd lists them, the VTU carries all fields
+    let pvd = dropsph::output::pvd::PvdWriter::from_existing(&a.join("frames.pvd")).unwrap();
+    assert!(pvd.entries().len() >= 2);
+    let last = a.join(&pvd.entries().last().unwrap().1);
+    let rho = dropsph::output::vtu::read_vtu_field_f64(&last, "density").unwrap();
+    assert_eq!(rho.len(), 29 * 29);
+    for f in ["velocity", "pressure", "normal", "curvature"] {
+        dropsph::output::vtu::read_vtu_field_f64(&last, f).unwrap();
+    }
+    dropsph::output::vtu::read_vtu_field_i32(&last, "fluid").unwrap();
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}
+
+fn refusal(text: &str, sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    match Case::parse(text, "t.toml", &sets) {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_cases_are_refused_with_file_and_key() {
+    let good = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, 0.1, None);
+    Case::parse(&good, "t.toml", &[]).unwrap();
+    let e = refusal(&good.replace("[initial]", "[initial]\ncolour = 3"), &[]);
+    assert!(e.starts_with("t.toml:") && e.contains("colour"), "{e}");
+    let e = refusal(&good, &["fluid.1.density=-3"]);
+    assert!(
+        e.contains("fluid[1].density") && e.contains("positive"),
+        "{e}"
+    );
+    let e = refusal(&good, &["resolution.particles_per_diameter=4"]);
+    assert!(e.contains("resolution") && e.contains("at least 8"), "{e}");
+    let e = refusal(&good, &["case.dim=4"]);
+    assert!(e.contains("case.dim"), "{e}");
+    let e = refusal(&good, &["numerics.cfl=2"]);
+    assert!(e.contains("numerics.cfl"), "{e}");
+    let e = refusal(&good, &["numerics.kernl=\"quintic\""]);
+    assert!(e.contains("kernl"), "{e}");
+    // a missing σ for two fluids that touch is refused when the case is built
+    let no_sigma = good.replace("\"gas-liquid\" = 1.0", "");
+    let case = Case::parse(&no_sigma, "t.toml", &[]).unwrap().resolve();
+    let e = match build::simulation::<2>(&case, "t.toml") {
+        Ok(_) => panic!("accepted"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("surface_tension") && e.contains("gas-liquid"),
+        "{e}"
+    );
+}
+
+#[test]
+fn built_in_default_case_is_valid() {
+    let text = include_str!("../cases/default.toml");
+    let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();
+    assert_eq!(case.case.dim, 2);
+    // sound-speed rule: c ≥ 10 U and ρc² ≥ 100 P in every fluid
+    let p = case.numerics.background_pressure.unwrap();
+    for f in &case.fluid {
+        let c = f.sound_speed.unwrap();
+        assert!(f.density * c * c >= 100.0 * p * (1.0 - 1e-12));
+        assert!(c >= 10.0 * case.numerics.velocity_scale.unwrap() * (1.0 - 1e-12));
+    }
+}

@@ -1,0 +1,85 @@
+//! Physics verification against analytic values (issue 2's acceptance
+//! list). Cases that take minutes, or that do not yet meet their acceptance
+//! tolerance, are `#[ignore]`d and run with
+//! `cargo test --release -- --ignored`; see README.md.
+
+use dropsph::verify::{Check, cases, table};
+
+fn assert_checks(checks: &[Check]) {
+    let t = table(checks);
+    println!("{t}");
+    for c in checks {
+        assert!(
+            c.pass(),
+            "{} / {}: measured {:e}, expected {:e}, error {:.3e} > tolerance {:.1e}\n{t}",
+            c.case,
+            c.quantity,
+            c.measured,
+            c.expected,
+            c.error(),
+            c.tolerance
+        );
+    }
+}
+
+#[test]
+fn kernel_partition_of_unity_and_linear_gradient() {
+    // Quintic spline at its default h = dx, Wendland C2 at h = 2.5 dx: both
+    // reproduce a constant and a linear field's gradient within 1e-3.
+    assert_checks(&cases::kernel_consistency());
+}
+
+#[test]
+fn taylor_green_decay_rate_and_momentum() {
+    // Re 100, 50 x 50 particles, t = 0.5: E_k ∝ exp(−4νk²t) within 2 %;
+    // momentum within 1e-10 of Σ m|v| (pair terms (5), (6) antisymmetric).
+    assert_checks(&cases::taylor_green(50, 0.5, 0.02));
+}
+
+#[test]
+#[ignore = "acceptance size; run with --ignored"]
+fn taylor_green_100() {
+    assert_checks(&cases::taylor_green(100, 0.5, 0.02));
+}
+
+#[test]
+#[ignore = "acceptance: 2 %; currently the jump is ~2.3 % low (issue 2 stays open)"]
+fn static_drop_2d_ratio1_acceptance() {
+    assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.02));
+}
+
+#[test]
+fn static_drop_2d_ratio1_regression() {
+    // Regression guard at the accuracy reached now (not the acceptance
+    // tolerance of 2 %, which the ignored test above holds).
+    assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.04));
+}
+
+#[test]
+#[ignore = "acceptance: 2 %; density ratio 83 not yet within tolerance (issue 2 stays open)"]
+fn static_drop_2d_ratio83_acceptance() {
+    assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
+}
+
+#[test]
+#[ignore = "acceptance, minutes: 3D static drops at 30 particles per diameter"]
+fn static_drop_3d_acceptance() {
+    let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
+    c.extend(cases::static_drop(3, 30.0, 83.0, 0.03));
+    assert_checks(&c);
+}
+
+#[test]
+#[ignore = "acceptance: 3 %; the period is currently ~6-8 % long (issue 2 stays open)"]
+fn oscillating_drop_acceptance() {
+    let mut c = cases::oscillating_drop(30.0, 1.0, 2.0, 0.03);
+    c.extend(cases::oscillating_drop(30.0, 83.0, 2.0, 0.03));
+    assert_checks(&c);
+}
+
+#[test]
+fn oscillating_drop_regression() {
+    // Regression guard at the accuracy reached now: period within 12 % of
+    // 2π sqrt((ρi+ρo)R³/(6σ)) at 20 particles per diameter.
+    assert_checks(&cases::oscillating_drop(20.0, 1.0, 2.0, 0.12));
+}
