@@ -53,6 +53,10 @@ pub struct Particles<const D: usize> {
     /// Gradient of the particle concentration, Σ_j V_j ∇W_ij, of the last
     /// force pass (owned entries only; drives particle shifting).
     pub grad_c: Vec<[f64; D]>,
+    /// Unit direction towards other phases within the support (zero in the
+    /// bulk) of the last force pass (owned entries only; shifting removes
+    /// the shift's component along it).
+    pub iface_dir: Vec<[f64; D]>,
     pub halo_src: Vec<u32>,
     pub halo_shift: Vec<[f64; D]>,
 }
@@ -88,6 +92,7 @@ impl<const D: usize> Particles<D> {
             curv: vec![0.0; n],
             dominant: vec![255; n],
             grad_c: vec![[0.0; D]; n],
+            iface_dir: vec![[0.0; D]; n],
             halo_src: Vec::new(),
             halo_shift: Vec::new(),
         }
@@ -199,5 +204,6 @@ impl<const D: usize> Particles<D> {
         perm(&mut self.curv, order);
         perm(&mut self.dominant, order);
         perm(&mut self.grad_c, order);
+        perm(&mut self.iface_dir, order);
     }
 }

@@ -143,7 +143,7 @@ pub struct Numerics {
     /// Largest time step [s] (default: none).
     #[serde(default)]
     pub max_dt: Option<f64>,
-    /// Particle-shifting coefficient A (0 = off; default 0.5), see
+    /// Particle-shifting coefficient A (0 = off; default 2), see
     /// `physics::shifting`.
     #[serde(default)]
     pub shifting: Option<f64>,
@@ -666,7 +666,7 @@ impl Case {
         n.kernel = Some(kind);
         n.h_over_dx.get_or_insert(kind.default_h_over_dx());
         n.cfl.get_or_insert(0.25);
-        n.shifting.get_or_insert(0.5);
+        n.shifting.get_or_insert(2.0);
         n.skin.get_or_insert(0.15);
         n.viscosity_mean.get_or_insert(ViscosityMean::Arithmetic);
         n.body_force.get_or_insert(vec![0.0; d]);

@@ -21,20 +21,26 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
     p.grad_c.resize(n, [0.0; D]);
+    p.iface_dir.resize(n, [0.0; D]);
     p.a[..n]
         .par_iter_mut()
-        .zip(p.grad_c[..n].par_iter_mut())
+        .zip(
+            p.grad_c[..n]
+                .par_iter_mut()
+                .zip(p.iface_dir[..n].par_iter_mut()),
+        )
         .zip(p.curv[..n].par_iter_mut())
         .zip(p.dominant[..n].par_iter_mut())
         .enumerate()
         .with_min_len(128)
-        .for_each(|(i, (((ai, gc_i), curv_i), dom_i))| {
+        .for_each(|(i, (((ai, (gc_i, id_i)), curv_i), dom_i))| {
             let xi = x[i];
             let vi_ = v[i];
             let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
             let mui = model.mu[phi];
             let mut f = [0.0; D];
             let mut gc = [0.0; D];
+            let mut cg = [0.0; D];
             // does i sit at an interface?
             let mut iface = false;
             if surface {
@@ -53,9 +59,13 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                     }
                     let volj = vol[j];
                     axpy(&mut gc, volj * fk, &d);
+                    let phj = phase[j] as usize;
+                    if phj != phi {
+                        axpy(&mut cg, fk, &d);
+                    }
                     let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
                     axpy(&mut f, sp, &d);
-                    let mu = model.visc_mean.combine(mui, model.mu[phase[j] as usize]);
+                    let mu = model.visc_mean.combine(mui, model.mu[phj]);
                     let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
                     let dv = sub(&vi_, &v[j]);
                     axpy(&mut f, sv, &dv);
@@ -74,7 +84,11 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                         continue;
                     }
                     let volj = vol[j];
+                    axpy(&mut gc, volj * fk, &d);
                     let phj = phase[j] as usize;
+                    if phj != phi {
+                        axpy(&mut cg, fk, &d);
+                    }
                     let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
                     axpy(&mut f, sp, &d);
                     let mu = model.visc_mean.combine(mui, model.mu[phj]);
@@ -128,6 +142,12 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 }
             }
             *gc_i = gc;
+            let cgn = dot(&cg, &cg).sqrt();
+            *id_i = if cgn > 0.0 {
+                std::array::from_fn(|c| cg[c] / cgn)
+            } else {
+                [0.0; D]
+            };
             let inv_m = 1.0 / m[i];
             for c in 0..D {
                 ai[c] = f[c] * inv_m + g[c];

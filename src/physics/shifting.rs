@@ -1,19 +1,22 @@
-//! Fickian particle shifting (Lind et al. 2012, with the diffusion
-//! coefficient of Skillen et al. 2013): after each step every particle
-//! moves by `δr_i = −A h |v_i| dt ∇C_i`, `∇C_i = Σ_j V_j ∇W_ij`, i.e.
-//! down the gradient of the particle concentration, capped at 0.05 h per
-//! step.
+//! Fickian particle shifting (Lind et al. 2012): after each step every
+//! particle moves by `δr_i = −D ∇C_i`, `∇C_i = Σ_j V_j ∇W_ij`, i.e. down
+//! the gradient of the particle concentration, with `D = A h c_min dt`
+//! (c_min the slowest sound speed of the case; Lind's `D = 0.5 h²` per
+//! step corresponds to A ≈ 2 at CFL 0.25), capped at 0.05 h per step.
 //!
 //! Why: the paper's scheme (4)–(7) on its own lets the particle
 //! distribution degrade in straining flows (particles line up and clump);
-//! the summation density then carries lattice errors of order 1 % that the
-//! equation of state turns into pressure noise ∝ ρc², which drains kinetic
-//! energy. Measured on the Taylor–Green vortex at Re 100 (50², c = 10U):
-//! without shifting the decay rate is ~4× the analytic one and grows with
-//! c; with A = 2 it is within 2 %. At an interface (a particle with a
-//! reliable normal) only the tangential part of the shift is applied, so
-//! shifting never moves particles across an interface. The shift is a
-//! kinematic correction: mass, momentum and the particle set are untouched.
+//! the summation density then carries arrangement errors of order 1 % that
+//! the equation of state turns into pressure noise ∝ ρc², which drains
+//! kinetic energy. Measured on the Taylor–Green vortex at Re 100 (50²,
+//! c = 10U, Wendland h = 2 dx): without shifting the decay rate is 30 %
+//! too high; with A = 2 it is within 1 %. D scales with dt so that a light
+//! phase with a large sound speed (small dt) is not shifted harder per unit
+//! time: with Lind's per-step D the 2D static drop at density ratio 83 had
+//! spurious velocities of Ca = 0.4; with this D, 2e-3.
+//! Within a kernel support of another phase only the part of the shift
+//! tangential to the direction of that phase is applied, so shifting never moves particles across
+//! an interface. Mass, momentum and the particle set are untouched.
 
 use super::Model;
 use crate::particles::Particles;
@@ -25,28 +28,24 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
         return;
     }
     let n = p.n_owned;
-    let np = p.nphase;
     let h = model.kernel.h;
     let cap = 0.05 * h;
     let a = model.shifting;
-    let (v, gc, normal, nmag) = (&p.v, &p.grad_c, &p.normal, &p.nmag);
+    // the slowest sound speed: shifting acts at the same rate per unit of
+    // simulated time whatever the time step (a light, fast phase shrinks dt)
+    let c_ref = model.eos.iter().map(|e| e.c).fold(f64::INFINITY, f64::min);
+    let (gc, dir) = (&p.grad_c, &p.iface_dir);
     p.x[..n]
         .par_iter_mut()
         .enumerate()
         .with_min_len(1024)
         .for_each(|(i, x)| {
-            let speed = norm2(&v[i]).sqrt();
-            let _ = (speed, dt);
-            let coef = -a * h * h;
+            let coef = -a * h * c_ref * dt;
             let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
-            for q in 0..np {
-                if nmag[i * np + q] > 0.0 {
-                    let nn = &normal[i * np + q];
-                    let s = dot(&dr, nn);
-                    for k in 0..D {
-                        dr[k] -= s * nn[k];
-                    }
-                }
+            let nn = &dir[i];
+            let s = dot(&dr, nn);
+            for k in 0..D {
+                dr[k] -= s * nn[k];
             }
             let l = norm2(&dr).sqrt();
             let f = if l > cap { cap / l } else { 1.0 };
