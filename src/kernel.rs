@@ -10,6 +10,14 @@
 //!   `W = α_D [(3-q)^5 - 6(2-q)^5 + 15(1-q)^5]` (each bracket only where
 //!   positive), `α_2 = 7/(478π h²)`, `α_3 = 1/(120π h³)`.
 //!
+//! **Default h = 2 dx for Wendland C2** (DESIGN.md suggested 1.3 dx). Measured:
+//! at h = 1.3 dx the lattice sum Σ W V is 1.0105 (2D) and, worse, it changes
+//! by ~2 % when a straining flow deforms the lattice, which the equation of
+//! state turns into pressure noise ∝ ρc²: the Taylor–Green vortex (Re 100)
+//! then loses kinetic energy 4× too fast, more so at larger c. At h = 1.7 dx
+//! the decay rate is 3 % off, at 2 dx (with shifting) 0.5 %. The price is
+//! ~3.6× more neighbours in 3D than at 1.3 dx.
+//!
 //! The gradient is returned in the form `∇_i W(x_i - x_j) = F(r) (x_i - x_j)`
 //! so that the hot loops never divide by `r` (F is finite at r = 0).
 

@@ -43,7 +43,7 @@ fn taylor_green_100() {
 }
 
 #[test]
-#[ignore = "acceptance: 2 %; currently the jump is ~2.3 % low (issue 2 stays open)"]
+#[ignore = "acceptance 2 %, not met: measured 2.5 % low at 30 per diameter (issue 2 stays open)"]
 fn static_drop_2d_ratio1_acceptance() {
     assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.02));
 }
@@ -56,13 +56,13 @@ fn static_drop_2d_ratio1_regression() {
 }
 
 #[test]
-#[ignore = "acceptance: 2 %; density ratio 83 not yet within tolerance (issue 2 stays open)"]
+#[ignore = "acceptance 2 %, not met: measured 3.7 % low, Ca 7.6e-2 (issue 2 stays open)"]
 fn static_drop_2d_ratio83_acceptance() {
     assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
 }
 
 #[test]
-#[ignore = "acceptance, minutes: 3D static drops at 30 particles per diameter"]
+#[ignore = "acceptance, long (ratio 1 ~10 min, ratio 83 ~1 h on 2 cores): 3D static drops at 30 per diameter; not yet measured"]
 fn static_drop_3d_acceptance() {
     let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
     c.extend(cases::static_drop(3, 30.0, 83.0, 0.03));
@@ -70,7 +70,7 @@ fn static_drop_3d_acceptance() {
 }
 
 #[test]
-#[ignore = "acceptance: 3 %; the period is currently ~6-8 % long (issue 2 stays open)"]
+#[ignore = "acceptance 3 %, not met: period 10 % long (ratio 1), 17 % short (ratio 83) (issue 2 stays open)"]
 fn oscillating_drop_acceptance() {
     let mut c = cases::oscillating_drop(30.0, 1.0, 2.0, 0.03);
     c.extend(cases::oscillating_drop(30.0, 83.0, 2.0, 0.03));

@@ -24,7 +24,8 @@
 //! unit-normal field only varies tangentially, so we normalise by the
 //! tangential second moment instead: exact for n̂ = r̂ on any support.
 //! Measured on the 2D static drop (ratio 1, 30 particles per diameter):
-//! Adami's form overestimates the Laplace jump by 5 %, this form by < 1 %.
+//! Adami's form gave a Laplace jump 5 % high, this form 2.5 % low (same
+//! kernel, h = 2 dx); at 20 per diameter this form is within 0.1 %.
 //! With this sign κ is the divergence of n̂, i.e. +(d−1)/R on the liquid
 //! side of a drop.
 //!
