@@ -182,13 +182,6 @@ fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     let center = [0.5 * box_d; D];
     let mut samples = Vec::new();
     let mut drift = 0.0f64;
-    let p_scale: f64 = sim
-        .p
-        .m
-        .iter()
-        .zip(&sim.p.v)
-        .map(|(m, v)| m * norm2(v).sqrt())
-        .sum::<f64>();
     let mut mom_ref = 0.0f64;
     let nsamp = 40;
     for s in 1..=nsamp {
@@ -213,7 +206,6 @@ fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
         drift = drift.max(mom);
         mom_ref = mom_ref.max(d.abs_momentum);
     }
-    let _ = p_scale;
     let dp = samples.iter().sum::<f64>() / samples.len() as f64;
     let vmax = (0..sim.p.n_owned)
         .map(|i| norm2(&sim.p.v[i]).sqrt())
