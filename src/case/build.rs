@@ -103,7 +103,8 @@ pub fn model(c: &Case) -> Model {
 }
 
 /// The initial particles of a resolved case.
-pub fn particles<const D: usize>(c: &Case) -> (Particles<D>, Domain<D>) {
+/// `model` supplies the equations of state (for initial pressure fields).
+pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Domain<D>) {
     let dx = c.dx();
     let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
@@ -127,7 +128,7 @@ pub fn particles<const D: usize>(c: &Case) -> (Particles<D>, Domain<D>) {
     let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
     let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
     let total: usize = counts.iter().product();
-    let eos = model(c).eos;
+    let eos = &model.eos;
     let (mut x, mut v, mut m, mut rho, mut ph) = (
         Vec::with_capacity(total),
         Vec::with_capacity(total),
@@ -185,8 +186,8 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         file: file.to_string(),
         msg,
     };
-    let (mut p, dom) = particles::<D>(c);
     let model = model(c);
+    let (mut p, dom) = particles::<D>(c, &model);
     // which pairs of fluids touch (within the kernel support)?
     let mut ns = NeighborSearch::<D>::new(model.kernel.support, 0.0);
     ns.rebuild(&mut p, &dom).map_err(|e| err(format!("{e}")))?;

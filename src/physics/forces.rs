@@ -48,97 +48,74 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                     iface |= nmag[i * np + q] > 0.0;
                 }
             }
-            if !iface {
-                for &j in nl.of(i) {
-                    let j = j as usize;
-                    let d = sub(&xi, &x[j]);
-                    let r2 = norm2(&d);
-                    let fk = k.f(r2.sqrt());
-                    if fk == 0.0 {
-                        continue;
-                    }
-                    let volj = vol[j];
-                    axpy(&mut gc, volj * fk, &d);
-                    let phj = phase[j] as usize;
-                    if phj != phi {
-                        axpy(&mut cg, fk, &d);
-                    }
-                    let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
-                    axpy(&mut f, sp, &d);
-                    let mu = model.visc_mean.combine(mui, model.mu[phj]);
-                    let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
-                    let dv = sub(&vi_, &v[j]);
-                    axpy(&mut f, sv, &dv);
+            let mut num = [0.0; MAX_PHASES];
+            let mut den = [0.0; MAX_PHASES];
+            for &j in nl.of(i) {
+                let j = j as usize;
+                let d = sub(&xi, &x[j]);
+                let r2 = norm2(&d);
+                let fk = k.f(r2.sqrt());
+                if fk == 0.0 {
+                    continue;
                 }
-                *curv_i = 0.0;
-                *dom_i = 255;
-            } else {
-                let mut num = [0.0; MAX_PHASES];
-                let mut den = [0.0; MAX_PHASES];
-                for &j in nl.of(i) {
-                    let j = j as usize;
-                    let d = sub(&xi, &x[j]);
-                    let r2 = norm2(&d);
-                    let fk = k.f(r2.sqrt());
-                    if fk == 0.0 {
-                        continue;
-                    }
-                    let volj = vol[j];
-                    axpy(&mut gc, volj * fk, &d);
-                    let phj = phase[j] as usize;
-                    if phj != phi {
-                        axpy(&mut cg, fk, &d);
-                    }
-                    let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
-                    axpy(&mut f, sp, &d);
-                    let mu = model.visc_mean.combine(mui, model.mu[phj]);
-                    let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
-                    let dv = sub(&vi_, &v[j]);
-                    axpy(&mut f, sv, &dv);
-                    // curvature sums for each interface of i
-                    for q in 0..np {
-                        if nmag[i * np + q] == 0.0 {
-                            continue;
-                        }
-                        // oriented neighbour normal of the (phi | q) interface
-                        let (sign, idx) = if phj == phi {
-                            (1.0, j * np + q)
-                        } else if phj == q {
-                            (-1.0, j * np + phi)
-                        } else {
-                            continue;
-                        };
-                        if nmag[idx] == 0.0 {
-                            continue;
-                        }
-                        let ni = &normal[i * np + q];
-                        let nj = &normal[idx];
-                        let mut diff = [0.0; D];
-                        for c in 0..D {
-                            diff[c] = ni[c] - sign * nj[c];
-                        }
-                        num[q] += dot(&diff, &d) * fk * volj;
-                        // tangential part of |r| |∇W| V_j (see surface.rs)
-                        let rn = dot(&d, ni);
-                        den[q] += fk.abs() * (r2 - rn * rn) * volj;
-                    }
+                let volj = vol[j];
+                axpy(&mut gc, volj * fk, &d);
+                let phj = phase[j] as usize;
+                if phj != phi {
+                    axpy(&mut cg, fk, &d);
                 }
-                let mut best = 0.0;
-                *curv_i = 0.0;
-                *dom_i = 255;
+                let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
+                axpy(&mut f, sp, &d);
+                let mu = model.visc_mean.combine(mui, model.mu[phj]);
+                let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
+                let dv = sub(&vi_, &v[j]);
+                axpy(&mut f, sv, &dv);
+                if !iface {
+                    continue;
+                }
+                // curvature sums for each interface of i
                 for q in 0..np {
-                    let mag = nmag[i * np + q];
-                    if mag == 0.0 || den[q] == 0.0 {
+                    if nmag[i * np + q] == 0.0 {
                         continue;
                     }
-                    let kappa = -(dim - 1.0) * num[q] / den[q];
-                    let sigma = model.sigma[phi][q];
-                    axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
-                    if mag > best {
-                        best = mag;
-                        *curv_i = kappa;
-                        *dom_i = q as u8;
+                    // oriented neighbour normal of the (phi | q) interface
+                    let (sign, idx) = if phj == phi {
+                        (1.0, j * np + q)
+                    } else if phj == q {
+                        (-1.0, j * np + phi)
+                    } else {
+                        continue;
+                    };
+                    if nmag[idx] == 0.0 {
+                        continue;
                     }
+                    let ni = &normal[i * np + q];
+                    let nj = &normal[idx];
+                    let mut diff = [0.0; D];
+                    for c in 0..D {
+                        diff[c] = ni[c] - sign * nj[c];
+                    }
+                    num[q] += dot(&diff, &d) * fk * volj;
+                    // tangential part of |r| |∇W| V_j (see surface.rs)
+                    let rn = dot(&d, ni);
+                    den[q] += fk.abs() * (r2 - rn * rn) * volj;
+                }
+            }
+            let mut best = 0.0;
+            *curv_i = 0.0;
+            *dom_i = 255;
+            for q in 0..np {
+                let mag = nmag[i * np + q];
+                if mag == 0.0 || den[q] == 0.0 {
+                    continue;
+                }
+                let kappa = -(dim - 1.0) * num[q] / den[q];
+                let sigma = model.sigma[phi][q];
+                axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
+                if mag > best {
+                    best = mag;
+                    *curv_i = kappa;
+                    *dom_i = q as u8;
                 }
             }
             *gc_i = gc;
