@@ -18,6 +18,10 @@ pub struct BenchResult {
     pub steps: u64,
     pub seconds: f64,
     pub threads: usize,
+    /// Neighbour-list rebuilds during set-up, warm-up and the timed steps.
+    pub rebuilds: u64,
+    /// Wall time of one rebuild.
+    pub rebuild_seconds: f64,
 }
 
 impl BenchResult {
@@ -29,8 +33,10 @@ impl BenchResult {
     }
 }
 
-pub fn run(n: usize, steps: u64) -> Result<BenchResult> {
-    let case = Case::parse(&case_text(n), "bench", &[])?.resolve();
+/// Runs the benchmark; `overrides` are `--set key=value` strings applied to
+/// the benchmark case (e.g. `numerics.skin=0.05`).
+pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
+    let case = Case::parse(&case_text(n), "bench", overrides)?.resolve();
     let mut sim = build::simulation::<3>(&case, "bench")?;
     for _ in 0..3 {
         sim.step(None)?;
@@ -40,10 +46,19 @@ pub fn run(n: usize, steps: u64) -> Result<BenchResult> {
         sim.step(None)?;
     }
     let seconds = t0.elapsed().as_secs_f64();
+    let rebuilds = sim.search.rebuilds;
+    // cost of one neighbour-list rebuild (sort, halo, list), for judging the skin
+    let t1 = std::time::Instant::now();
+    for _ in 0..3 {
+        sim.search.rebuild(&mut sim.p, &sim.domain)?;
+    }
+    let rebuild_seconds = t1.elapsed().as_secs_f64() / 3.0;
     Ok(BenchResult {
         particles: sim.p.n_owned,
         steps,
         seconds,
         threads: rayon::current_num_threads(),
+        rebuilds,
+        rebuild_seconds,
     })
 }

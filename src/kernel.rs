@@ -62,6 +62,8 @@ pub struct Kernel {
     alpha: f64,
     /// Support radius (2h or 3h).
     pub support: f64,
+    /// Square of the support radius.
+    pub support2: f64,
 }
 
 impl Kernel {
@@ -81,6 +83,7 @@ impl Kernel {
             inv_h: 1.0 / h,
             alpha,
             support: kind.support_factor() * h,
+            support2: (kind.support_factor() * h).powi(2),
         }
     }
 

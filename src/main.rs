@@ -60,6 +60,9 @@ enum Cmd {
         /// Timed steps (after 3 warm-up steps).
         #[arg(long, default_value_t = 20)]
         steps: u64,
+        /// Override a key of the benchmark case, e.g. `--set numerics.skin=0.05` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -74,7 +77,7 @@ fn main() {
             quiet,
         } => run(case, out, set, dry_run, quiet),
         Cmd::Verify { quick } => verify(quick),
-        Cmd::Bench { n, steps } => bench(n, steps),
+        Cmd::Bench { n, steps, set } => bench(n, steps, &set),
     };
     std::process::exit(code);
 }
@@ -169,8 +172,8 @@ fn verify(quick: bool) -> i32 {
     if failed > 0 { 3 } else { 0 }
 }
 
-fn bench(n: usize, steps: u64) -> i32 {
-    match dropsph::bench::run(n, steps) {
+fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
+    match dropsph::bench::run(n, steps, set) {
         Ok(r) => {
             println!(
                 "case: 3D fuel drop in air (density ratio 83, surface tension on), periodic box"
@@ -179,6 +182,12 @@ fn bench(n: usize, steps: u64) -> i32 {
             println!("steps: {}", r.steps);
             println!("threads: {}", r.threads);
             println!("seconds: {:.3}", r.seconds);
+            println!("neighbour_list_rebuilds: {}", r.rebuilds);
+            println!(
+                "seconds_per_rebuild: {:.3} ({:.1} steps)",
+                r.rebuild_seconds,
+                r.rebuild_seconds * r.steps as f64 / r.seconds
+            );
             println!(
                 "us_per_particle_step_per_core: {:.3}",
                 1e6 / r.per_s_per_core()

@@ -54,6 +54,9 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 let j = j as usize;
                 let d = sub(&xi, &x[j]);
                 let r2 = norm2(&d);
+                if r2 >= k.support2 {
+                    continue;
+                }
                 let fk = k.f(r2.sqrt());
                 if fk == 0.0 {
                     continue;
