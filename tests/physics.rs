@@ -43,26 +43,26 @@ fn taylor_green_100() {
 }
 
 #[test]
-#[ignore = "acceptance 2 %, not met: measured 2.5 % low at 30 per diameter (issue 2 stays open)"]
-fn static_drop_2d_ratio1_acceptance() {
+fn static_drop_2d_ratio1() {
+    // 30 particles per diameter: Laplace jump σ/R within 2 % (measured 0.34 %).
     assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.02));
 }
 
 #[test]
-fn static_drop_2d_ratio1_regression() {
-    // Regression guard at the accuracy reached now (not the acceptance
-    // tolerance of 2 %, which the ignored test above holds).
-    assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.04));
+fn static_drop_2d_ratio83_regression() {
+    // Regression guard at the accuracy reached now, 20 per diameter,
+    // density ratio 83 (measured 1.5 % low); the acceptance size is below.
+    assert_checks(&cases::static_drop(2, 20.0, 83.0, 0.04));
 }
 
 #[test]
-#[ignore = "acceptance 2 %, not met: measured 3.7 % low, Ca 7.6e-2 (issue 2 stays open)"]
+#[ignore = "acceptance 2 %, not met: measured 4.7 % low at 30 per diameter, Ca 5e-2 (issue 2 stays open)"]
 fn static_drop_2d_ratio83_acceptance() {
     assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
 }
 
 #[test]
-#[ignore = "acceptance, long (ratio 1 ~10 min, ratio 83 ~1 h on 2 cores): 3D static drops at 30 per diameter; not yet measured"]
+#[ignore = "acceptance, long (ratio 1 ~20 min, ratio 83 ~3 h on 2 cores): 3D static drops at 30 per diameter"]
 fn static_drop_3d_acceptance() {
     let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
     c.extend(cases::static_drop(3, 30.0, 83.0, 0.03));

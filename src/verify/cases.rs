@@ -174,39 +174,50 @@ pub fn static_drop(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
 fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     let mu_l = 0.1;
     let box_d = if D == 2 { 1.8 } else { 1.5 };
-    let t_end = 1.0;
+    // The drop keeps breathing acoustically (±30 % of the jump in 2D), so
+    // the jump is the time average over the second half of the run,
+    // sampled every step.
+    let t_end = 2.0;
     let text = drop_case_text("static drop", D, ppd, ratio, box_d, mu_l, t_end, None);
     let mut sim = setup::<D>(&text, "static drop");
     let r = 0.5;
     let h = sim.model.kernel.h;
     let center = [0.5 * box_d; D];
-    let mut samples = Vec::new();
+    let jump = |sim: &Simulation<D>| {
+        let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
+        for i in 0..sim.p.n_owned {
+            let dist = norm2(&sub(&sim.p.x[i], &center)).sqrt();
+            if dist < r - 3.0 * h {
+                pin += sim.p.p[i];
+                nin += 1;
+            } else if dist > r + 3.0 * h {
+                pout += sim.p.p[i];
+                nout += 1;
+            }
+        }
+        pin / nin.max(1) as f64 - pout / nout.max(1) as f64
+    };
+    let (mut sum, mut sum2, mut tw) = (0.0, 0.0, 0.0);
     let mut drift = 0.0f64;
     let mut mom_ref = 0.0f64;
-    let nsamp = 40;
-    for s in 1..=nsamp {
-        sim.run_until(t_end * s as f64 / nsamp as f64)
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
             .unwrap_or_else(|e| panic!("static drop failed: {e}"));
-        if s > nsamp * 6 / 10 {
-            let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
-            for i in 0..sim.p.n_owned {
-                let dist = norm2(&sub(&sim.p.x[i], &center)).sqrt();
-                if dist < r - 3.0 * h {
-                    pin += sim.p.p[i];
-                    nin += 1;
-                } else if dist > r + 3.0 * h {
-                    pout += sim.p.p[i];
-                    nout += 1;
-                }
-            }
-            samples.push(pin / nin as f64 - pout / nout.max(1) as f64);
+        if sim.t > 0.5 * t_end {
+            let j = jump(&sim);
+            sum += j * sim.dt;
+            sum2 += j * j * sim.dt;
+            tw += sim.dt;
         }
-        let d = sim.diagnostics();
-        let mom = d.momentum.iter().map(|x| x * x).sum::<f64>().sqrt();
-        drift = drift.max(mom);
-        mom_ref = mom_ref.max(d.abs_momentum);
+        if sim.step.is_multiple_of(20) {
+            let d = sim.diagnostics();
+            let mom = d.momentum.iter().map(|x| x * x).sum::<f64>().sqrt();
+            drift = drift.max(mom);
+            mom_ref = mom_ref.max(d.abs_momentum);
+        }
     }
-    let dp = samples.iter().sum::<f64>() / samples.len() as f64;
+    let dp = sum / tw;
+    let rms = (sum2 / tw - dp * dp).max(0.0).sqrt();
     let vmax = (0..sim.p.n_owned)
         .map(|i| norm2(&sim.p.v[i]).sqrt())
         .fold(0.0, f64::max);
@@ -219,7 +230,7 @@ fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
         expected,
         tolerance: tol,
         note: format!(
-            "Ca = mu|v|max/sigma = {ca:.2e}; |momentum| max {:.2e} of sum m|v| {:.2e}; {} particles, {} steps",
+            "fluctuation rms {rms:.2e}; Ca = mu|v|max/sigma = {ca:.2e}; |momentum| max {:.2e} of sum m|v| {:.2e}; {} particles, {} steps",
             drift, mom_ref, sim.p.n_owned, sim.step
         ),
     }]
