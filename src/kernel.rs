@@ -160,9 +160,84 @@ impl Kernel {
     }
 }
 
+/// Fraction of the kernel's volume beyond a plane at distance `d` from its
+/// centre, tabulated at `n + 1` points d = 0 … support: Φ(0) = 1/2,
+/// Φ(support) = 0. For a particle at distance d from a flat interface the
+/// smoothed colour of the other side is Φ(d).
+pub fn plane_fraction_table(k: &Kernel, n: usize) -> Vec<f64> {
+    let s = k.support;
+    let m = 400; // quadrature points per axis
+    let hx = s / m as f64;
+    // w1(x): the kernel integrated over the plane at distance x
+    let w1: Vec<f64> = (0..=m)
+        .map(|a| {
+            let x = a as f64 * hx;
+            let mut sum = 0.0;
+            for b in 0..m {
+                let rho = (b as f64 + 0.5) * hx;
+                let w = k.w((x * x + rho * rho).sqrt());
+                sum += if k.dim == 2 {
+                    2.0 * w * hx
+                } else {
+                    2.0 * std::f64::consts::PI * rho * w * hx
+                };
+            }
+            sum
+        })
+        .collect();
+    // cumulative integral from x to s (trapezoid), normalised so Φ(0) = 1/2
+    let mut cum = vec![0.0; m + 1];
+    for a in (0..m).rev() {
+        cum[a] = cum[a + 1] + 0.5 * (w1[a] + w1[a + 1]) * hx;
+    }
+    let norm = 0.5 / cum[0];
+    (0..=n)
+        .map(|t| {
+            let x = s * t as f64 / n as f64;
+            let fa = x / hx;
+            let a = (fa.floor() as usize).min(m - 1);
+            let f = fa - a as f64;
+            norm * (cum[a] * (1.0 - f) + cum[a + 1] * f)
+        })
+        .collect()
+}
+
+/// Inverse of the tabulated Φ: the distance to the interface of a particle
+/// whose smoothed colour of the other side is `c` (0 for c ≥ 1/2, the
+/// support for c ≤ 0).
+pub fn distance_from_fraction(table: &[f64], support: f64, c: f64) -> f64 {
+    let n = table.len() - 1;
+    if c >= table[0] {
+        return 0.0;
+    }
+    if c <= 0.0 {
+        return support;
+    }
+    // table is decreasing: find t with table[t] ≥ c > table[t+1]
+    let (mut lo, mut hi) = (0usize, n);
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if table[mid] >= c { lo = mid } else { hi = mid }
+    }
+    let f = (table[lo] - c) / (table[lo] - table[hi]).max(1e-300);
+    support * (lo as f64 + f) / n as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn plane_fraction_is_half_at_the_centre_and_monotone() {
+        for dim in [2, 3] {
+            let k = Kernel::new(KernelKind::Wendland, 1.0, dim);
+            let t = plane_fraction_table(&k, 128);
+            assert!((t[0] - 0.5).abs() < 1e-12 && t[128].abs() < 1e-9);
+            assert!(t.windows(2).all(|w| w[1] <= w[0]));
+            let d = distance_from_fraction(&t, k.support, t[40]);
+            assert!((d - 40.0 / 128.0 * k.support).abs() < 1e-9);
+        }
+    }
 
     #[test]
     fn wendland_gradient_matches_finite_difference() {

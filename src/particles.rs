@@ -46,6 +46,9 @@ pub struct Particles<const D: usize> {
     /// |n| of the colour gradient (9) towards phase k (an approximation of
     /// the interface delta function); zero where unreliable.
     pub nmag: Vec<f64>,
+    /// Σ_{j∈k} V_j W_ij: the smoothed colour of phase k at the particle
+    /// (gives its distance to the interface, see `physics::surface`).
+    pub cfrac: Vec<f64>,
     /// Curvature of the particle's strongest interface (for output).
     pub curv: Vec<f64>,
     /// Index of the strongest interface's other phase (for output), or 255.
@@ -89,6 +92,7 @@ impl<const D: usize> Particles<D> {
             nphase,
             normal: vec![[0.0; D]; n * nphase],
             nmag: vec![0.0; n * nphase],
+            cfrac: vec![0.0; n * nphase],
             curv: vec![0.0; n],
             dominant: vec![255; n],
             grad_c: vec![[0.0; D]; n],
@@ -121,6 +125,7 @@ impl<const D: usize> Particles<D> {
         self.id.truncate(n);
         self.normal.truncate(n * self.nphase);
         self.nmag.truncate(n * self.nphase);
+        self.cfrac.truncate(n * self.nphase);
         self.curv.truncate(n);
         self.dominant.truncate(n);
         self.halo_src.clear();
@@ -143,6 +148,7 @@ impl<const D: usize> Particles<D> {
         for k in 0..np {
             self.normal.push(self.normal[src * np + k]);
             self.nmag.push(self.nmag[src * np + k]);
+            self.cfrac.push(self.cfrac[src * np + k]);
         }
         self.curv.push(self.curv[src]);
         self.dominant.push(self.dominant[src]);
@@ -201,6 +207,7 @@ impl<const D: usize> Particles<D> {
             .collect();
         perm(&mut self.normal, &flat);
         perm(&mut self.nmag, &flat);
+        perm(&mut self.cfrac, &flat);
         perm(&mut self.curv, order);
         perm(&mut self.dominant, order);
         perm(&mut self.grad_c, order);

@@ -44,20 +44,14 @@ fn taylor_green_100() {
 
 #[test]
 fn static_drop_2d_ratio1() {
-    // 30 particles per diameter: Laplace jump σ/R within 2 % (measured 0.34 %).
+    // 30 particles per diameter: Laplace jump σ/R within 2 % (measured 0.6 % low).
     assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.02));
 }
 
 #[test]
-fn static_drop_2d_ratio83_regression() {
-    // Regression guard at the accuracy reached now, 20 per diameter,
-    // density ratio 83 (measured 1.5 % low); the acceptance size is below.
-    assert_checks(&cases::static_drop(2, 20.0, 83.0, 0.04));
-}
-
-#[test]
-#[ignore = "acceptance 2 %, not met: measured 4.7 % low at 30 per diameter, Ca 5e-2 (issue 2 stays open)"]
-fn static_drop_2d_ratio83_acceptance() {
+fn static_drop_2d_ratio83() {
+    // Fuel in air (density ratio 83), 30 particles per diameter: Laplace jump
+    // within 2 % (measured 1.5 % low, spurious Ca 4.7e-3).
     assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
 }
 

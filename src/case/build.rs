@@ -99,6 +99,10 @@ pub fn model(c: &Case) -> Model {
             .unwrap_or(crate::physics::ViscosityMean::Arithmetic),
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
+        plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
+        pressure_form: n
+            .pressure_form
+            .unwrap_or(crate::physics::PressureForm::DensityWeighted),
     }
 }
 

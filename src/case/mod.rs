@@ -133,6 +133,10 @@ pub struct Numerics {
     pub skin: Option<f64>,
     #[serde(default)]
     pub viscosity_mean: Option<ViscosityMean>,
+    /// Pressure-gradient form: "density-weighted" (default) or "colagrossi"
+    /// (the paper's eq. 5), see `physics::pressure`.
+    #[serde(default)]
+    pub pressure_form: Option<crate::physics::PressureForm>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
     /// [`sound`]).
     #[serde(default)]
@@ -669,6 +673,8 @@ impl Case {
         n.shifting.get_or_insert(2.0);
         n.skin.get_or_insert(0.15);
         n.viscosity_mean.get_or_insert(ViscosityMean::Arithmetic);
+        n.pressure_form
+            .get_or_insert(crate::physics::PressureForm::DensityWeighted);
         n.body_force.get_or_insert(vec![0.0; d]);
         for f in c.fluid.iter_mut() {
             f.gamma.get_or_insert(7.0);

@@ -17,7 +17,9 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let dim = D as f64;
     let surface = model.surface_tension;
     let (x, v, vol, pr, phase, m) = (&p.x, &p.v, &p.vol, &p.p, &p.phase, &p.m);
-    let (normal, nmag) = (&p.normal, &p.nmag);
+    let rho = &p.rho;
+    let form = model.pressure_form;
+    let (normal, nmag, cfrac) = (&p.normal, &p.nmag, &p.cfrac);
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
     p.grad_c.resize(n, [0.0; D]);
@@ -37,6 +39,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
             let xi = x[i];
             let vi_ = v[i];
             let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
+            let rhoi = rho[i];
             let mui = model.mu[phi];
             let mut f = [0.0; D];
             let mut gc = [0.0; D];
@@ -67,7 +70,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 if phj != phi {
                     axpy(&mut cg, fk, &d);
                 }
-                let sp = pressure::pair_coefficient(voli, volj, pi, pr[j], fk);
+                let sp = pressure::pair_coefficient(form, voli, volj, pi, pr[j], rhoi, rho[j], fk);
                 axpy(&mut f, sp, &d);
                 let mu = model.visc_mean.combine(mui, model.mu[phj]);
                 let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
@@ -112,7 +115,17 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 if mag == 0.0 || den[q] == 0.0 {
                     continue;
                 }
-                let kappa = -(dim - 1.0) * num[q] / den[q];
+                let mut kappa = -(dim - 1.0) * num[q] / den[q];
+                if !model.plane_table.is_empty() {
+                    // curvature of the interface, not of the level set
+                    // through particle i (see surface.rs)
+                    let dist = crate::kernel::distance_from_fraction(
+                        &model.plane_table,
+                        k.support,
+                        cfrac[i * np + q],
+                    );
+                    kappa /= (1.0 + dist * kappa / (dim - 1.0)).max(0.25);
+                }
                 let sigma = model.sigma[phi][q];
                 axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
                 if mag > best {

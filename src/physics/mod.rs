@@ -14,6 +14,7 @@ use crate::kernel::Kernel;
 use crate::neighbors::NeighborList;
 use crate::particles::{HaloFields, MAX_PHASES, Particles};
 pub use eos::Tait;
+pub use pressure::PressureForm;
 pub use viscosity::ViscosityMean;
 
 /// Everything the physics passes need to know about the fluids and numerics.
@@ -30,6 +31,10 @@ pub struct Model {
     /// η² of eq. (6).
     pub eta2: f64,
     pub visc_mean: ViscosityMean,
+    pub pressure_form: PressureForm,
+    /// Φ(d) of [`crate::kernel::plane_fraction_table`] for the curvature's
+    /// distance correction (see [`surface`]); empty disables it.
+    pub plane_table: Vec<f64>,
     /// Constant body force (acceleration); only the first D entries are used.
     pub body_force: [f64; 3],
     /// Whether any σ is non-zero.

@@ -23,9 +23,22 @@
 //! isotropic. The interface band is truncated along the normal, and the
 //! unit-normal field only varies tangentially, so we normalise by the
 //! tangential second moment instead: exact for n̂ = r̂ on any support.
-//! Measured on the 2D static drop (ratio 1, 30 particles per diameter):
-//! Adami's form gave a Laplace jump 5 % high, this form 2.5 % low (same
-//! kernel, h = 2 dx); at 20 per diameter this form is within 0.1 %.
+//!
+//! **Distance correction.** The divergence gives the curvature of the level
+//! set through x_i, `(d−1)/r_i`, not that of the interface, `(d−1)/R`; a
+//! particle at distance δ inside a drop of radius R sees `(d−1)/(R−δ)`.
+//! With equal densities the two sides of the interface err oppositely and
+//! cancel; with the density-weighted normal (9) almost all the force sits
+//! on the heavy side and the jump comes out too high (+10 % at density
+//! ratio 83, 20 particles per diameter). So each particle estimates δ from
+//! the smoothed colour of the other phase, `Σ_{j∈k} V_j W_ij = Φ(δ)` (Φ the
+//! kernel's volume fraction beyond a plane at distance δ,
+//! [`crate::kernel::plane_fraction_table`]), and uses
+//! `κ_interface = κ_i / (1 + δ κ_i/(d−1))`. Measured on the deformed
+//! 2D drop (30 per diameter): mean curvature 2.014 (gas side) and 2.005
+//! (liquid side) for the analytic 2.0, where the uncorrected values were
+//! 1.82 and 2.17; static drop at ratio 83, 30 per diameter: jump −1.5 %.
+//!
 //! With this sign κ is the divergence of n̂, i.e. +(d−1)/R on the liquid
 //! side of a drop.
 //!
@@ -54,10 +67,12 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
     p.normal[..n * np]
         .par_chunks_mut(np)
         .zip(p.nmag[..n * np].par_chunks_mut(np))
+        .zip(p.cfrac[..n * np].par_chunks_mut(np))
         .enumerate()
         .with_min_len(256)
-        .for_each(|(i, (nrm, mag))| {
+        .for_each(|(i, ((nrm, mag), cfr))| {
             let mut acc = [[0.0; D]; crate::particles::MAX_PHASES];
+            let mut col = [0.0; crate::particles::MAX_PHASES];
             let xi = x[i];
             let (vi, ri, ai) = (vol[i], rho[i], phase[i]);
             let vi2 = vi * vi;
@@ -77,9 +92,11 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                 let vj = vol[j];
                 let c = (vi2 + vj * vj) * ri / (ri + rho[j]) * f;
                 axpy(&mut acc[aj as usize], c, &d);
+                col[aj as usize] += vj * k.w(r);
                 any = true;
             }
             for q in 0..np {
+                cfr[q] = col[q];
                 if !any {
                     nrm[q] = [0.0; D];
                     mag[q] = 0.0;
