@@ -114,6 +114,23 @@ impl Kernel {
         }
     }
 
+    /// W from the squared distance, without branches for Wendland C2
+    /// (zero beyond the support through `max(1 − q/2, 0)`), so that the
+    /// density loop does not mispredict on the ~35 % of list entries that
+    /// lie in the Verlet skin.
+    #[inline(always)]
+    pub fn w_r2(&self, r2: f64) -> f64 {
+        match self.kind {
+            KernelKind::Wendland => {
+                let q = r2.sqrt() * self.inv_h;
+                let t = (1.0 - 0.5 * q).max(0.0);
+                let t2 = t * t;
+                self.alpha * t2 * t2 * (2.0 * q + 1.0)
+            }
+            KernelKind::Quintic => self.w(r2.sqrt()),
+        }
+    }
+
     /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond
     /// the support.
     #[inline(always)]
@@ -236,6 +253,20 @@ mod tests {
             assert!(t.windows(2).all(|w| w[1] <= w[0]));
             let d = distance_from_fraction(&t, k.support, t[40]);
             assert!((d - 40.0 / 128.0 * k.support).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn branch_free_w_matches_w() {
+        for &kind in &[KernelKind::Wendland, KernelKind::Quintic] {
+            let k = Kernel::new(kind, 0.7, 3);
+            for i in 0..200 {
+                let r = 1.2 * k.support * i as f64 / 200.0;
+                assert!(
+                    (k.w_r2(r * r) - k.w(r)).abs() <= 1e-14 * k.w(0.0),
+                    "{kind:?} r={r}"
+                );
+            }
         }
     }
 

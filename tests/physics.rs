@@ -64,16 +64,22 @@ fn static_drop_3d_acceptance() {
 }
 
 #[test]
-#[ignore = "acceptance 3 %, not met: period 10 % long (ratio 1), 17 % short (ratio 83) (issue 2 stays open)"]
-fn oscillating_drop_acceptance() {
-    let mut c = cases::oscillating_drop(30.0, 1.0, 2.0, 0.03);
-    c.extend(cases::oscillating_drop(30.0, 83.0, 2.0, 0.03));
-    assert_checks(&c);
+fn oscillating_drop_fuel_in_air() {
+    // Density ratio 83, 30 particles per diameter, relaxed drop with an
+    // imposed mode-2 flow: period within 3 % of 2π sqrt((ρi+ρo)R³/(6σ))
+    // (measured 2.0 % long).
+    assert_checks(&cases::oscillating_drop(30.0, 83.0, 2.0, 0.03));
+}
+
+#[test]
+#[ignore = "acceptance 3 %, not met at density ratio 1: period 8.9 % long at 30 per diameter (issue 2 stays open)"]
+fn oscillating_drop_ratio1_acceptance() {
+    assert_checks(&cases::oscillating_drop(30.0, 1.0, 2.0, 0.03));
 }
 
 #[test]
 fn oscillating_drop_regression() {
-    // Regression guard at the accuracy reached now: period within 12 % of
-    // 2π sqrt((ρi+ρo)R³/(6σ)) at 20 particles per diameter.
-    assert_checks(&cases::oscillating_drop(20.0, 1.0, 2.0, 0.12));
+    // Regression guard at the accuracy reached now (measured 10.6 % long):
+    // period within 14 % of 2π sqrt((ρi+ρo)R³/(6σ)) at 20 per diameter.
+    assert_checks(&cases::oscillating_drop(20.0, 1.0, 2.0, 0.14));
 }

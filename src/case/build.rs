@@ -5,7 +5,11 @@
 //! spacing stretched by less than half a cell per axis so that periodic
 //! boxes tile exactly). Each lattice point takes the fluid of the last
 //! region containing it, else the background fluid; its mass is
-//! `ρ_nom / Σ_j W_ij` so every phase starts exactly at its nominal density.
+//! `ρ / Σ_j W_ij` so that it starts exactly at the density ρ of its
+//! initial pressure: nominal, plus the Laplace pressure `σ (d−1)/R` of
+//! every sphere it sits in (without it a drop starts out of equilibrium
+//! and keeps breathing acoustically at ±20 % of the jump), or the
+//! Taylor–Green pressure.
 
 use super::{Case, CaseError, Shape, VelocityField};
 use crate::integrate::DtControl;
@@ -151,14 +155,21 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
         }
         let mut fluid = bg;
         let mut vel: Vec<f64> = u0.clone();
+        // Laplace pressure of the spheres containing the point
+        let mut p_lap = 0.0;
         for (f, s, rv) in &shapes {
             if inside(s, &pos) {
+                if let Shape::Sphere { radius, .. } = s
+                    && *f != fluid
+                {
+                    p_lap += c.sigma(fluid, *f).unwrap_or(0.0) * (D as f64 - 1.0) / radius;
+                }
                 fluid = *f;
                 vel = rv.clone().unwrap_or_else(|| u0.clone());
             }
         }
         let mut vv: [f64; D] = std::array::from_fn(|k| vel[k]);
-        let mut r0 = c.fluid[fluid].density;
+        let mut r0 = eos[fluid].density(p_lap);
         if let Some(VelocityField::TaylorGreen { amplitude }) = &c.initial.field {
             let kw = 2.0 * std::f64::consts::PI / lx;
             let (xx, yy) = (pos[0] - lo[0], pos[1] - lo[1]);

@@ -31,9 +31,7 @@ pub fn density_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mod
             let mut s = w0;
             for &j in nl.of(i) {
                 let r2 = norm2(&sub(&xi, &x[j as usize]));
-                if r2 < k.support2 {
-                    s += k.w(r2.sqrt());
-                }
+                s += k.w_r2(r2);
             }
             *vol_i = 1.0 / s;
             *rho_i = m[i] * s;

@@ -258,63 +258,135 @@ pub fn quadrupole<const D: usize>(sim: &Simulation<D>, phase: u8) -> f64 {
     q
 }
 
-/// Times at which a sampled signal crosses zero (linear interpolation).
-pub fn zero_crossings(t: &[f64], y: &[f64]) -> Vec<f64> {
-    let mut out = Vec::new();
-    for k in 1..y.len() {
-        if (y[k - 1] > 0.0) != (y[k] > 0.0) {
-            let f = y[k - 1] / (y[k - 1] - y[k]);
-            out.push(t[k - 1] + f * (t[k] - t[k - 1]));
+/// Least-squares fit of `y ≈ e^{−βt}(A cos ωt + B sin ωt) + C`: returns
+/// (ω, β). ω is searched in `[w_lo, w_hi]`, β in `[0, w_hi/2]`, on a grid
+/// refined twice around the best point.
+pub fn fit_damped_oscillation(t: &[f64], y: &[f64], w_lo: f64, w_hi: f64) -> (f64, f64) {
+    let resid = |w: f64, b: f64| -> f64 {
+        // normal equations of the three basis functions
+        let mut m = [[0.0f64; 3]; 3];
+        let mut r = [0.0f64; 3];
+        for (&ti, &yi) in t.iter().zip(y) {
+            let e = (-b * ti).exp();
+            let f = [e * (w * ti).cos(), e * (w * ti).sin(), 1.0];
+            for p in 0..3 {
+                r[p] += f[p] * yi;
+                for q in 0..3 {
+                    m[p][q] += f[p] * f[q];
+                }
+            }
         }
+        // solve m x = r (Cramer), residual = Σy² − x·r
+        let det = |a: &[[f64; 3]; 3]| {
+            a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+                - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+                + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+        };
+        let d = det(&m);
+        if d.abs() < 1e-300 {
+            return f64::INFINITY;
+        }
+        let mut x = [0.0; 3];
+        for c in 0..3 {
+            let mut mc = m;
+            for p in 0..3 {
+                mc[p][c] = r[p];
+            }
+            x[c] = det(&mc) / d;
+        }
+        let yy: f64 = y.iter().map(|v| v * v).sum();
+        yy - (x[0] * r[0] + x[1] * r[1] + x[2] * r[2])
+    };
+    let (mut wl, mut wh, mut bl, mut bh) = (w_lo, w_hi, 0.0, 0.5 * w_hi);
+    let mut best = (f64::INFINITY, w_lo, 0.0);
+    for _ in 0..3 {
+        let n = 40;
+        for a in 0..=n {
+            let w = wl + (wh - wl) * a as f64 / n as f64;
+            for c in 0..=n {
+                let b = bl + (bh - bl) * c as f64 / n as f64;
+                let rr = resid(w, b);
+                if rr < best.0 {
+                    best = (rr, w, b);
+                }
+            }
+        }
+        let (dw, db) = ((wh - wl) / 10.0, (bh - bl) / 10.0);
+        wl = best.1 - dw;
+        wh = best.1 + dw;
+        bl = (best.2 - db).max(0.0);
+        bh = best.2 + db;
     }
-    out
+    (best.1, best.2)
 }
 
-/// Oscillating 2D drop, mode 2, amplitude 5 %: period against
+/// Oscillating 2D drop, mode 2: period against
 /// T = 2π / sqrt(6 σ / ((ρ_i + ρ_o) R³)).
+///
+/// Protocol (as Adami et al. 2010, and as the paper prepares its drops):
+/// the lattice-stamped circular drop first relaxes for one time unit at
+/// ten times its viscosity (a deformed stamp starts with a staircase
+/// interface that releases twice the energy of the mode); then velocities
+/// are zeroed, the viscosity restored, and the potential flow of mode 2
+/// with deformation amplitude ε = 3 % is imposed: inside
+/// `φ = a r² cos 2θ`, outside `φ = −a R⁴ r⁻² cos 2θ`, `a = ε ω / 2`. The
+/// frequency is a least-squares fit of a damped cosine (plus offset) to
+/// the quadrupole moment Σ m (x² − y²) of the liquid.
 pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Check> {
     let r = 0.5;
     let (rho_i, rho_o) = (1.0, 1.0 / ratio);
     let omega = (6.0 / ((rho_i + rho_o) * r * r * r)).sqrt();
     let period = 2.0 * std::f64::consts::PI / omega;
-    let t_end = periods * period;
+    let t_relax = 1.0;
+    let t_end = t_relax + periods * period;
     let mu_l = 0.01;
-    let text = drop_case_text(
-        "oscillating drop",
-        2,
-        ppd,
-        ratio,
-        2.5,
-        mu_l,
-        t_end,
-        Some((2, 0.05)),
-    );
+    let box_d = 2.5;
+    let text = drop_case_text("oscillating drop", 2, ppd, ratio, box_d, mu_l, t_end, None);
     let mut sim = setup::<2>(&text, "oscillating drop");
-    let mut ts = vec![0.0];
-    let mut qs = vec![quadrupole(&sim, 1)];
+    let mu0 = sim.model.mu.clone();
+    for m in sim.model.mu.iter_mut() {
+        *m *= 10.0;
+    }
+    sim.run_until(t_relax)
+        .unwrap_or_else(|e| panic!("oscillating drop failed while relaxing: {e}"));
+    sim.model.mu = mu0;
+    let c = 0.5 * box_d;
+    let a = 0.5 * 0.03 * omega;
+    let b = -a * r.powi(4);
+    for i in 0..sim.p.n_owned {
+        let (x, y) = (sim.p.x[i][0] - c, sim.p.x[i][1] - c);
+        let r2 = x * x + y * y;
+        sim.p.v[i] = if r2 < r * r {
+            [2.0 * a * x, -2.0 * a * y]
+        } else {
+            // u − i v = −2 b z⁻³, z⁻³ = conj(z)³ / |z|⁶
+            let inv = 1.0 / (r2 * r2 * r2);
+            [
+                -2.0 * b * (x * x * x - 3.0 * x * y * y) * inv,
+                2.0 * b * (y * y * y - 3.0 * x * x * y) * inv,
+            ]
+        };
+    }
+    let t0 = sim.t;
+    let (mut ts, mut qs) = (Vec::new(), Vec::new());
     while sim.t < t_end * (1.0 - 1e-12) {
         sim.step(Some(t_end))
             .unwrap_or_else(|e| panic!("oscillating drop failed: {e}"));
-        ts.push(sim.t);
-        qs.push(quadrupole(&sim, 1));
+        if sim.step.is_multiple_of(4) {
+            ts.push(sim.t - t0);
+            qs.push(quadrupole(&sim, 1));
+        }
     }
-    let zc = zero_crossings(&ts, &qs);
-    let measured = if zc.len() >= 2 {
-        2.0 * (zc[zc.len() - 1] - zc[0]) / (zc.len() - 1) as f64
-    } else {
-        f64::NAN
-    };
+    let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.6 * omega, 1.4 * omega);
     vec![Check {
         case: format!("oscillating drop 2D ppd {ppd} ratio {ratio}"),
         quantity: "period, mode 2".into(),
-        measured,
+        measured: 2.0 * std::f64::consts::PI / w,
         expected: period,
         tolerance: tol,
         note: format!(
-            "{} zero crossings, {} particles, {} steps",
-            zc.len(),
-            sim.p.n_owned,
-            sim.step
+            "fitted damping {beta:.3}/unit time; {} particles, {} steps",
+            sim.p.n_owned, sim.step
         ),
     }]
 }
