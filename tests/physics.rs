@@ -44,19 +44,19 @@ fn taylor_green_100() {
 
 #[test]
 fn static_drop_2d_ratio1() {
-    // 30 particles per diameter: Laplace jump σ/R within 2 % (measured 0.6 % low).
+    // 30 particles per diameter: Laplace jump σ/R within 2 % (measured 0.7 % low).
     assert_checks(&cases::static_drop(2, 30.0, 1.0, 0.02));
 }
 
 #[test]
 fn static_drop_2d_ratio83() {
     // Fuel in air (density ratio 83), 30 particles per diameter: Laplace jump
-    // within 2 % (measured 1.5 % low, spurious Ca 4.7e-3).
+    // within 2 % (measured 0.5 % low, spurious Ca 4.2e-3).
     assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
 }
 
 #[test]
-#[ignore = "acceptance, long (ratio 1 ~20 min, ratio 83 ~3 h on 2 cores): 3D static drops at 30 per diameter"]
+#[ignore = "acceptance, long: ratio 1 took 20 min (measured +1.1 %), ratio 83 ~3 h on 2 cores"]
 fn static_drop_3d_acceptance() {
     let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
     c.extend(cases::static_drop(3, 30.0, 83.0, 0.03));
