@@ -22,6 +22,10 @@ pub struct BenchResult {
     pub rebuilds: u64,
     /// Wall time of one rebuild.
     pub rebuild_seconds: f64,
+    /// Wall time of the density, normal and force passes.
+    pub pass_seconds: [f64; 3],
+    /// Mean neighbour-list entries per particle.
+    pub list_entries: f64,
 }
 
 impl BenchResult {
@@ -53,6 +57,24 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         sim.search.rebuild(&mut sim.p, &sim.domain)?;
     }
     let rebuild_seconds = t1.elapsed().as_secs_f64() / 3.0;
+    // time of each pass, averaged over 3 evaluations
+    use crate::particles::HaloFields;
+    use crate::physics::{density, forces, surface};
+    let mut passes = [0.0f64; 3];
+    for _ in 0..3 {
+        let t = std::time::Instant::now();
+        density::density_pass(&mut sim.p, &sim.search.list, &sim.model);
+        sim.p.refresh_halo(HaloFields::Thermo);
+        passes[0] += t.elapsed().as_secs_f64() / 3.0;
+        let t = std::time::Instant::now();
+        surface::normal_pass(&mut sim.p, &sim.search.list, &sim.model);
+        sim.p.refresh_halo(HaloFields::Normals);
+        passes[1] += t.elapsed().as_secs_f64() / 3.0;
+        let t = std::time::Instant::now();
+        forces::force_pass(&mut sim.p, &sim.search.list, &sim.model);
+        passes[2] += t.elapsed().as_secs_f64() / 3.0;
+    }
+    let list_entries = sim.search.list.idx.len() as f64 / sim.p.n_owned as f64;
     Ok(BenchResult {
         particles: sim.p.n_owned,
         steps,
@@ -60,5 +82,7 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         threads: rayon::current_num_threads(),
         rebuilds,
         rebuild_seconds,
+        pass_seconds: passes,
+        list_entries,
     })
 }

@@ -182,6 +182,14 @@ fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
             println!("steps: {}", r.steps);
             println!("threads: {}", r.threads);
             println!("seconds: {:.3}", r.seconds);
+            println!("neighbour_list_entries_per_particle: {:.0}", r.list_entries);
+            println!(
+                "seconds_per_pass: density {:.3}, normals {:.3}, forces {:.3} (step {:.3})",
+                r.pass_seconds[0],
+                r.pass_seconds[1],
+                r.pass_seconds[2],
+                r.seconds / r.steps as f64
+            );
             println!("neighbour_list_rebuilds: {}", r.rebuilds);
             println!(
                 "seconds_per_rebuild: {:.3} ({:.1} steps)",
