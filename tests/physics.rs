@@ -56,6 +56,14 @@ fn static_drop_2d_ratio83() {
 }
 
 #[test]
+fn static_drop_3d_regression() {
+    // Regression guard for the 3D code path at a reduced size: 16 particles
+    // per diameter, ratio 1, Laplace jump 2σ/R within 5 % (measured +2.9 %;
+    // +1.1 % at the acceptance size of 30 per diameter, ignored below).
+    assert_checks(&cases::static_drop(3, 16.0, 1.0, 0.05));
+}
+
+#[test]
 #[ignore = "acceptance, long: ratio 1 took 20 min (measured +1.1 %), ratio 83 ~3 h on 2 cores"]
 fn static_drop_3d_acceptance() {
     let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
