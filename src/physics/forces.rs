@@ -22,6 +22,13 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let (normal, nmag, cfrac) = (&p.normal, &p.nmag, &p.cfrac);
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
+    // combined viscosity of every pair of phases, looked up in the loop
+    let mut mu_pair = [[0.0; MAX_PHASES]; MAX_PHASES];
+    for a in 0..np {
+        for b in 0..np {
+            mu_pair[a][b] = model.visc_mean.combine(model.mu[a], model.mu[b]);
+        }
+    }
     p.grad_c.resize(n, [0.0; D]);
     p.iface_dir.resize(n, [0.0; D]);
     p.a[..n]
@@ -40,7 +47,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
             let vi_ = v[i];
             let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
             let rhoi = rho[i];
-            let mui = model.mu[phi];
+            let mu_row = &mu_pair[phi];
             let mut f = [0.0; D];
             let mut gc = [0.0; D];
             let mut cg = [0.0; D];
@@ -72,7 +79,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 }
                 let sp = pressure::pair_coefficient(form, voli, volj, pi, pr[j], rhoi, rho[j], fk);
                 axpy(&mut f, sp, &d);
-                let mu = model.visc_mean.combine(mui, model.mu[phj]);
+                let mu = mu_row[phj];
                 let sv = viscosity::pair_coefficient(voli, volj, mu, fk, r2, eta2);
                 let dv = sub(&vi_, &v[j]);
                 axpy(&mut f, sv, &dv);
