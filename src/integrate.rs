@@ -14,7 +14,7 @@
 //! and never grows by more than 5 % per step (smooth changes keep the
 //! scheme's second order).
 
-use crate::particles::Particles;
+use crate::particles::{FLUID, Particles};
 use crate::physics::Model;
 use crate::vector::norm2;
 use rayon::prelude::*;
@@ -49,7 +49,14 @@ pub fn stable_dt<const D: usize>(
     let (v2, a2) = p.v[..n]
         .par_iter()
         .zip(p.a[..n].par_iter())
-        .map(|(v, a)| (norm2(v), norm2(a)))
+        .zip(p.kind[..n].par_iter())
+        .map(|((v, a), &k)| {
+            if k == FLUID {
+                (norm2(v), norm2(a))
+            } else {
+                (0.0, 0.0)
+            }
+        })
         .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
     let c_max = model.eos.iter().map(|e| e.c).fold(0.0, f64::max);
     let mut best = (ctl.cfl * h / (c_max + v2.sqrt()), DtLimit::Acoustic);
@@ -83,28 +90,33 @@ pub fn stable_dt<const D: usize>(
     best
 }
 
-/// v += s a for the owned particles.
+/// v += s a for the owned fluid particles (walls are not integrated).
 pub fn kick<const D: usize>(p: &mut Particles<D>, s: f64) {
     let n = p.n_owned;
     p.v[..n]
         .par_iter_mut()
         .zip(p.a[..n].par_iter())
+        .zip(p.kind[..n].par_iter())
         .with_min_len(4096)
-        .for_each(|(v, a)| {
+        .filter(|(_, kind)| **kind == FLUID)
+        .for_each(|((v, a), _)| {
             for k in 0..D {
                 v[k] += s * a[k];
             }
         });
 }
 
-/// x += dt v for the owned particles.
+/// x += dt v for the owned fluid particles (sliding walls keep their
+/// place, see [`crate::boundary::walls`]).
 pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
     let n = p.n_owned;
     p.x[..n]
         .par_iter_mut()
         .zip(p.v[..n].par_iter())
+        .zip(p.kind[..n].par_iter())
         .with_min_len(4096)
-        .for_each(|(x, v)| {
+        .filter(|(_, kind)| **kind == FLUID)
+        .for_each(|((x, v), _)| {
             for k in 0..D {
                 x[k] += dt * v[k];
             }

@@ -13,6 +13,7 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
+pub mod boundary;
 pub mod case;
 pub mod integrate;
 pub mod kernel;

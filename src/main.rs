@@ -132,7 +132,7 @@ fn run(
     match dropsph::run::run_case(&case, &file, &opts) {
         Ok(s) => {
             eprintln!(
-                "{} at t = {:.4e} s after {} steps: {} particles, {} frames, {:.1} s wall ({:.3e} particle-steps/s)",
+                "{} at t = {:.4e} s after {} steps: {} particles ({} fluid, {} wall), {} frames, {:.1} s wall ({:.3e} particle-steps/s)",
                 if s.ending == Ending::Finished {
                     "finished"
                 } else {
@@ -141,6 +141,8 @@ fn run(
                 s.t,
                 s.steps,
                 s.particles,
+                s.particles - s.wall_particles,
+                s.wall_particles,
                 s.frames,
                 s.wall_s,
                 s.particles as f64 * s.steps as f64 / s.wall_s

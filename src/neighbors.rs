@@ -3,7 +3,8 @@
 //!
 //! At each *rebuild* the owned particles are wrapped into the periodic box,
 //! counting-sorted by cell (so neighbours are near in memory), periodic halo
-//! copies are made of the particles within `radius` of a periodic face, and
+//! copies are made of the particles within `radius` of a periodic face and
+//! mirrored copies of those within `radius` of a symmetry plane, and
 //! a CSR neighbour list of radius `support + skin` is built for every owned
 //! particle (itself excluded). The list stays valid while no particle has
 //! moved more than `skin / 2` since the rebuild; [`NeighborSearch::needs_rebuild`]
@@ -17,17 +18,52 @@ use crate::particles::Particles;
 use crate::vector::norm2;
 use rayon::prelude::*;
 
-/// The simulation box and which axes are periodic.
+/// The simulation box, which axes are periodic and which faces are
+/// symmetry planes (`mirror[k][0]` at lo, `mirror[k][1]` at hi).
 #[derive(Clone, Copy, Debug)]
 pub struct Domain<const D: usize> {
     pub lo: [f64; D],
     pub hi: [f64; D],
     pub periodic: [bool; D],
+    pub mirror: [[bool; 2]; D],
 }
 
 impl<const D: usize> Domain<D> {
+    /// A box with the given periodic axes and no symmetry planes.
+    pub fn new(lo: [f64; D], hi: [f64; D], periodic: [bool; D]) -> Self {
+        Domain {
+            lo,
+            hi,
+            periodic,
+            mirror: [[false; 2]; D],
+        }
+    }
+
     pub fn length(&self, k: usize) -> f64 {
         self.hi[k] - self.lo[k]
+    }
+
+    /// Mirrors owned particles that crossed a symmetry plane back inside
+    /// (position and normal velocity reflected: what the particle's mirror
+    /// image did).
+    pub fn reflect(&self, p: &mut Particles<D>) {
+        if !self.mirror.iter().flatten().any(|m| *m) {
+            return;
+        }
+        let n = p.n_owned;
+        for i in 0..n {
+            for k in 0..D {
+                let (x, v) = (&mut p.x[i][k], &mut p.v[i][k]);
+                if self.mirror[k][0] && *x < self.lo[k] {
+                    *x = 2.0 * self.lo[k] - *x;
+                    *v = -*v;
+                }
+                if self.mirror[k][1] && *x > self.hi[k] {
+                    *x = 2.0 * self.hi[k] - *x;
+                    *v = -*v;
+                }
+            }
+        }
     }
 }
 
@@ -124,26 +160,47 @@ impl<const D: usize> NeighborSearch<D> {
             let order = counting_sort(&keys, grid.ncells);
             p.permute_owned(&order);
         }
-        // 3. periodic halo copies (axis by axis, so corners get their copies)
+        // 3. periodic and mirror halo copies, axis by axis (so corners get
+        //    their copies); a copy of a copy composes the transforms
         for k in 0..D {
-            if !dom.periodic[k] {
+            let mirror = dom.mirror[k];
+            if !dom.periodic[k] && !mirror[0] && !mirror[1] {
                 continue;
             }
             let l = dom.length(k);
             let cur = p.len();
             for i in 0..cur {
                 let xi = p.x[i][k];
-                let src = if i < n { i } else { p.halo_src[i - n] as usize };
-                let base = if i < n { [0.0; D] } else { p.halo_shift[i - n] };
-                if xi < dom.lo[k] + radius {
-                    let mut s = base;
-                    s[k] += l;
-                    p.push_halo(src, s);
+                let (src, base, mask) = if i < n {
+                    (i, [0.0; D], 0u8)
+                } else {
+                    (
+                        p.halo_src[i - n] as usize,
+                        p.halo_shift[i - n],
+                        p.halo_flip[i - n],
+                    )
+                };
+                let near_lo = xi < dom.lo[k] + radius;
+                let near_hi = xi >= dom.hi[k] - radius;
+                if dom.periodic[k] {
+                    if near_lo {
+                        let mut s = base;
+                        s[k] += l;
+                        p.push_halo_mirrored(src, s, mask);
+                    }
+                    if near_hi {
+                        let mut s = base;
+                        s[k] -= l;
+                        p.push_halo_mirrored(src, s, mask);
+                    }
+                    continue;
                 }
-                if xi >= dom.hi[k] - radius {
-                    let mut s = base;
-                    s[k] -= l;
-                    p.push_halo(src, s);
+                for (side, near, plane) in [(0, near_lo, dom.lo[k]), (1, near_hi, dom.hi[k])] {
+                    if mirror[side] && near {
+                        let mut s = base;
+                        s[k] = 2.0 * plane - base[k];
+                        p.push_halo_mirrored(src, s, mask ^ (1 << k));
+                    }
                 }
             }
         }
@@ -368,11 +425,7 @@ mod tests {
             vec![1.0; n],
             vec![0; n],
         );
-        let dom = Domain {
-            lo: [0.0; 2],
-            hi: [1.0; 2],
-            periodic: [true; 2],
-        };
+        let dom = Domain::new([0.0; 2], [1.0; 2], [true; 2]);
         let mut ns = NeighborSearch::new(0.08, 0.02);
         ns.rebuild(&mut p, &dom).unwrap();
         let r = 0.1;

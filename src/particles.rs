@@ -3,12 +3,17 @@
 //! Every per-particle quantity is its own `Vec`. The first `n_owned` entries
 //! are the particles this process owns and integrates; they are followed by
 //! *halo* copies (periodic images now, MPI neighbours later), each of which
-//! records the owned particle it copies (`halo_src`) and the shift added to
-//! its position (`halo_shift`). Passes that read neighbours run after a
+//! records the owned particle it copies (`halo_src`), the axes it is
+//! mirrored along (`halo_flip`, symmetry planes) and the shift added to its
+//! position (`halo_shift`). Passes that read neighbours run after a
 //! [`Particles::refresh_halo`] of the fields they read.
 
 /// Largest number of fluids (phases) a case may have.
 pub const MAX_PHASES: usize = 4;
+
+/// `kind` of a fluid particle; wall particles of wall `w` have kind `w + 1`
+/// (see [`crate::boundary::walls`]).
+pub const FLUID: u8 = 0;
 
 /// Which fields a halo refresh copies from the owned originals.
 #[derive(Clone, Copy, Debug)]
@@ -19,6 +24,9 @@ pub enum HaloFields {
     Thermo,
     /// Interface normals (after the normal pass).
     Normals,
+    /// Extrapolated pressure and velocity of wall particles (after the wall
+    /// pass).
+    Wall,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -35,6 +43,10 @@ pub struct Particles<const D: usize> {
     pub vol: Vec<f64>,
     pub p: Vec<f64>,
     pub phase: Vec<u8>,
+    /// [`FLUID`] or `1 + wall index` for a wall (dummy) particle. Wall
+    /// particles are owned and listed like fluid ones but never integrated;
+    /// their `p` and `v` hold the values extrapolated from the fluid.
+    pub kind: Vec<u8>,
     /// Stable particle identifier, carried through sorting.
     pub id: Vec<u32>,
     /// Number of phases; `normal` and `nmag` hold `nphase` entries per
@@ -62,6 +74,16 @@ pub struct Particles<const D: usize> {
     pub iface_dir: Vec<[f64; D]>,
     pub halo_src: Vec<u32>,
     pub halo_shift: Vec<[f64; D]>,
+    /// Bit k set: the halo copy is mirrored along axis k (a symmetry plane),
+    /// `x_g[k] = −x_s[k] + shift[k]`, and its velocity and normals have
+    /// component k reversed.
+    pub halo_flip: Vec<u8>,
+}
+
+/// Applies a halo transform to a vector (positions also get the shift).
+#[inline(always)]
+fn flip<const D: usize>(a: &[f64; D], mask: u8) -> [f64; D] {
+    std::array::from_fn(|k| if mask >> k & 1 == 1 { -a[k] } else { a[k] })
 }
 
 impl<const D: usize> Particles<D> {
@@ -88,6 +110,7 @@ impl<const D: usize> Particles<D> {
             vol,
             p: vec![0.0; n],
             phase,
+            kind: vec![FLUID; n],
             id: (0..n as u32).collect(),
             nphase,
             normal: vec![[0.0; D]; n * nphase],
@@ -99,7 +122,57 @@ impl<const D: usize> Particles<D> {
             iface_dir: vec![[0.0; D]; n],
             halo_src: Vec::new(),
             halo_shift: Vec::new(),
+            halo_flip: Vec::new(),
         }
+    }
+
+    /// Whether entry `i` is a fluid particle.
+    #[inline(always)]
+    pub fn is_fluid(&self, i: usize) -> bool {
+        self.kind[i] == FLUID
+    }
+
+    /// Number of owned fluid particles.
+    pub fn n_fluid(&self) -> usize {
+        self.kind[..self.n_owned]
+            .iter()
+            .filter(|&&k| k == FLUID)
+            .count()
+    }
+
+    /// Appends an owned particle (halo entries must have been cleared).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_owned(
+        &mut self,
+        x: [f64; D],
+        v: [f64; D],
+        m: f64,
+        rho: f64,
+        phase: u8,
+        kind: u8,
+        id: u32,
+    ) {
+        debug_assert!(self.halo_src.is_empty());
+        self.x.push(x);
+        self.v.push(v);
+        self.a.push([0.0; D]);
+        self.m.push(m);
+        self.rho.push(rho);
+        self.vol.push(m / rho);
+        self.p.push(0.0);
+        self.phase.push(phase);
+        self.kind.push(kind);
+        self.id.push(id);
+        for _ in 0..self.nphase {
+            self.normal.push([0.0; D]);
+            self.nmag.push(0.0);
+            self.cfrac.push(0.0);
+        }
+        self.curv.push(0.0);
+        self.dominant.push(255);
+        self.grad_c.push([0.0; D]);
+        self.iface_dir.push([0.0; D]);
+        self.n_owned += 1;
     }
 
     /// Total number of entries (owned + halo).
@@ -122,6 +195,7 @@ impl<const D: usize> Particles<D> {
         self.vol.truncate(n);
         self.p.truncate(n);
         self.phase.truncate(n);
+        self.kind.truncate(n);
         self.id.truncate(n);
         self.normal.truncate(n * self.nphase);
         self.nmag.truncate(n * self.nphase);
@@ -130,23 +204,31 @@ impl<const D: usize> Particles<D> {
         self.dominant.truncate(n);
         self.halo_src.clear();
         self.halo_shift.clear();
+        self.halo_flip.clear();
     }
 
     /// Appends a halo copy of owned particle `src` shifted by `shift`.
     pub fn push_halo(&mut self, src: usize, shift: [f64; D]) {
-        let x = crate::vector::add(&self.x[src], &shift);
+        self.push_halo_mirrored(src, shift, 0);
+    }
+
+    /// Appends a halo copy of owned particle `src`, mirrored along the axes
+    /// in `mask` and then shifted by `shift`.
+    pub fn push_halo_mirrored(&mut self, src: usize, shift: [f64; D], mask: u8) {
+        let x = crate::vector::add(&flip(&self.x[src], mask), &shift);
         self.x.push(x);
-        self.v.push(self.v[src]);
+        self.v.push(flip(&self.v[src], mask));
         self.a.push(self.a[src]);
         self.m.push(self.m[src]);
         self.rho.push(self.rho[src]);
         self.vol.push(self.vol[src]);
         self.p.push(self.p[src]);
         self.phase.push(self.phase[src]);
+        self.kind.push(self.kind[src]);
         self.id.push(self.id[src]);
         let np = self.nphase;
         for k in 0..np {
-            self.normal.push(self.normal[src * np + k]);
+            self.normal.push(flip(&self.normal[src * np + k], mask));
             self.nmag.push(self.nmag[src * np + k]);
             self.cfrac.push(self.cfrac[src * np + k]);
         }
@@ -154,6 +236,7 @@ impl<const D: usize> Particles<D> {
         self.dominant.push(self.dominant[src]);
         self.halo_src.push(src as u32);
         self.halo_shift.push(shift);
+        self.halo_flip.push(mask);
     }
 
     /// Copies the given fields from the owned originals to their halo copies.
@@ -164,18 +247,26 @@ impl<const D: usize> Particles<D> {
             let g = n + k;
             match fields {
                 HaloFields::Kinematics => {
-                    self.x[g] = crate::vector::add(&self.x[s], &self.halo_shift[k]);
-                    self.v[g] = self.v[s];
+                    let mask = self.halo_flip[k];
+                    self.x[g] = crate::vector::add(&flip(&self.x[s], mask), &self.halo_shift[k]);
+                    self.v[g] = flip(&self.v[s], mask);
                 }
                 HaloFields::Thermo => {
                     self.rho[g] = self.rho[s];
                     self.vol[g] = self.vol[s];
                     self.p[g] = self.p[s];
                 }
+                HaloFields::Wall => {
+                    if self.kind[s] != FLUID {
+                        self.p[g] = self.p[s];
+                        self.v[g] = flip(&self.v[s], self.halo_flip[k]);
+                    }
+                }
                 HaloFields::Normals => {
                     let np = self.nphase;
+                    let mask = self.halo_flip[k];
                     for q in 0..np {
-                        self.normal[g * np + q] = self.normal[s * np + q];
+                        self.normal[g * np + q] = flip(&self.normal[s * np + q], mask);
                         self.nmag[g * np + q] = self.nmag[s * np + q];
                     }
                 }
@@ -199,6 +290,7 @@ impl<const D: usize> Particles<D> {
         perm(&mut self.vol, order);
         perm(&mut self.p, order);
         perm(&mut self.phase, order);
+        perm(&mut self.kind, order);
         perm(&mut self.id, order);
         let np = self.nphase;
         let flat: Vec<u32> = order

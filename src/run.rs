@@ -35,7 +35,9 @@ pub struct RunSummary {
     pub ending: Ending,
     pub steps: u64,
     pub t: f64,
+    /// All particles (fluid and wall).
     pub particles: usize,
+    pub wall_particles: usize,
     pub frames: usize,
     pub wall_s: f64,
 }
@@ -59,6 +61,7 @@ pub fn history_columns(case: &Case) -> Vec<String> {
         "momentum_y",
         "momentum_z",
         "max_speed",
+        "wall_crossings",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -94,6 +97,7 @@ fn history_row<const D: usize>(sim: &Simulation<D>) -> Vec<f64> {
         d.momentum[1],
         d.momentum[2],
         d.max_speed,
+        sim.wall_crossings as f64,
     ];
     for ph in &d.per_phase {
         r.extend_from_slice(&[ph.volume, ph.mass]);
@@ -111,7 +115,11 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
     let np = p.nphase;
     let pts: Vec<[f64; 3]> = p.x[..n].iter().map(to3).collect();
     let vel: Vec<f64> = p.v[..n].iter().flat_map(to3).collect();
-    let fluid: Vec<i32> = p.phase[..n].iter().map(|&x| x as i32).collect();
+    // walls show as fluid −1 and kind 1 + wall index
+    let fluid: Vec<i32> = (0..n)
+        .map(|i| if p.is_fluid(i) { p.phase[i] as i32 } else { -1 })
+        .collect();
+    let kind: Vec<i32> = p.kind[..n].iter().map(|&x| x as i32).collect();
     let id: Vec<i32> = p.id[..n].iter().map(|&x| x as i32).collect();
     let normal: Vec<f64> = (0..n)
         .flat_map(|i| {
@@ -147,6 +155,11 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
                 name: "fluid",
                 ncomp: 1,
                 values: I32(&fluid),
+            },
+            Field {
+                name: "kind",
+                ncomp: 1,
+                values: I32(&kind),
             },
             Field {
                 name: "normal",
@@ -256,6 +269,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         steps: sim.step,
         t: sim.t,
         particles: sim.p.n_owned,
+        wall_particles: sim.p.n_owned - sim.p.n_fluid(),
         frames,
         wall_s: wall.elapsed().as_secs_f64(),
     })

@@ -1,6 +1,7 @@
 //! A running simulation: particles, model, neighbour search and the time
 //! loop (see [`crate::integrate`] for the scheme).
 
+use crate::boundary::Walls;
 use crate::integrate::{self, DtControl, DtLimit};
 use crate::neighbors::{Domain, NeighborSearch, SearchError};
 use crate::particles::{HaloFields, Particles};
@@ -74,6 +75,10 @@ pub struct Simulation<const D: usize> {
     pub dt_limit: DtLimit,
     /// A time step below this stops the run.
     pub dt_floor: f64,
+    /// Wall geometry and velocity schedule.
+    pub walls: Walls<D>,
+    /// Fluid particles found inside a wall (and put back) so far.
+    pub wall_crossings: u64,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -85,9 +90,14 @@ impl<const D: usize> Simulation<D> {
         domain: Domain<D>,
         ctl: DtControl,
         skin: f64,
+        walls: Walls<D>,
     ) -> Result<Self, SimError> {
         let search = NeighborSearch::new(model.kernel.support, skin);
+        let mut model = model;
+        model.walls = walls.states_at(0.0);
         let mut s = Simulation {
+            walls,
+            wall_crossings: 0,
             p,
             model,
             domain,
@@ -126,6 +136,11 @@ impl<const D: usize> Simulation<D> {
         }
         integrate::kick(&mut self.p, 0.5 * dt);
         integrate::drift(&mut self.p, dt);
+        self.domain.reflect(&mut self.p);
+        self.wall_crossings += self.walls.enforce(&mut self.p, self.t + dt);
+        if !self.walls.specs.is_empty() {
+            self.model.walls = self.walls.states_at(self.t + dt);
+        }
         if self.search.needs_rebuild(&self.p) {
             self.search
                 .rebuild(&mut self.p, &self.domain)
@@ -140,6 +155,8 @@ impl<const D: usize> Simulation<D> {
         physics::evaluate(&mut self.p, &self.search.list, &self.model);
         integrate::kick(&mut self.p, 0.5 * dt);
         physics::shifting::shift(&mut self.p, &self.model, dt);
+        self.domain.reflect(&mut self.p);
+        self.wall_crossings += self.walls.enforce(&mut self.p, self.t + dt);
         self.t += dt;
         self.step += 1;
         self.check()?;
@@ -173,6 +190,9 @@ impl<const D: usize> Simulation<D> {
     fn check(&self) -> Result<(), SimError> {
         let n = self.p.n_owned;
         let bad = (0..n).into_par_iter().find_first(|&i| {
+            if !self.p.is_fluid(i) {
+                return false;
+            }
             let a = norm2(&self.p.a[i]);
             let v = norm2(&self.p.v[i]);
             !(a.is_finite() && v.is_finite() && self.p.rho[i].is_finite())
@@ -193,7 +213,7 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// Whole-system and per-phase diagnostics of the owned particles.
+    /// Whole-system and per-phase diagnostics of the owned fluid particles.
     pub fn diagnostics(&self) -> Diagnostics {
         let p = &self.p;
         let np = p.nphase;
@@ -202,6 +222,9 @@ impl<const D: usize> Simulation<D> {
             ..Default::default()
         };
         for i in 0..p.n_owned {
+            if !p.is_fluid(i) {
+                continue;
+            }
             let m = p.m[i];
             let v2 = norm2(&p.v[i]);
             d.kinetic_energy += 0.5 * m * v2;

@@ -118,6 +118,54 @@ fn bad_cases_are_refused_with_file_and_key() {
 }
 
 #[test]
+fn bad_walls_are_refused_with_the_key() {
+    let good = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, 0.1, None)
+        + "\n[[wall]]\nface = \"y-\"\n\n[[wall]]\nface = \"y+\"\n";
+    let case = Case::parse(&good, "t.toml", &[]).unwrap().resolve();
+    assert_eq!(case.domain.periodic, Some(vec![true, false]));
+    // a wall on a periodic axis
+    let e = refusal(&good, &["domain.periodic=[true, true]"]);
+    assert!(e.contains("wall[0].face") && e.contains("periodic"), "{e}");
+    // a non-periodic axis with an open face
+    let e = refusal(&good, &["wall.1.face=\"x-\""]);
+    assert!(e.contains("domain.periodic") && e.contains("x+"), "{e}");
+    // a face wall moving through itself
+    let e = refusal(&good, &["wall.0.velocity=[0.0, 1.0]"]);
+    assert!(e.contains("wall[0].velocity") && e.contains("slide"), "{e}");
+    let e = refusal(&good, &["wall.0.face=\"w+\""]);
+    assert!(e.contains("wall[0].face") && e.contains("allowed"), "{e}");
+    let e = refusal(&good, &["wall.0.change_time=1.0"]);
+    assert!(e.contains("change_velocity"), "{e}");
+    let e = refusal(&good, &["wall.0.sleep=true"]);
+    assert!(e.contains("sleep"), "{e}");
+}
+
+#[test]
+fn walls_are_filled_to_the_kernel_support() {
+    // Each face wall has ceil(2h / spacing) layers (the lattice spacing is
+    // dx stretched so that the box tiles exactly).
+    let text = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, 0.1, None)
+        + "\n[[wall]]\nface = \"y-\"\n\n[[wall]]\nface = \"y+\"\n";
+    let case = Case::parse(&text, "t.toml", &[]).unwrap().resolve();
+    let sim = build::simulation::<2>(&case, "t.toml").unwrap();
+    let dx = case.resolution.dx.unwrap();
+    let nx = (1.8 / dx).round() as usize;
+    let spacing = 1.8 / nx as f64;
+    let layers = (sim.model.kernel.support / spacing).ceil() as usize;
+    let walls = sim.p.n_owned - sim.p.n_fluid();
+    assert_eq!(walls, 2 * layers * nx);
+    assert_eq!(sim.p.n_fluid(), nx * nx);
+    // every wall particle lies beyond its face, within 4 dx of it
+    for i in 0..sim.p.n_owned {
+        let y = sim.p.x[i][1];
+        if !sim.p.is_fluid(i) {
+            let depth = layers as f64 * spacing;
+            assert!((y < 0.0 && y > -depth) || (y > 1.8 && y < 1.8 + depth));
+        }
+    }
+}
+
+#[test]
 fn built_in_default_case_is_valid() {
     let text = include_str!("../cases/default.toml");
     let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();

@@ -12,10 +12,11 @@
 //! Taylor–Green pressure.
 
 use super::{Case, CaseError, Shape, VelocityField};
+use crate::boundary::{WallGeometry, WallSpec, Walls};
 use crate::integrate::DtControl;
 use crate::kernel::Kernel;
 use crate::neighbors::{Domain, NeighborSearch};
-use crate::particles::{MAX_PHASES, Particles};
+use crate::particles::{FLUID, MAX_PHASES, Particles};
 use crate::physics::{Model, Tait};
 use crate::sim::Simulation;
 
@@ -97,12 +98,15 @@ pub fn model(c: &Case) -> Model {
         surface_tension: sigma.iter().flatten().any(|s| *s > 0.0),
         sigma,
         p_background: n.background_pressure.unwrap_or(0.0),
-        eta2: 0.01 * h * h,
+        eta2: 0.01 * dx * dx,
         visc_mean: n
             .viscosity_mean
             .unwrap_or(crate::physics::ViscosityMean::Arithmetic),
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
+        walls: Vec::new(),
+        wall_r0: n.wall_repulsion_distance.unwrap_or(0.5) * dx,
+        wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
             .pressure_form
@@ -110,18 +114,97 @@ pub fn model(c: &Case) -> Model {
     }
 }
 
-/// The initial particles of a resolved case.
-/// `model` supplies the equations of state (for initial pressure fields).
+/// The walls of a resolved case.
+pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
+    let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
+        std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
+    };
+    let specs = c
+        .wall
+        .iter()
+        .enumerate()
+        .map(|(i, w)| {
+            let geometry = match w.face() {
+                Some((axis, upper)) => WallGeometry::Face {
+                    axis,
+                    upper,
+                    pos: if upper {
+                        c.domain.hi[axis]
+                    } else {
+                        c.domain.lo[axis]
+                    },
+                },
+                None => WallGeometry::Box {
+                    lo: arr(&w.lo),
+                    hi: arr(&w.hi),
+                },
+            };
+            WallSpec {
+                name: w.name.clone().unwrap_or_else(|| format!("wall{i}")),
+                geometry,
+                velocity: arr(&w.velocity),
+                change: w.change_time.map(|t| (t, arr(&w.change_velocity))),
+                slip: w.slip.unwrap_or(false),
+            }
+        })
+        .collect();
+    Walls { specs }
+}
+
+/// `1 / Σ_j W_ij` of a particle in a full lattice of the given spacing.
+pub fn lattice_volume<const D: usize>(kernel: &Kernel, spacing: &[f64; D]) -> f64 {
+    let m: [i64; D] = std::array::from_fn(|k| (kernel.support / spacing[k]).ceil() as i64);
+    let mut s = 0.0;
+    let mut idx = [0i64; D];
+    for k in 0..D {
+        idx[k] = -m[k];
+    }
+    loop {
+        let r2: f64 = (0..D).map(|k| (idx[k] as f64 * spacing[k]).powi(2)).sum();
+        s += kernel.w(r2.sqrt());
+        let mut k = 0;
+        while k < D {
+            idx[k] += 1;
+            if idx[k] <= m[k] {
+                break;
+            }
+            idx[k] = -m[k];
+            k += 1;
+        }
+        if k == D {
+            break;
+        }
+    }
+    1.0 / s
+}
+
+/// The initial particles of a resolved case (fluid and wall particles).
+/// `model` supplies the kernel and the equations of state (for initial
+/// pressure fields).
 pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Domain<D>) {
     let dx = c.dx();
     let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
-    let periodic: [bool; D] =
-        std::array::from_fn(|k| c.domain.periodic.as_ref().is_none_or(|p| p[k]));
+    let per = c.periodic();
+    let periodic: [bool; D] = std::array::from_fn(|k| per[k]);
     let counts: [usize; D] =
         std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
     let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
     let dv: f64 = spacing.iter().product();
+    let walls = walls::<D>(c);
+    // layers of wall particles behind each face wall
+    let support = model.kernel.support;
+    let layers: [usize; D] =
+        std::array::from_fn(|k| (support / spacing[k] - 1e-9).ceil().max(1.0) as usize);
+    let mut face_wall = [[None; 2]; D];
+    for (w, s) in walls.specs.iter().enumerate() {
+        if let WallGeometry::Face { axis, upper, .. } = s.geometry {
+            face_wall[axis][upper as usize] = Some(w);
+        }
+    }
+    let ext_lo: [usize; D] = std::array::from_fn(|k| face_wall[k][0].map_or(0, |_| layers[k]));
+    let ext_hi: [usize; D] = std::array::from_fn(|k| face_wall[k][1].map_or(0, |_| layers[k]));
+    let counts_ext: [usize; D] = std::array::from_fn(|k| counts[k] + ext_lo[k] + ext_hi[k]);
     let shapes: Vec<(usize, Shape, Option<Vec<f64>>)> = c
         .region
         .iter()
@@ -135,23 +218,75 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
         .collect();
     let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
     let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
-    let total: usize = counts.iter().product();
+    let total: usize = counts_ext.iter().product();
     let eos = &model.eos;
-    let (mut x, mut v, mut m, mut rho, mut ph) = (
+    // hydrostatic pressure: height s = x·e against g, from the domain's top
+    let g: [f64; D] = std::array::from_fn(|k| model.body_force[k]);
+    let gmag = crate::vector::norm2(&g).sqrt();
+    let hydro = c.initial.hydrostatic.unwrap_or(false) && gmag > 0.0;
+    let up: [f64; D] = std::array::from_fn(|k| if gmag > 0.0 { -g[k] / gmag } else { 0.0 });
+    let s_top: f64 = (0..D)
+        .map(|k| {
+            if up[k] > 0.0 {
+                up[k] * hi[k]
+            } else {
+                up[k] * lo[k]
+            }
+        })
+        .sum();
+    let v_lat = lattice_volume(&model.kernel, &spacing);
+    let mut p = Particles::new(
+        c.fluid.len(),
         Vec::with_capacity(total),
-        Vec::with_capacity(total),
-        Vec::with_capacity(total),
-        Vec::with_capacity(total),
-        Vec::with_capacity(total),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
     );
     let lx = hi[0] - lo[0];
+    let mut next_id = 0u32;
     for lin in 0..total {
         let mut rem = lin;
         let mut pos = [0.0; D];
+        // the face wall this lattice point is deepest behind, if any
+        let mut behind: Option<(usize, i64)> = None;
         for k in (0..D).rev() {
-            let ik = rem % counts[k];
-            rem /= counts[k];
+            let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
+            rem /= counts_ext[k];
             pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
+            let depth = if ik < 0 {
+                -ik
+            } else {
+                ik - counts[k] as i64 + 1
+            };
+            if depth > 0 {
+                let w = face_wall[k][(ik >= 0) as usize].unwrap_or(0);
+                if behind.is_none_or(|(_, d)| depth >= d) {
+                    behind = Some((w, depth));
+                }
+            }
+        }
+        let wall_of = behind.map(|(w, _)| w).or_else(|| {
+            walls
+                .specs
+                .iter()
+                .position(|s| s.geometry.inside(&pos).is_some())
+        });
+        if let Some(w) = wall_of {
+            if let WallGeometry::Box { lo: bl, hi: bh } = walls.specs[w].geometry {
+                // only the shell within one support of the box surface
+                let depth = (0..D)
+                    .map(|k| (pos[k] - bl[k]).min(bh[k] - pos[k]))
+                    .fold(f64::INFINITY, f64::min);
+                if depth > support {
+                    continue;
+                }
+            }
+            let r0 = eos[bg].rho0;
+            let vw = walls.specs[w].velocity_at(0.0);
+            p.push_owned(pos, vw, r0 * v_lat, r0, bg as u8, w as u8 + 1, next_id);
+            next_id += 1;
+            continue;
         }
         let mut fluid = bg;
         let mut vel: Vec<f64> = u0.clone();
@@ -167,6 +302,10 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
                 fluid = *f;
                 vel = rv.clone().unwrap_or_else(|| u0.clone());
             }
+        }
+        if hydro {
+            let s_here: f64 = (0..D).map(|k| up[k] * pos[k]).sum();
+            p_lap += eos[fluid].rho0 * gmag * (s_top - s_here);
         }
         let mut vv: [f64; D] = std::array::from_fn(|k| vel[k]);
         let mut r0 = eos[fluid].density(p_lap);
@@ -184,14 +323,14 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
                 * ((2.0 * kw * xx).cos() + (2.0 * kw * yy).cos());
             r0 = eos[fluid].density(pr);
         }
-        x.push(pos);
-        v.push(vv);
-        m.push(r0 * dv);
-        rho.push(r0);
-        ph.push(fluid as u8);
+        p.push_owned(pos, vv, r0 * dv, r0, fluid as u8, FLUID, next_id);
+        next_id += 1;
     }
-    let p = Particles::new(c.fluid.len(), x, v, m, rho, ph);
-    (p, Domain { lo, hi, periodic })
+    let mut dom = Domain::new(lo, hi, periodic);
+    for (a, up) in c.symmetry_faces() {
+        dom.mirror[a][up as usize] = true;
+    }
+    (p, dom)
 }
 
 /// Builds the simulation of a resolved case, refusing a case in which two
@@ -209,7 +348,13 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     let nf = c.fluid.len();
     let mut touch = [[false; MAX_PHASES]; MAX_PHASES];
     for i in 0..p.n_owned {
+        if !p.is_fluid(i) {
+            continue;
+        }
         for &j in ns.list.of(i) {
+            if !p.is_fluid(j as usize) {
+                continue;
+            }
             touch[p.phase[i] as usize][p.phase[j as usize] as usize] = true;
         }
     }
@@ -228,6 +373,9 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     // Wendland C2 at h = 1.3 dx, and a 1 % density offset would be a
     // pressure offset of 7 % of ρc²)
     for i in 0..p.n_owned {
+        if !p.is_fluid(i) {
+            continue;
+        }
         let xi = p.x[i];
         let s: f64 = model.kernel.w(0.0)
             + ns.list
@@ -247,6 +395,6 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY),
     };
     let skin = c.numerics.skin.unwrap_or(0.15) * model.kernel.support;
-    Simulation::new(p, model, dom, ctl, skin)
+    Simulation::new(p, model, dom, ctl, skin, walls::<D>(c))
         .map_err(|e| err(format!("the initial state is invalid: {e}")))
 }

@@ -76,6 +76,142 @@ pub struct Case {
     pub initial: Initial,
     #[serde(default)]
     pub region: Vec<Region>,
+    #[serde(default)]
+    pub wall: Vec<WallCase>,
+}
+
+/// A solid wall (see `boundary::walls`): either a face of the domain
+/// (`face = "y-"`, the wall fills the layers beyond it) or a box obstacle
+/// (`lo`, `hi`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WallCase {
+    /// Name used in messages and output (default `wall<i>`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// "x-", "x+", "y-", "y+", "z-" or "z+".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lo: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hi: Option<Vec<f64>>,
+    /// Wall velocity [m/s] (default zero); a face wall may only slide along
+    /// itself, a box wall is fixed.
+    #[serde(default)]
+    pub velocity: Option<Vec<f64>>,
+    /// Time [s] from which the wall moves at `change_velocity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub change_time: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub change_velocity: Option<Vec<f64>>,
+    /// Free-slip instead of no-slip (default false).
+    #[serde(default)]
+    pub slip: Option<bool>,
+}
+
+/// Parses a face name "x-" … "z+" into (axis, upper).
+pub fn parse_face(face: &str) -> Option<(usize, bool)> {
+    let b = face.as_bytes();
+    if b.len() != 2 {
+        return None;
+    }
+    let axis = match b[0] {
+        b'x' => 0,
+        b'y' => 1,
+        b'z' => 2,
+        _ => return None,
+    };
+    let upper = match b[1] {
+        b'-' => false,
+        b'+' => true,
+        _ => return None,
+    };
+    Some((axis, upper))
+}
+
+impl WallCase {
+    /// (axis, upper) of a face wall.
+    pub fn face(&self) -> Option<(usize, bool)> {
+        self.face.as_deref().and_then(parse_face)
+    }
+
+    fn validate(&self, i: usize, d: usize) -> Result<(), String> {
+        let key = |k: &str| format!("wall[{i}].{k}");
+        match (&self.face, &self.lo, &self.hi) {
+            (Some(f), None, None) => {
+                let ok = parse_face(f).is_some_and(|(a, _)| a < d);
+                if !ok {
+                    let allowed = if d == 2 {
+                        "\"x-\", \"x+\", \"y-\", \"y+\""
+                    } else {
+                        "\"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\""
+                    };
+                    return Err(format!(
+                        "key `{}`: allowed {allowed} (got {f:?})",
+                        key("face")
+                    ));
+                }
+            }
+            (None, Some(lo), Some(hi)) => {
+                vec_len(&key("lo"), lo, d)?;
+                vec_len(&key("hi"), hi, d)?;
+                if (0..d).any(|k| !(hi[k] > lo[k])) {
+                    return Err(format!(
+                        "key `{}`: must exceed `{}` on every axis",
+                        key("hi"),
+                        key("lo")
+                    ));
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "table `wall[{i}]`: give either `face` (a face of the domain) or both `lo` and `hi` (a box obstacle)"
+                ));
+            }
+        }
+        for (k, v) in [
+            ("velocity", &self.velocity),
+            ("change_velocity", &self.change_velocity),
+        ] {
+            let Some(v) = v else { continue };
+            vec_len(&key(k), v, d)?;
+            match self.face() {
+                Some((a, _)) if v[a] != 0.0 => {
+                    return Err(format!(
+                        "key `{}`: a face wall can only slide along itself; component {a} must be 0 (got {})",
+                        key(k),
+                        v[a]
+                    ));
+                }
+                None if v.iter().any(|x| *x != 0.0) => {
+                    return Err(format!(
+                        "key `{}`: box walls are fixed; the velocity must be zero",
+                        key(k)
+                    ));
+                }
+                _ => {}
+            }
+        }
+        match (self.change_time, &self.change_velocity) {
+            (Some(t), Some(_)) => {
+                if !(t >= 0.0 && t.is_finite()) {
+                    return Err(format!(
+                        "key `{}`: must be ≥ 0 s (got {t})",
+                        key("change_time")
+                    ));
+                }
+            }
+            (None, None) => {}
+            _ => {
+                return Err(format!(
+                    "key `{}`: `change_time` and `change_velocity` go together",
+                    key("change_time")
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -104,6 +240,10 @@ pub struct DomainSpec {
     pub hi: Vec<f64>,
     #[serde(default)]
     pub periodic: Option<Vec<bool>>,
+    /// Faces that are symmetry planes (mirror particles), e.g. ["z-"]:
+    /// a symmetric case runs on a half or a quarter of its domain.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetry: Option<Vec<String>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
@@ -154,6 +294,13 @@ pub struct Numerics {
     /// Constant body force (acceleration) [m/s²] (default zero).
     #[serde(default)]
     pub body_force: Option<Vec<f64>>,
+    /// Cut-off distance r0 of the wall repulsion, in units of dx (default
+    /// 0.5), see `boundary::walls`.
+    #[serde(default)]
+    pub wall_repulsion_distance: Option<f64>,
+    /// Strength s of the wall repulsion, D = s c² (default 1; 0 = off).
+    #[serde(default)]
+    pub wall_repulsion_strength: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -183,6 +330,10 @@ pub struct Initial {
     /// An analytic initial velocity field added to the uniform one.
     #[serde(default)]
     pub field: Option<VelocityField>,
+    /// Start from the hydrostatic pressure of the body force, p = ρ|g|
+    /// (s_top − s), s the height against g (default false).
+    #[serde(default)]
+    pub hydrostatic: Option<bool>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -309,7 +460,14 @@ impl Region {
                 }
                 for k in 0..d {
                     let l = dom.hi[k] - dom.lo[k];
-                    if 2.0 * radius > l {
+                    // a symmetry plane cuts the sphere on purpose
+                    let mirrored = dom
+                        .symmetry
+                        .as_deref()
+                        .unwrap_or_default()
+                        .iter()
+                        .any(|f| parse_face(f).is_some_and(|(a, _)| a == k));
+                    if 2.0 * radius > l && !mirrored {
                         return Err(format!(
                             "key `region[{i}].radius`: the sphere (diameter {}) does not fit in the domain (axis {k} length {l})",
                             2.0 * radius
@@ -427,16 +585,74 @@ impl Case {
                 p.len()
             ));
         }
-        if self
-            .domain
-            .periodic
-            .as_ref()
-            .is_some_and(|p| p.iter().any(|x| !x))
-        {
-            return Err(
-                "key `domain.periodic`: every axis must be periodic for now (walls and open boundaries are not implemented yet)"
-                    .into(),
-            );
+        for (i, w) in self.wall.iter().enumerate() {
+            w.validate(i, d)?;
+            if let Some((a, up)) = w.face() {
+                if let Some(j) = self.wall[..i]
+                    .iter()
+                    .position(|o| o.face() == Some((a, up)))
+                {
+                    return Err(format!(
+                        "key `wall[{i}].face`: the face {:?} already has `wall[{j}]`",
+                        w.face.as_deref().unwrap_or("")
+                    ));
+                }
+                if self.domain.periodic.as_ref().is_some_and(|p| p[a]) {
+                    return Err(format!(
+                        "key `wall[{i}].face`: axis {a} is periodic (`domain.periodic`); a wall needs a non-periodic axis"
+                    ));
+                }
+            }
+        }
+        let sym = self.domain.symmetry.as_deref().unwrap_or_default();
+        for (i, f) in sym.iter().enumerate() {
+            let Some((a, up)) = parse_face(f).filter(|(a, _)| *a < d) else {
+                return Err(format!(
+                    "key `domain.symmetry`: entry {i} must name a face \"x-\" … \"{}+\" (got {f:?})",
+                    ["x", "y", "z"][d - 1]
+                ));
+            };
+            if sym[..i].iter().any(|g| parse_face(g) == Some((a, up))) {
+                return Err(format!(
+                    "key `domain.symmetry`: the face {f:?} is listed twice"
+                ));
+            }
+            if self.domain.periodic.as_ref().is_some_and(|p| p[a]) {
+                return Err(format!(
+                    "key `domain.symmetry`: axis {a} of the face {f:?} is periodic (`domain.periodic`)"
+                ));
+            }
+            if let Some(j) = self.wall.iter().position(|w| w.face() == Some((a, up))) {
+                return Err(format!(
+                    "key `domain.symmetry`: the face {f:?} already has `wall[{j}]`"
+                ));
+            }
+        }
+        let periodic = self.periodic();
+        for a in 0..d {
+            if periodic[a] {
+                continue;
+            }
+            for up in [false, true] {
+                if !self.wall.iter().any(|w| w.face() == Some((a, up)))
+                    && !self.symmetry_faces().contains(&(a, up))
+                {
+                    let face = format!("{}{}", ["x", "y", "z"][a], if up { '+' } else { '-' });
+                    return Err(format!(
+                        "key `domain.periodic`: axis {a} is not periodic but the face {face:?} has no boundary; add [[wall]] with face = {face:?}, list it in `domain.symmetry` or make the axis periodic"
+                    ));
+                }
+            }
+        }
+        if let Some(v) = nu_check(self.numerics.wall_repulsion_distance, 0.0, 1.0) {
+            return Err(format!(
+                "key `numerics.wall_repulsion_distance`: allowed 0 … 1 (units of dx; got {v})"
+            ));
+        }
+        if let Some(v) = nu_check(self.numerics.wall_repulsion_strength, 0.0, 100.0) {
+            return Err(format!(
+                "key `numerics.wall_repulsion_strength`: allowed 0 … 100 (got {v})"
+            ));
         }
         match (self.resolution.dx, self.resolution.particles_per_diameter) {
             (Some(_), Some(_)) => {
@@ -620,6 +836,33 @@ impl Case {
         Ok(())
     }
 
+    /// Which axes are periodic: as given, else those without face walls
+    /// and symmetry planes.
+    pub fn periodic(&self) -> Vec<bool> {
+        let d = self.case.dim;
+        let sym = self.symmetry_faces();
+        match &self.domain.periodic {
+            Some(p) => p.clone(),
+            None => (0..d)
+                .map(|a| {
+                    !self.wall.iter().any(|w| w.face().is_some_and(|f| f.0 == a))
+                        && !sym.iter().any(|f| f.0 == a)
+                })
+                .collect(),
+        }
+    }
+
+    /// (axis, upper) of every symmetry plane.
+    pub fn symmetry_faces(&self) -> Vec<(usize, bool)> {
+        self.domain
+            .symmetry
+            .as_deref()
+            .unwrap_or_default()
+            .iter()
+            .filter_map(|f| parse_face(f))
+            .collect()
+    }
+
     fn fluid_names(&self) -> String {
         self.fluid
             .iter()
@@ -664,7 +907,14 @@ impl Case {
         c.case
             .history_interval
             .get_or_insert(c.case.end_time / 200.0);
-        c.domain.periodic.get_or_insert(vec![true; d]);
+        let periodic = c.periodic();
+        c.domain.periodic.get_or_insert(periodic);
+        for (i, w) in c.wall.iter_mut().enumerate() {
+            w.name.get_or_insert(format!("wall{i}"));
+            w.velocity.get_or_insert(vec![0.0; d]);
+            w.slip.get_or_insert(false);
+        }
+        c.initial.hydrostatic.get_or_insert(false);
         let kind = c.kernel();
         let n = &mut c.numerics;
         n.kernel = Some(kind);
@@ -676,6 +926,8 @@ impl Case {
         n.pressure_form
             .get_or_insert(crate::physics::PressureForm::DensityWeighted);
         n.body_force.get_or_insert(vec![0.0; d]);
+        n.wall_repulsion_distance.get_or_insert(0.5);
+        n.wall_repulsion_strength.get_or_insert(1.0);
         for f in c.fluid.iter_mut() {
             f.gamma.get_or_insert(7.0);
         }
@@ -696,6 +948,11 @@ impl Case {
         toml::to_string_pretty(self)
             .unwrap_or_else(|e| format!("# could not serialise the case: {e}\n"))
     }
+}
+
+/// `Some(v)` when an optional value lies outside lo..=hi (or is NaN).
+fn nu_check(v: Option<f64>, lo: f64, hi: f64) -> Option<f64> {
+    v.filter(|x| !(*x >= lo && *x <= hi))
 }
 
 fn positive(key: &str, v: f64) -> Result<(), String> {

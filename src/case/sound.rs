@@ -11,7 +11,7 @@
 //! Hence `c_a = max(10 U, 10 sqrt(P / ρ_a))`. The scales are
 //!
 //! * U: `numerics.velocity_scale` if given, else the largest of the initial
-//!   speeds (uniform, per region, Taylor–Green amplitude), the capillary
+//!   speeds (uniform, per region, Taylor–Green amplitude, wall velocities), the capillary
 //!   velocity `sqrt(σ_max / (ρ_max R_min))` and the free-fall velocity
 //!   `sqrt(|g| L)`;
 //! * P: the largest of the dynamic pressure `ρ_a U_a²` of each fluid at its
@@ -64,6 +64,13 @@ impl Scales {
                     u0
                 };
                 u_fluid[a] = u_fluid[a].max(u);
+            }
+        }
+        // a moving wall drags every fluid along
+        for w in &c.wall {
+            let uw = speed(&w.velocity).max(speed(&w.change_velocity));
+            for u in u_fluid.iter_mut() {
+                *u = u.max(uw);
             }
         }
         let sigma_max = c.surface_tension.values().copied().fold(0.0, f64::max);

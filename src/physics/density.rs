@@ -4,11 +4,13 @@
 //! is `V_i = 1 / Σ_j W_ij` and `ρ_i = m_i / V_i`, so a density jump of 1:100
 //! across an interface is represented sharply (no smearing of mass into the
 //! light phase). The sum includes the particle itself. Pressure follows from
-//! the fluid's Tait law (7) in the same pass.
+//! the fluid's Tait law (7) in the same pass. Wall particles count in the
+//! sum like fluid ones (a complete support at the wall); their own values
+//! come from [`crate::boundary::walls::wall_pass`].
 
 use super::Model;
 use crate::neighbors::NeighborList;
-use crate::particles::Particles;
+use crate::particles::{FLUID, Particles};
 use crate::vector::{norm2, sub};
 use rayon::prelude::*;
 
@@ -19,6 +21,7 @@ pub fn density_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mod
     let x = &p.x;
     let m = &p.m;
     let phase = &p.phase;
+    let kind = &p.kind;
     let (rho, rest) = (&mut p.rho[..n], (&mut p.vol[..n], &mut p.p[..n]));
     let (vol, pres) = rest;
     rho.par_iter_mut()
@@ -27,6 +30,11 @@ pub fn density_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mod
         .enumerate()
         .with_min_len(256)
         .for_each(|(i, ((rho_i, vol_i), p_i))| {
+            if kind[i] != FLUID {
+                // wall particles keep their lattice volume; their pressure
+                // comes from the wall pass
+                return;
+            }
             let xi = x[i];
             let mut s = w0;
             for &j in nl.of(i) {

@@ -1,11 +1,13 @@
 //! The momentum equation's right-hand side in one gather pass: pressure
 //! gradient (5), Morris viscosity (6), CSF surface tension (8)–(10) and a
-//! constant body force. Particle i reads its neighbours and writes only its
+//! constant body force, and the wall terms of [`crate::boundary::walls`]
+//! (dummy-particle pressure and no-slip velocity, repulsion). Particle i reads its neighbours and writes only its
 //! own acceleration, so the pass is lock-free and deterministic.
 
 use super::{Model, pressure, viscosity};
+use crate::boundary::walls;
 use crate::neighbors::NeighborList;
-use crate::particles::{MAX_PHASES, Particles};
+use crate::particles::{FLUID, MAX_PHASES, Particles};
 use crate::vector::{axpy, dot, norm2, sub};
 use rayon::prelude::*;
 
@@ -18,6 +20,9 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let surface = model.surface_tension;
     let (x, v, vol, pr, phase, m) = (&p.x, &p.v, &p.vol, &p.p, &p.phase, &p.m);
     let rho = &p.rho;
+    let kind = &p.kind;
+    let walls = &model.walls;
+    let (r0, lj) = (model.wall_r0, model.wall_strength);
     let form = model.pressure_form;
     let (normal, nmag, cfrac) = (&p.normal, &p.nmag, &p.cfrac);
     let mut g = [0.0; D];
@@ -43,12 +48,23 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
         .enumerate()
         .with_min_len(128)
         .for_each(|(i, (((ai, (gc_i, id_i)), curv_i), dom_i))| {
+            if kind[i] != FLUID {
+                *ai = [0.0; D];
+                *gc_i = [0.0; D];
+                *id_i = [0.0; D];
+                *curv_i = 0.0;
+                *dom_i = 255;
+                return;
+            }
             let xi = x[i];
             let vi_ = v[i];
             let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
             let rhoi = rho[i];
             let mu_row = &mu_pair[phi];
+            // repulsion strength D = s c_i² of the wall force
+            let lj_d = lj * model.eos[phi].c * model.eos[phi].c;
             let mut f = [0.0; D];
+            let mut a_wall = [0.0; D];
             let mut gc = [0.0; D];
             let mut cg = [0.0; D];
             // does i sit at an interface?
@@ -73,6 +89,21 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 }
                 let volj = vol[j];
                 axpy(&mut gc, volj * fk, &d);
+                let kj = kind[j];
+                if kj != FLUID {
+                    // a wall particle: its extrapolated pressure and
+                    // velocity, the fluid's density (boundary::walls)
+                    let sp =
+                        pressure::pair_coefficient(form, voli, volj, pi, pr[j], rhoi, rhoi, fk);
+                    axpy(&mut f, sp, &d);
+                    if !walls[kj as usize - 1].slip {
+                        let sv = viscosity::pair_coefficient(voli, volj, mu_row[phi], fk, r2, eta2);
+                        let dv = sub(&vi_, &v[j]);
+                        axpy(&mut f, sv, &dv);
+                    }
+                    axpy(&mut a_wall, walls::repulsion(r2, r0, lj_d), &d);
+                    continue;
+                }
                 let phj = phase[j] as usize;
                 if phj != phi {
                     axpy(&mut cg, fk, &d);
@@ -150,7 +181,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
             };
             let inv_m = 1.0 / m[i];
             for c in 0..D {
-                ai[c] = f[c] * inv_m + g[c];
+                ai[c] = f[c] * inv_m + g[c] + a_wall[c];
             }
         });
 }

@@ -41,6 +41,13 @@ pub struct Model {
     pub surface_tension: bool,
     /// Coefficient A of particle shifting (0 = off), see [`shifting`].
     pub shifting: f64,
+    /// The walls at the current time (index = particle kind − 1), see
+    /// [`crate::boundary::walls`].
+    pub walls: Vec<crate::boundary::WallState>,
+    /// Cut-off distance r0 of the wall repulsion [m].
+    pub wall_r0: f64,
+    /// Strength s of the wall repulsion (D = s c²).
+    pub wall_strength: f64,
 }
 
 impl Model {
@@ -49,12 +56,16 @@ impl Model {
     }
 }
 
-/// Evaluates density, pressure, normals and accelerations of all owned
-/// particles from the current positions and velocities. The halo's
-/// kinematics must be fresh.
+/// Evaluates density, pressure, wall values, normals and accelerations of
+/// all owned particles from the current positions and velocities. The
+/// halo's kinematics must be fresh.
 pub fn evaluate<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
     density::density_pass(p, nl, model);
     p.refresh_halo(HaloFields::Thermo);
+    if !model.walls.is_empty() {
+        crate::boundary::walls::wall_pass(p, nl, model);
+        p.refresh_halo(HaloFields::Wall);
+    }
     if model.surface_tension {
         surface::normal_pass(p, nl, model);
         p.refresh_halo(HaloFields::Normals);

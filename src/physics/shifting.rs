@@ -34,12 +34,15 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
     // the slowest sound speed: shifting acts at the same rate per unit of
     // simulated time whatever the time step (a light, fast phase shrinks dt)
     let c_ref = model.eos.iter().map(|e| e.c).fold(f64::INFINITY, f64::min);
-    let (gc, dir) = (&p.grad_c, &p.iface_dir);
+    let (gc, dir, kind) = (&p.grad_c, &p.iface_dir, &p.kind);
     p.x[..n]
         .par_iter_mut()
         .enumerate()
         .with_min_len(1024)
         .for_each(|(i, x)| {
+            if kind[i] != crate::particles::FLUID {
+                return;
+            }
             let coef = -a * h * c_ref * dt;
             let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
             let nn = &dir[i];

@@ -63,7 +63,7 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
     let np = p.nphase;
     let k = model.kernel;
     let eps = NORMAL_EPS / k.h;
-    let (x, vol, rho, phase) = (&p.x, &p.vol, &p.rho, &p.phase);
+    let (x, vol, rho, phase, kind) = (&p.x, &p.vol, &p.rho, &p.phase, &p.kind);
     p.normal[..n * np]
         .par_chunks_mut(np)
         .zip(p.nmag[..n * np].par_chunks_mut(np))
@@ -76,11 +76,13 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             let xi = x[i];
             let (vi, ri, ai) = (vol[i], rho[i], phase[i]);
             let vi2 = vi * vi;
+            // walls have no colour (and wall particles no normal)
             let mut any = false;
-            for &j in nl.of(i) {
+            let fluid_i = kind[i] == crate::particles::FLUID;
+            for &j in nl.of(i).iter().filter(|_| fluid_i) {
                 let j = j as usize;
                 let aj = phase[j];
-                if aj == ai {
+                if aj == ai || kind[j] != crate::particles::FLUID {
                     continue;
                 }
                 let d = sub(&xi, &x[j]);

@@ -155,7 +155,7 @@ fn env_overrides() -> Vec<String> {
         .unwrap_or_default()
 }
 
-fn setup<const D: usize>(text: &str, name: &str) -> Simulation<D> {
+pub(crate) fn setup<const D: usize>(text: &str, name: &str) -> Simulation<D> {
     let case = Case::parse(text, name, &env_overrides())
         .unwrap_or_else(|e| panic!("verification case invalid: {e}"));
     build::simulation::<D>(&case.resolve(), name)

@@ -7,9 +7,11 @@
 //!   lattice (2D, 3D);
 //! * static drop: Laplace jump σ/R (2D), 2σ/R (3D);
 //! * oscillating drop, 2D mode 2: ω² = (n³ − n) σ / ((ρ_i + ρ_o) R³);
-//! * Taylor–Green vortex, Re 100: E_k ∝ exp(−4 ν k² t).
+//! * Taylor–Green vortex, Re 100: E_k ∝ exp(−4 ν k² t);
+//! * walls ([`walls`]): Poiseuille and Couette profiles, hydrostatic column.
 
 pub mod cases;
+pub mod walls;
 
 use serde::Serialize;
 
@@ -82,6 +84,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::static_drop(2, 20.0, 83.0, 0.04));
         progress("oscillating drop 2D, 20 per diameter, ratio 1");
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
+        progress("walls: Poiseuille, Couette, hydrostatic, 20 across");
+        out.extend(walls::poiseuille(20, 0.02));
+        out.extend(walls::couette(20, 0.01));
+        out.extend(walls::hydrostatic(20, 0.02));
     } else {
         progress("Taylor-Green 2D, 100x100");
         out.extend(cases::taylor_green(100, 0.5, 0.02));
@@ -99,6 +105,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             ));
             out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
         }
+        progress("walls: Poiseuille, Couette, hydrostatic, 40 across");
+        out.extend(walls::poiseuille(40, 0.02));
+        out.extend(walls::couette(40, 0.01));
+        out.extend(walls::hydrostatic(40, 0.02));
     }
     out
 }

@@ -1,0 +1,269 @@
+//! Solid walls: fixed dummy particles, no-slip or free-slip, sliding walls,
+//! Lennard-Jones-like repulsion, and the count of wall crossings.
+//!
+//! **Dummy particles** (the paper's "fixed pseudo particles placed outside of
+//! the boundary surface"). A wall is filled with particles on the fluid's
+//! initial lattice, in as many layers as the kernel support needs (`⌈2h/dx⌉`
+//! behind a face of the domain; the shell of a box obstacle within one
+//! support of its surface). They take part in every sum of the fluid
+//! particles: the summation density (4) sees a complete support at the wall.
+//! Their pressure and velocity follow the generalised wall boundary
+//! condition of Adami, Hu & Adams (2012), eqs. (22)–(28):
+//!
+//! * `p_w = [Σ_f p_f W_wf + (g − a_w)·Σ_f ρ_f (x_w − x_f) W_wf] / Σ_f W_wf`,
+//!   the fluid pressure extrapolated to the wall particle *including the
+//!   hydrostatic part* (so a resting column feels no spurious force);
+//!   a_w = 0 because wall velocities are piecewise constant;
+//! * no-slip: `v_w = 2 u_wall − ṽ_w` with `ṽ_w = Σ_f v_f W_wf / Σ_f W_wf`, so
+//!   the velocity interpolated at the wall surface is the wall's;
+//!   free-slip (`slip = true`): the wall exerts no viscous force.
+//!
+//! In the pair terms a wall particle j takes the density of the fluid
+//! particle i it interacts with (so the density-weighted pressure of
+//! [`crate::physics::pressure`] is `(p_i + p_w)/2`) and its lattice volume
+//! `1/Σ W` of a full lattice. Walls are invisible to the colour gradient
+//! (9) and the curvature: a wall is not a fluid phase.
+//!
+//! **Repulsion** (Monaghan 1994, as in the paper): a fluid particle closer
+//! than `r0` to a wall particle is accelerated along the line between them
+//! by `D [(r0/r)^12 − (r0/r)^4] (x_i − x_j)/r²` with `D = s c_i²`
+//! (`numerics.wall_repulsion_strength` s, default 1; `r0 =
+//! numerics.wall_repulsion_distance · dx`, default 0.5 dx, i.e. half the
+//! initial fluid–wall gap, so that it is a safeguard that the resting
+//! lattice never feels).
+//!
+//! **Sliding walls.** Face walls move only along themselves (the channel's
+//! walls move with the inflow): the geometry is invariant, so the particles
+//! stay where they are and only their velocity enters (6). The velocity
+//! may change once, at `change_time`: the sudden load of the droplet
+//! experiment.
+//!
+//! **Crossings.** After each drift a fluid particle found behind a face
+//! wall or inside a box wall is counted and mirrored back across the
+//! surface (its normal velocity reversed relative to the wall), so a run
+//! never loses a particle into a wall; tests assert the count is zero.
+
+use crate::neighbors::NeighborList;
+use crate::particles::{FLUID, Particles};
+use crate::physics::Model;
+use crate::vector::{norm2, sub};
+use rayon::prelude::*;
+
+/// Where a wall is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WallGeometry<const D: usize> {
+    /// The face of the domain normal to `axis`, at `pos` (the domain's lo or
+    /// hi); the wall lies beyond it (`upper`: x[axis] ≥ pos).
+    Face { axis: usize, upper: bool, pos: f64 },
+    /// An obstacle filling the box lo..hi.
+    Box { lo: [f64; D], hi: [f64; D] },
+}
+
+impl<const D: usize> WallGeometry<D> {
+    /// If `x` lies inside the wall: the axis, the surface coordinate and the
+    /// side (`true`: the fluid is at larger coordinates) of the nearest
+    /// surface to mirror it back across.
+    pub fn inside(&self, x: &[f64; D]) -> Option<(usize, f64, bool)> {
+        match *self {
+            WallGeometry::Face { axis, upper, pos } => {
+                let beyond = if upper { x[axis] > pos } else { x[axis] < pos };
+                beyond.then_some((axis, pos, !upper))
+            }
+            WallGeometry::Box { lo, hi } => {
+                if (0..D).any(|k| !(x[k] > lo[k] && x[k] < hi[k])) {
+                    return None;
+                }
+                let mut best = (f64::INFINITY, 0, 0.0, false);
+                for k in 0..D {
+                    let (dl, dh) = (x[k] - lo[k], hi[k] - x[k]);
+                    if dl < best.0 {
+                        best = (dl, k, lo[k], false);
+                    }
+                    if dh < best.0 {
+                        best = (dh, k, hi[k], true);
+                    }
+                }
+                Some((best.1, best.2, best.3))
+            }
+        }
+    }
+}
+
+/// One wall of a case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallSpec<const D: usize> {
+    pub name: String,
+    pub geometry: WallGeometry<D>,
+    /// Velocity until `change` (tangential for a face wall).
+    pub velocity: [f64; D],
+    /// `(time, velocity)`: the velocity from that time on.
+    pub change: Option<(f64, [f64; D])>,
+    /// Free-slip instead of no-slip.
+    pub slip: bool,
+}
+
+impl<const D: usize> WallSpec<D> {
+    pub fn velocity_at(&self, t: f64) -> [f64; D] {
+        match self.change {
+            Some((tc, v)) if t >= tc => v,
+            _ => self.velocity,
+        }
+    }
+}
+
+/// What the physics passes need of a wall at the current time.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallState {
+    pub velocity: [f64; 3],
+    pub slip: bool,
+}
+
+/// All walls of a case.
+#[derive(Clone, Debug, Default)]
+pub struct Walls<const D: usize> {
+    pub specs: Vec<WallSpec<D>>,
+}
+
+impl<const D: usize> Walls<D> {
+    /// The wall states at time `t` (index = kind − 1).
+    pub fn states_at(&self, t: f64) -> Vec<WallState> {
+        self.specs
+            .iter()
+            .map(|s| {
+                let v = s.velocity_at(t);
+                let mut velocity = [0.0; 3];
+                velocity[..D].copy_from_slice(&v);
+                WallState {
+                    velocity,
+                    slip: s.slip,
+                }
+            })
+            .collect()
+    }
+
+    /// Mirrors fluid particles that crossed into a wall back into the fluid;
+    /// returns how many did.
+    pub fn enforce(&self, p: &mut Particles<D>, t: f64) -> u64 {
+        if self.specs.is_empty() {
+            return 0;
+        }
+        let n = p.n_owned;
+        let specs = &self.specs;
+        let kind = &p.kind;
+        p.x[..n]
+            .par_iter_mut()
+            .zip(p.v[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .map(|(i, (x, v))| {
+                if kind[i] != FLUID {
+                    return 0u64;
+                }
+                let mut count = 0;
+                for s in specs {
+                    if let Some((k, pos, _)) = s.geometry.inside(x) {
+                        x[k] = 2.0 * pos - x[k];
+                        let vw = s.velocity_at(t)[k];
+                        v[k] = 2.0 * vw - v[k];
+                        count += 1;
+                    }
+                }
+                count.min(1)
+            })
+            .sum()
+    }
+}
+
+/// Acceleration coefficient of the Monaghan (1994) repulsion: `a_i = s (x_i −
+/// x_j)` for a pair at distance `r` (zero beyond `r0`).
+#[inline(always)]
+pub fn repulsion(r2: f64, r0: f64, strength: f64) -> f64 {
+    if r2 >= r0 * r0 || r2 == 0.0 {
+        return 0.0;
+    }
+    let q2 = r0 * r0 / r2;
+    let q4 = q2 * q2;
+    let q12 = q4 * q4 * q4;
+    strength * (q12 - q4) / r2
+}
+
+/// The wall pass: extrapolated pressure and velocity of every owned wall
+/// particle from the fluid around it (Adami et al. 2012). Runs after the
+/// density pass (the fluid's p, ρ and the halo's kinematics fresh).
+pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    if model.walls.is_empty() {
+        return;
+    }
+    let n = p.n_owned;
+    let k = model.kernel;
+    let mut g = [0.0; D];
+    g.copy_from_slice(&model.body_force[..D]);
+    let (x, rho, kind, pf, vf) = (&p.x, &p.rho, &p.kind, &p.p, &p.v);
+    // wall entries are written, fluid entries read: gather into a buffer
+    let out: Vec<(usize, f64, [f64; D])> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .filter(|&i| kind[i] != FLUID)
+        .map(|i| {
+            let state = &model.walls[kind[i] as usize - 1];
+            let xi = x[i];
+            let (mut sw, mut sp) = (0.0, 0.0);
+            let mut sv = [0.0; D];
+            for &j in nl.of(i) {
+                let j = j as usize;
+                if kind[j] != FLUID {
+                    continue;
+                }
+                let d = sub(&xi, &x[j]);
+                let r2 = norm2(&d);
+                if r2 >= k.support2 {
+                    continue;
+                }
+                let w = k.w_r2(r2);
+                sw += w;
+                let mut gd = 0.0;
+                for c in 0..D {
+                    gd += g[c] * d[c];
+                }
+                sp += (pf[j] + rho[j] * gd) * w;
+                for c in 0..D {
+                    sv[c] += vf[j][c] * w;
+                }
+            }
+            if sw > 0.0 {
+                let v = std::array::from_fn(|c| 2.0 * state.velocity[c] - sv[c] / sw);
+                (i, sp / sw, v)
+            } else {
+                let v = std::array::from_fn(|c| state.velocity[c]);
+                (i, model.p_background, v)
+            }
+        })
+        .collect();
+    for (i, pw, vw) in out {
+        p.p[i] = pw;
+        p.v[i] = vw;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repulsion_vanishes_at_r0_and_repels_inside() {
+        assert_eq!(repulsion(1.0, 1.0, 1.0), 0.0);
+        assert!(repulsion(0.81, 1.0, 1.0) > 0.0);
+        assert_eq!(repulsion(1.21, 1.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn box_inside_picks_nearest_face() {
+        let g = WallGeometry::<2>::Box {
+            lo: [0.0, 0.0],
+            hi: [1.0, 2.0],
+        };
+        assert_eq!(g.inside(&[0.9, 1.0]), Some((0, 1.0, true)));
+        assert_eq!(g.inside(&[0.5, 0.1]), Some((1, 0.0, false)));
+        assert_eq!(g.inside(&[1.5, 0.1]), None);
+    }
+}

@@ -1,0 +1,298 @@
+//! Wall verification cases (issue 3): channel flows with analytic profiles
+//! and a hydrostatic column. Every case also asserts that no fluid particle
+//! crossed a wall.
+//!
+//! * Poiseuille flow between two no-slip walls at y = 0 and H, driven by a
+//!   body force g along x: `u(y) = g y (H − y) / (2ν)`;
+//! * Couette flow, the wall at y = H sliding at U: `u(y) = U y / H`;
+//! * hydrostatic column in a closed box under gravity: `p(y) = p_top +
+//!   ρ g (H − y)`.
+//!
+//! All in nondimensional units: H = 1, ρ = 1, ν = 0.1, peak speed 1 (Re 10);
+//! the channel is 10 dx long and periodic along x. The viscous time H²/ν
+//! is 10; the flows are sampled at t = 7, when the slowest transient mode
+//! has decayed to exp(−π² ν t / H²) ≈ 1e-3.
+
+use super::Check;
+use super::cases::setup;
+use crate::sim::Simulation;
+
+/// Text of a channel case: periodic along x, walls at y = 0 and y = 1.
+fn channel_text(n: usize, body_force: f64, top_velocity: f64, end_time: f64) -> String {
+    let dx = 1.0 / n as f64;
+    format!(
+        r#"[case]
+name = "channel"
+dim = 2
+end_time = {end_time:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [{lx:?}, 1.0]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+velocity_scale = 1.0
+body_force = [{body_force:?}, 0.0]
+
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = 0.1
+
+[initial]
+fluid = "water"
+
+[[wall]]
+name = "bottom"
+face = "y-"
+
+[[wall]]
+name = "top"
+face = "y+"
+velocity = [{top_velocity:?}, 0.0]
+"#,
+        lx = 10.0 * dx,
+    )
+}
+
+/// L2 norm over the fluid particles of u_x − u(y), relative to `peak`.
+fn profile_error(sim: &Simulation<2>, exact: impl Fn(f64) -> f64, peak: f64) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for i in 0..sim.p.n_owned {
+        if sim.p.is_fluid(i) {
+            let e = sim.p.v[i][0] - exact(sim.p.x[i][1]);
+            s += e * e;
+            n += 1;
+        }
+    }
+    (s / n.max(1) as f64).sqrt() / peak
+}
+
+fn crossings(case: &str, sim: &Simulation<2>) -> Check {
+    Check {
+        case: case.into(),
+        quantity: "wall crossings".into(),
+        measured: sim.wall_crossings as f64,
+        expected: 0.0,
+        tolerance: 0.0,
+        note: format!("{} steps, {} fluid particles", sim.step, sim.p.n_fluid()),
+    }
+}
+
+/// Poiseuille flow with `n` particles across the channel; the check is the
+/// L2 error relative to the peak speed.
+pub fn poiseuille(n: usize, tol: f64) -> Vec<Check> {
+    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let mut sim = setup::<2>(&channel_text(n, g, 0.0, 7.0), "poiseuille");
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("poiseuille failed: {e}"));
+    let peak = g * h * h / (8.0 * nu);
+    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let case = format!("poiseuille 2D, {n} across");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / peak".into(),
+            measured: err,
+            expected: 0.0,
+            tolerance: tol,
+            note: "u = g y (H-y) / (2 nu), no-slip walls".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Poiseuille flow on half the channel: the wall at y = 0 and a symmetry
+/// plane at y = H/2 (mirror particles), `n` particles across the full
+/// channel; the same analytic profile and tolerance as [`poiseuille`].
+pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
+    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let text = channel_text(n, g, 0.0, 7.0)
+        .replace("hi = [", "hi_full = [")
+        .replace(
+            "[resolution]",
+            &format!(
+                "hi = [{:?}, 0.5]\nsymmetry = [\"y+\"]\n\n[resolution]",
+                10.0 / n as f64
+            ),
+        );
+    // drop the top wall and the placeholder key
+    let text: String = text
+        .split("[[wall]]\nname = \"top\"")
+        .next()
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.starts_with("hi_full"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut sim = setup::<2>(&text, "poiseuille-half");
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("poiseuille (half) failed: {e}"));
+    let peak = g * h * h / (8.0 * nu);
+    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let case = format!("poiseuille half + symmetry, {n}");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / peak".into(),
+            measured: err,
+            expected: 0.0,
+            tolerance: tol,
+            note: "symmetry plane at H/2".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Couette flow with `n` particles across the channel; the check is the
+/// L2 error relative to the wall speed.
+pub fn couette(n: usize, tol: f64) -> Vec<Check> {
+    let u = 1.0;
+    let mut sim = setup::<2>(&channel_text(n, 0.0, u, 7.0), "couette");
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("couette failed: {e}"));
+    let err = profile_error(&sim, |y| u * y, u);
+    let case = format!("couette 2D, {n} across");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / U".into(),
+            measured: err,
+            expected: 0.0,
+            tolerance: tol,
+            note: "u = U y / H, top wall sliding".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Hydrostatic column: a closed box, `n` particles tall and n/2 wide,
+/// filled with fluid under gravity g = 1, started from the hydrostatic
+/// state and run for 20 acoustic transits. The pressure at the bottom
+/// relative to the top, p(0) − p(H) from a least-squares line p(y) through
+/// the fluid particles, is compared with ρ g H.
+pub fn hydrostatic(n: usize, tol: f64) -> Vec<Check> {
+    let dx = 1.0 / n as f64;
+    let text = format!(
+        r#"[case]
+name = "hydrostatic"
+dim = 2
+end_time = 2.0
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [0.5, 1.0]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+body_force = [0.0, -1.0]
+
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = 0.05
+
+[initial]
+fluid = "water"
+hydrostatic = true
+
+[[wall]]
+face = "x-"
+[[wall]]
+face = "x+"
+[[wall]]
+face = "y-"
+[[wall]]
+face = "y+"
+"#
+    );
+    let mut sim = setup::<2>(&text, "hydrostatic");
+    sim.run_until(2.0)
+        .unwrap_or_else(|e| panic!("hydrostatic column failed: {e}"));
+    let (mut sy, mut sp, mut syy, mut syp, mut m) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for i in 0..sim.p.n_owned {
+        if sim.p.is_fluid(i) {
+            let (y, p) = (sim.p.x[i][1], sim.p.p[i]);
+            sy += y;
+            sp += p;
+            syy += y * y;
+            syp += y * p;
+            m += 1.0;
+        }
+    }
+    let slope = (m * syp - sy * sp) / (m * syy - sy * sy);
+    let case = format!("hydrostatic column 2D, {n} tall");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "p(bottom) - p(top)".into(),
+            measured: -slope,
+            expected: 1.0,
+            tolerance: tol,
+            note: format!("rho g H = 1; max speed {:.2e}", sim.diagnostics().max_speed),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Static drop (density ratio `ratio`, `ppd` particles per diameter) on a
+/// quarter of the periodic 2D box: symmetry planes at x = 0 and y = 0
+/// through the drop's centre and at x, y = 0.9 (half-way to the periodic
+/// neighbour drop), equivalent to the full box. The Laplace jump σ/R, time-averaged over the second half
+/// of the run, must match as on the full box: the mirror copies carry the
+/// normals and the curvature across the planes.
+pub fn static_drop_quarter(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
+    use crate::vector::norm2;
+    let t_end = 2.0;
+    let text =
+        super::cases::drop_case_text("static drop quarter", 2, ppd, ratio, 1.8, 0.1, t_end, None)
+            .replace(
+                "lo = [0.0, 0.0]",
+                "lo = [0.0, 0.0]\nsymmetry = [\"x-\", \"x+\", \"y-\", \"y+\"]",
+            )
+            .replace("hi = [1.8, 1.8]", "hi = [0.9, 0.9]")
+            .replace("center = [0.9, 0.9]", "center = [0.0, 0.0]");
+    let mut sim = setup::<2>(&text, "static drop quarter");
+    let (r, h) = (0.5, sim.model.kernel.h);
+    let jump = |sim: &Simulation<2>| {
+        let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
+        for i in 0..sim.p.n_owned {
+            let dist = norm2(&sim.p.x[i]).sqrt();
+            if dist < r - 3.0 * h {
+                pin += sim.p.p[i];
+                nin += 1;
+            } else if dist > r + 3.0 * h {
+                pout += sim.p.p[i];
+                nout += 1;
+            }
+        }
+        pin / nin.max(1) as f64 - pout / nout.max(1) as f64
+    };
+    let (mut sum, mut tw) = (0.0, 0.0);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("static drop (quarter) failed: {e}"));
+        if sim.t > 0.5 * t_end {
+            sum += jump(&sim) * sim.dt;
+            tw += sim.dt;
+        }
+    }
+    vec![Check {
+        case: format!("static drop quarter ppd {ppd} ratio {ratio}"),
+        quantity: "pressure jump".into(),
+        measured: sum / tw,
+        expected: 1.0 / r,
+        tolerance: tol,
+        note: format!(
+            "four symmetry planes; {} particles, {} steps",
+            sim.p.n_owned, sim.step
+        ),
+    }]
+}

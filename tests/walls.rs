@@ -1,0 +1,53 @@
+//! Wall verification (issue 3): channel flows against their analytic
+//! profiles and a hydrostatic column, with zero wall crossings asserted.
+
+use dropsph::verify::{Check, table, walls};
+
+fn assert_checks(checks: &[Check]) {
+    let t = table(checks);
+    println!("{t}");
+    for c in checks {
+        assert!(
+            c.pass(),
+            "{} / {}: measured {:e}, expected {:e}, error {:.3e} > tolerance {:.1e}\n{t}",
+            c.case,
+            c.quantity,
+            c.measured,
+            c.expected,
+            c.error(),
+            c.tolerance
+        );
+    }
+}
+
+#[test]
+fn poiseuille_profile() {
+    // L2 error of u(y) = g y (H-y)/(2 nu) relative to the peak within 2 %
+    // at 20 particles across.
+    assert_checks(&walls::poiseuille(20, 0.02));
+}
+
+#[test]
+fn couette_profile() {
+    // linear profile within 1 % (L2, relative to the wall speed)
+    assert_checks(&walls::couette(20, 0.01));
+}
+
+#[test]
+fn hydrostatic_column() {
+    // p(bottom) - p(top) within 2 % of rho g H after settling
+    assert_checks(&walls::hydrostatic(20, 0.02));
+}
+
+#[test]
+fn poiseuille_on_half_the_channel_with_a_symmetry_plane() {
+    // the same profile and tolerance on half the domain (mirror particles)
+    assert_checks(&walls::poiseuille_half(20, 0.02));
+}
+
+#[test]
+fn static_drop_on_a_quarter_domain() {
+    // density ratio 83, 20 per diameter: Laplace jump within 4 % (the full
+    // box at this size: +0.8 %)
+    assert_checks(&walls::static_drop_quarter(20.0, 83.0, 0.04));
+}
