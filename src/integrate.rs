@@ -14,7 +14,7 @@
 //! and never grows by more than 5 % per step (smooth changes keep the
 //! scheme's second order).
 
-use crate::particles::{FLUID, Particles};
+use crate::particles::{FLUID, Particles, is_wall};
 use crate::physics::Model;
 use crate::vector::norm2;
 use rayon::prelude::*;
@@ -106,8 +106,9 @@ pub fn kick<const D: usize>(p: &mut Particles<D>, s: f64) {
         });
 }
 
-/// x += dt v for the owned fluid particles (sliding walls keep their
-/// place, see [`crate::boundary::walls`]).
+/// x += dt v for the owned fluid and buffer particles (sliding walls keep
+/// their place, see [`crate::boundary::walls`]; buffer particles move at
+/// the velocity their open boundary gives them).
 pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
     let n = p.n_owned;
     p.x[..n]
@@ -115,7 +116,7 @@ pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
         .zip(p.v[..n].par_iter())
         .zip(p.kind[..n].par_iter())
         .with_min_len(4096)
-        .filter(|(_, kind)| **kind == FLUID)
+        .filter(|(_, kind)| !is_wall(**kind))
         .for_each(|((x, v), _)| {
             for k in 0..D {
                 x[k] += dt * v[k];

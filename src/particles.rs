@@ -12,8 +12,25 @@
 pub const MAX_PHASES: usize = 4;
 
 /// `kind` of a fluid particle; wall particles of wall `w` have kind `w + 1`
-/// (see [`crate::boundary::walls`]).
+/// (see [`crate::boundary::walls`]), buffer particles of open boundary `b`
+/// kind `BUFFER0 + b` (see [`crate::boundary::open`]).
 pub const FLUID: u8 = 0;
+/// Kind of the buffer particles of the first open boundary.
+pub const BUFFER0: u8 = 128;
+/// Largest number of walls a case may have.
+pub const MAX_WALLS: usize = BUFFER0 as usize - 1;
+
+/// Whether a kind is a wall (dummy) particle.
+#[inline(always)]
+pub fn is_wall(kind: u8) -> bool {
+    kind != FLUID && kind < BUFFER0
+}
+
+/// Whether a kind is a buffer particle of an inlet or outlet.
+#[inline(always)]
+pub fn is_buffer(kind: u8) -> bool {
+    kind >= BUFFER0
+}
 
 /// Which fields a halo refresh copies from the owned originals.
 #[derive(Clone, Copy, Debug)]
@@ -138,6 +155,17 @@ impl<const D: usize> Particles<D> {
             .iter()
             .filter(|&&k| k == FLUID)
             .count()
+    }
+
+    /// Keeps the owned particles for which `keep(i)` is true, in order
+    /// (halo entries must have been cleared).
+    pub fn retain_owned(&mut self, keep: &[bool]) {
+        debug_assert!(self.halo_src.is_empty() && keep.len() == self.n_owned);
+        let order: Vec<u32> = (0..self.n_owned as u32)
+            .filter(|&i| keep[i as usize])
+            .collect();
+        self.permute_owned(&order);
+        self.n_owned = order.len();
     }
 
     /// Appends an owned particle (halo entries must have been cleared).

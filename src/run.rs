@@ -61,11 +61,22 @@ pub fn history_columns(case: &Case) -> Vec<String> {
         "momentum_y",
         "momentum_z",
         "max_speed",
+        "fluid_particles",
         "wall_crossings",
+        "mass_in",
+        "mass_out",
+        "mass_flux_in",
+        "mass_flux_out",
+        "particles_created",
+        "particles_removed",
+        "inlet_backflow",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
+    for f in &case.fluid {
+        c.push(format!("{}_removed", f.name));
+    }
     for f in &case.fluid {
         for q in [
             "volume",
@@ -85,8 +96,35 @@ pub fn history_columns(case: &Case) -> Vec<String> {
     c
 }
 
-fn history_row<const D: usize>(sim: &Simulation<D>) -> Vec<f64> {
+/// The previous row's time and cumulative masses, for the flux columns.
+#[derive(Clone, Copy, Debug, Default)]
+struct FluxMeter {
+    t: f64,
+    mass_in: f64,
+    mass_out: f64,
+}
+
+/// One row of history.csv; the mass fluxes are averages since `prev`.
+fn history_row<const D: usize>(sim: &Simulation<D>, prev: &mut FluxMeter) -> Vec<f64> {
     let d = sim.diagnostics();
+    let st = &sim.open.stats;
+    let span = sim.t - prev.t;
+    let rate = |now: f64, before: f64| {
+        if span > 0.0 {
+            (now - before) / span
+        } else {
+            0.0
+        }
+    };
+    let (flux_in, flux_out) = (
+        rate(st.mass_in, prev.mass_in),
+        rate(st.mass_out, prev.mass_out),
+    );
+    *prev = FluxMeter {
+        t: sim.t,
+        mass_in: st.mass_in,
+        mass_out: st.mass_out,
+    };
     let mut r = vec![
         sim.t,
         sim.step as f64,
@@ -97,8 +135,19 @@ fn history_row<const D: usize>(sim: &Simulation<D>) -> Vec<f64> {
         d.momentum[1],
         d.momentum[2],
         d.max_speed,
+        d.per_phase.iter().map(|p| p.count).sum::<usize>() as f64,
         sim.wall_crossings as f64,
+        st.mass_in,
+        st.mass_out,
+        flux_in,
+        flux_out,
+        st.created as f64,
+        st.removed as f64,
+        st.inlet_backflow as f64,
     ];
+    for k in 0..sim.p.nphase {
+        r.push(st.removed_per_fluid[k] as f64);
+    }
     for ph in &d.per_phase {
         r.extend_from_slice(&[ph.volume, ph.mass]);
         r.extend_from_slice(&ph.centroid);
@@ -115,9 +164,16 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
     let np = p.nphase;
     let pts: Vec<[f64; 3]> = p.x[..n].iter().map(to3).collect();
     let vel: Vec<f64> = p.v[..n].iter().flat_map(to3).collect();
-    // walls show as fluid −1 and kind 1 + wall index
+    // walls show as fluid −1; kind: 0 fluid, 1 + wall index, 128 + open
+    // boundary index (buffer particles)
     let fluid: Vec<i32> = (0..n)
-        .map(|i| if p.is_fluid(i) { p.phase[i] as i32 } else { -1 })
+        .map(|i| {
+            if crate::particles::is_wall(p.kind[i]) {
+                -1
+            } else {
+                p.phase[i] as i32
+            }
+        })
         .collect();
     let kind: Vec<i32> = p.kind[..n].iter().map(|&x| x as i32).collect();
     let id: Vec<i32> = p.id[..n].iter().map(|&x| x as i32).collect();
@@ -200,7 +256,8 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         *frames += 1;
         Ok(())
     };
-    hist.append(&history_row(&sim))?;
+    let mut meter = FluxMeter::default();
+    hist.append(&history_row(&sim, &mut meter))?;
     write(&sim, &mut pvd, &mut frames)?;
     let mut next_hist = dt_hist;
     let mut next_frame = if dt_frame > 0.0 {
@@ -229,7 +286,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
             .map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
         if sim.t >= next_hist || close(sim.t, next_hist) || close(sim.t, t_end) {
-            hist.append(&history_row(&sim))?;
+            hist.append(&history_row(&sim, &mut meter))?;
             while next_hist <= sim.t * (1.0 + 1e-9) {
                 next_hist += dt_hist;
             }

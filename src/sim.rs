@@ -1,7 +1,7 @@
 //! A running simulation: particles, model, neighbour search and the time
 //! loop (see [`crate::integrate`] for the scheme).
 
-use crate::boundary::Walls;
+use crate::boundary::{OpenBoundaries, Walls};
 use crate::integrate::{self, DtControl, DtLimit};
 use crate::neighbors::{Domain, NeighborSearch, SearchError};
 use crate::particles::{HaloFields, Particles};
@@ -79,6 +79,12 @@ pub struct Simulation<const D: usize> {
     pub walls: Walls<D>,
     /// Fluid particles found inside a wall (and put back) so far.
     pub wall_crossings: u64,
+    /// Inlets and outlets.
+    pub open: OpenBoundaries<D>,
+    /// Time of the state being evaluated.
+    t_eval: f64,
+    /// Size of the last step.
+    dt_taken: f64,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -91,6 +97,7 @@ impl<const D: usize> Simulation<D> {
         ctl: DtControl,
         skin: f64,
         walls: Walls<D>,
+        open: OpenBoundaries<D>,
     ) -> Result<Self, SimError> {
         let search = NeighborSearch::new(model.kernel.support, skin);
         let mut model = model;
@@ -98,6 +105,9 @@ impl<const D: usize> Simulation<D> {
         let mut s = Simulation {
             walls,
             wall_crossings: 0,
+            open,
+            t_eval: 0.0,
+            dt_taken: 0.0,
             p,
             model,
             domain,
@@ -116,7 +126,7 @@ impl<const D: usize> Simulation<D> {
                 step: 0,
                 source: e,
             })?;
-        physics::evaluate(&mut s.p, &s.search.list, &s.model);
+        s.evaluate();
         let (dt, lim) = integrate::stable_dt(&s.p, &s.model, &s.ctl);
         s.dt = dt;
         s.dt_limit = lim;
@@ -141,7 +151,11 @@ impl<const D: usize> Simulation<D> {
         if !self.walls.specs.is_empty() {
             self.model.walls = self.walls.states_at(self.t + dt);
         }
+        self.open.transfer(&mut self.p, self.t + dt, dt);
         if self.search.needs_rebuild(&self.p) {
+            self.p.clear_halo();
+            self.open
+                .apply_pending(&mut self.p, &self.model, self.t + dt);
             self.search
                 .rebuild(&mut self.p, &self.domain)
                 .map_err(|e| SimError::Search {
@@ -152,12 +166,14 @@ impl<const D: usize> Simulation<D> {
         } else {
             self.p.refresh_halo(HaloFields::Kinematics);
         }
-        physics::evaluate(&mut self.p, &self.search.list, &self.model);
+        self.t_eval = self.t + dt;
+        self.evaluate();
         integrate::kick(&mut self.p, 0.5 * dt);
         physics::shifting::shift(&mut self.p, &self.model, dt);
         self.domain.reflect(&mut self.p);
         self.wall_crossings += self.walls.enforce(&mut self.p, self.t + dt);
         self.t += dt;
+        self.dt_taken = dt;
         self.step += 1;
         self.check()?;
         let (dt_new, lim) = integrate::stable_dt(&self.p, &self.model, &self.ctl);
@@ -177,6 +193,20 @@ impl<const D: usize> Simulation<D> {
             });
         }
         Ok(())
+    }
+
+    /// Evaluates ρ, p, the boundary values, normals and accelerations at
+    /// time `t_eval`.
+    fn evaluate(&mut self) {
+        let (open, model, t) = (&mut self.open, &self.model, self.t_eval);
+        physics::evaluate_with(&mut self.p, &self.search.list, model, |p| {
+            open.open_pass(p, model, t)
+        });
+    }
+
+    /// The size of the step just taken.
+    pub fn dt_last(&self) -> f64 {
+        self.dt_taken
     }
 
     /// Runs until `t_end` (exactly).

@@ -51,3 +51,20 @@ fn static_drop_on_a_quarter_domain() {
     // box at this size: +0.8 %)
     assert_checks(&walls::static_drop_quarter(20.0, 83.0, 0.04));
 }
+
+#[test]
+fn open_channel_2d() {
+    // 22.5 m/s air, sudden start, 10 flow-through times: flux balance,
+    // steady count, outlet pressure and core velocity within 1 %
+    assert_checks(&walls::open_channel(2, 10, 2.0, 10.0));
+}
+
+#[test]
+fn open_channel_3d() {
+    assert_checks(&walls::open_channel(3, 10, 1.2, 10.0));
+}
+
+#[test]
+fn liquid_leaves_through_the_outlet_as_liquid() {
+    assert_checks(&walls::drop_through_outlet());
+}

@@ -28,9 +28,13 @@
 //! than `r0` to a wall particle is accelerated along the line between them
 //! by `D [(r0/r)^12 − (r0/r)^4] (x_i − x_j)/r²` with `D = s c_i²`
 //! (`numerics.wall_repulsion_strength` s, default 1; `r0 =
-//! numerics.wall_repulsion_distance · dx`, default 0.5 dx, i.e. half the
-//! initial fluid–wall gap, so that it is a safeguard that the resting
-//! lattice never feels).
+//! numerics.wall_repulsion_distance · dx`, default 0.75 dx: below the
+//! resting fluid–wall distance dx, so the resting lattice never feels it).
+//! Measured: with r0 = 0.5 dx the sudden start of the 3D open channel
+//! (22.5 m/s) drove 4 particles into the concave edges where two walls
+//! meet the inlet (the extrapolated wall pressure there lags the
+//! compression wave by ~20 %, so the edge sucks fluid in at 10 m/s); with
+//! 0.75 dx none cross, and the channel flows are unchanged.
 //!
 //! **Sliding walls.** Face walls move only along themselves (the channel's
 //! walls move with the inflow): the geometry is invariant, so the particles
@@ -44,7 +48,7 @@
 //! never loses a particle into a wall; tests assert the count is zero.
 
 use crate::neighbors::NeighborList;
-use crate::particles::{FLUID, Particles};
+use crate::particles::{FLUID, Particles, is_wall};
 use crate::physics::Model;
 use crate::vector::{norm2, sub};
 use rayon::prelude::*;
@@ -188,8 +192,9 @@ pub fn repulsion(r2: f64, r0: f64, strength: f64) -> f64 {
 }
 
 /// The wall pass: extrapolated pressure and velocity of every owned wall
-/// particle from the fluid around it (Adami et al. 2012). Runs after the
-/// density pass (the fluid's p, ρ and the halo's kinematics fresh).
+/// particle from the fluid (and buffer) particles around it (Adami et al.
+/// 2012). Runs after the density and open-boundary passes (their p, ρ, v
+/// and the halo's fresh).
 pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
     if model.walls.is_empty() {
         return;
@@ -203,7 +208,7 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
     let out: Vec<(usize, f64, [f64; D])> = (0..n)
         .into_par_iter()
         .with_min_len(256)
-        .filter(|&i| kind[i] != FLUID)
+        .filter(|&i| is_wall(kind[i]))
         .map(|i| {
             let state = &model.walls[kind[i] as usize - 1];
             let xi = x[i];
@@ -211,7 +216,7 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
             let mut sv = [0.0; D];
             for &j in nl.of(i) {
                 let j = j as usize;
-                if kind[j] != FLUID {
+                if is_wall(kind[j]) {
                     continue;
                 }
                 let d = sub(&xi, &x[j]);

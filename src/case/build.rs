@@ -12,11 +12,11 @@
 //! Taylor–Green pressure.
 
 use super::{Case, CaseError, Shape, VelocityField};
-use crate::boundary::{WallGeometry, WallSpec, Walls};
+use crate::boundary::{OpenBoundaries, OpenKind, OpenSpec, WallGeometry, WallSpec, Walls};
 use crate::integrate::DtControl;
 use crate::kernel::Kernel;
 use crate::neighbors::{Domain, NeighborSearch};
-use crate::particles::{FLUID, MAX_PHASES, Particles};
+use crate::particles::{BUFFER0, FLUID, MAX_PHASES, Particles};
 use crate::physics::{Model, Tait};
 use crate::sim::Simulation;
 
@@ -105,7 +105,7 @@ pub fn model(c: &Case) -> Model {
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
         walls: Vec::new(),
-        wall_r0: n.wall_repulsion_distance.unwrap_or(0.5) * dx,
+        wall_r0: n.wall_repulsion_distance.unwrap_or(0.75) * dx,
         wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
@@ -149,6 +149,58 @@ pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
         })
         .collect();
     Walls { specs }
+}
+
+/// The open boundaries of a resolved case.
+pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<D>> {
+    let dx = c.dx();
+    let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
+    let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
+    let counts: [usize; D] =
+        std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
+    let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
+    let v_lat = lattice_volume(&model.kernel, &spacing);
+    let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
+        std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
+    };
+    let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
+    c.open
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let (axis, upper) = super::parse_face(&o.face).unwrap_or((0, false));
+            let layers = (model.kernel.support / spacing[axis] - 1e-9)
+                .ceil()
+                .max(1.0)
+                + 1.0;
+            let fluid = o
+                .fluid
+                .as_deref()
+                .and_then(|f| c.fluid_index(f))
+                .unwrap_or(bg);
+            let mut marker_n = counts;
+            marker_n[axis] = 1;
+            OpenSpec {
+                name: o.name.clone().unwrap_or_else(|| format!("open{i}")),
+                kind: match o.kind {
+                    super::OpenCaseKind::Inlet => OpenKind::Inlet,
+                    super::OpenCaseKind::Outlet => OpenKind::Outlet,
+                },
+                axis,
+                upper,
+                plane: if upper { hi[axis] } else { lo[axis] },
+                depth: layers * spacing[axis],
+                fluid: fluid as u8,
+                velocity: arr(&o.velocity),
+                change: o.change_time.map(|t| (t, arr(&o.change_velocity))),
+                pressure: model.p_background + o.pressure.unwrap_or(0.0),
+                mass: model.eos[fluid].rho0 * v_lat,
+                marker_lo: lo,
+                marker_dx: spacing,
+                marker_n,
+            }
+        })
+        .collect()
 }
 
 /// `1 / Σ_j W_ij` of a particle in a full lattice of the given spacing.
@@ -202,8 +254,26 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
             face_wall[axis][upper as usize] = Some(w);
         }
     }
-    let ext_lo: [usize; D] = std::array::from_fn(|k| face_wall[k][0].map_or(0, |_| layers[k]));
-    let ext_hi: [usize; D] = std::array::from_fn(|k| face_wall[k][1].map_or(0, |_| layers[k]));
+    let mut face_open = [[None; 2]; D];
+    for (b, o) in c.open.iter().enumerate() {
+        if let Some((axis, upper)) = super::parse_face(&o.face) {
+            face_open[axis][upper as usize] = Some(b);
+        }
+    }
+    // behind a face: a wall, an open boundary's buffer zone (one layer
+    // deeper, see boundary::open), or nothing; walls continue alongside
+    // the buffer zones
+    let ext = |k: usize, side: usize| {
+        if face_wall[k][side].is_some() {
+            layers[k]
+        } else if face_open[k][side].is_some() {
+            layers[k] + 1
+        } else {
+            0
+        }
+    };
+    let ext_lo: [usize; D] = std::array::from_fn(|k| ext(k, 0));
+    let ext_hi: [usize; D] = std::array::from_fn(|k| ext(k, 1));
     let counts_ext: [usize; D] = std::array::from_fn(|k| counts[k] + ext_lo[k] + ext_hi[k]);
     let shapes: Vec<(usize, Shape, Option<Vec<f64>>)> = c
         .region
@@ -248,8 +318,10 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
     for lin in 0..total {
         let mut rem = lin;
         let mut pos = [0.0; D];
-        // the face wall this lattice point is deepest behind, if any
+        // the face wall this lattice point is deepest behind, if any, else
+        // the open boundary
         let mut behind: Option<(usize, i64)> = None;
+        let mut behind_open: Option<(usize, i64)> = None;
         for k in (0..D).rev() {
             let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
             rem /= counts_ext[k];
@@ -260,11 +332,45 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
                 ik - counts[k] as i64 + 1
             };
             if depth > 0 {
-                let w = face_wall[k][(ik >= 0) as usize].unwrap_or(0);
-                if behind.is_none_or(|(_, d)| depth >= d) {
-                    behind = Some((w, depth));
+                let side = (ik >= 0) as usize;
+                if let Some(w) = face_wall[k][side] {
+                    if behind.is_none_or(|(_, d)| depth >= d) {
+                        behind = Some((w, depth));
+                    }
+                } else if let Some(b) = face_open[k][side]
+                    && behind_open.is_none_or(|(_, d)| depth >= d)
+                {
+                    behind_open = Some((b, depth));
                 }
             }
+        }
+        if behind.is_none()
+            && let Some((b, _)) = behind_open
+        {
+            let o = &c.open[b];
+            let (fluid, vel) = match o.kind {
+                super::OpenCaseKind::Inlet => (
+                    o.fluid
+                        .as_deref()
+                        .and_then(|f| c.fluid_index(f))
+                        .unwrap_or(bg),
+                    o.velocity.clone().unwrap_or_else(|| vec![0.0; D]),
+                ),
+                super::OpenCaseKind::Outlet => (bg, u0.clone()),
+            };
+            let r0 = eos[fluid].rho0;
+            let vv: [f64; D] = std::array::from_fn(|k| vel[k]);
+            p.push_owned(
+                pos,
+                vv,
+                r0 * v_lat,
+                r0,
+                fluid as u8,
+                BUFFER0 + b as u8,
+                next_id,
+            );
+            next_id += 1;
+            continue;
         }
         let wall_of = behind.map(|(w, _)| w).or_else(|| {
             walls
@@ -395,6 +501,16 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY),
     };
     let skin = c.numerics.skin.unwrap_or(0.15) * model.kernel.support;
-    Simulation::new(p, model, dom, ctl, skin, walls::<D>(c))
-        .map_err(|e| err(format!("the initial state is invalid: {e}")))
+    let next_id = p.n_owned as u32;
+    let open = open_boundaries::<D>(c, &model);
+    Simulation::new(
+        p,
+        model,
+        dom,
+        ctl,
+        skin,
+        walls::<D>(c),
+        OpenBoundaries::new(open, next_id),
+    )
+    .map_err(|e| err(format!("the initial state is invalid: {e}")))
 }

@@ -78,6 +78,153 @@ pub struct Case {
     pub region: Vec<Region>,
     #[serde(default)]
     pub wall: Vec<WallCase>,
+    #[serde(default)]
+    pub open: Vec<OpenCase>,
+}
+
+/// An inlet or outlet on a face of the domain (see `boundary::open`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OpenCase {
+    /// Name used in messages (default `inlet<i>` / `outlet<i>`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// "x-", "x+", "y-", "y+", "z-" or "z+".
+    pub face: String,
+    pub kind: OpenCaseKind,
+    /// Inlet: the fluid that flows in (default `initial.fluid`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid: Option<String>,
+    /// Inlet: the inflow velocity [m/s] (default zero), pointing into the
+    /// domain or zero.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
+    /// Inlet: time [s] from which the inflow is `change_velocity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub change_time: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub change_velocity: Option<Vec<f64>>,
+    /// Outlet: the imposed pressure [Pa], relative to the background
+    /// pressure (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pressure: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum OpenCaseKind {
+    Inlet,
+    Outlet,
+}
+
+impl OpenCase {
+    fn validate(&self, i: usize, c: &Case) -> Result<(), String> {
+        let d = c.case.dim;
+        let key = |k: &str| format!("open[{i}].{k}");
+        let Some((axis, upper)) = parse_face(&self.face).filter(|(a, _)| *a < d) else {
+            return Err(format!(
+                "key `{}`: allowed \"x-\" … \"{}+\" (got {:?})",
+                key("face"),
+                ["x", "y", "z"][d - 1],
+                self.face
+            ));
+        };
+        let inlet = self.kind == OpenCaseKind::Inlet;
+        let only = |k: &str, present: bool, kind: &str| {
+            if present {
+                Err(format!(
+                    "key `{}`: only allowed for kind = \"{kind}\"",
+                    key(k)
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        if inlet {
+            only("pressure", self.pressure.is_some(), "outlet")?;
+        } else {
+            only("fluid", self.fluid.is_some(), "inlet")?;
+            only("velocity", self.velocity.is_some(), "inlet")?;
+            only("change_time", self.change_time.is_some(), "inlet")?;
+            only("change_velocity", self.change_velocity.is_some(), "inlet")?;
+        }
+        if let Some(f) = &self.fluid
+            && c.fluid_index(f).is_none()
+        {
+            return Err(format!(
+                "key `{}`: unknown fluid {f:?} (fluids: {})",
+                key("fluid"),
+                c.fluid_names()
+            ));
+        }
+        let inward = if upper { -1.0 } else { 1.0 };
+        for (k, v) in [
+            ("velocity", &self.velocity),
+            ("change_velocity", &self.change_velocity),
+        ] {
+            let Some(v) = v else { continue };
+            vec_len(&key(k), v, d)?;
+            if inward * v[axis] < 0.0 {
+                return Err(format!(
+                    "key `{}`: an inlet's velocity must point into the domain (component {axis} {} 0; got {})",
+                    key(k),
+                    if upper { "≤" } else { "≥" },
+                    v[axis]
+                ));
+            }
+        }
+        match (self.change_time, &self.change_velocity) {
+            (Some(t), Some(_)) if !(t >= 0.0 && t.is_finite()) => {
+                return Err(format!(
+                    "key `{}`: must be ≥ 0 s (got {t})",
+                    key("change_time")
+                ));
+            }
+            (Some(_), Some(_)) | (None, None) => {}
+            _ => {
+                return Err(format!(
+                    "key `{}`: `change_time` and `change_velocity` go together",
+                    key("change_time")
+                ));
+            }
+        }
+        if let Some(p) = self.pressure
+            && !p.is_finite()
+        {
+            return Err(format!("key `{}`: must be finite", key("pressure")));
+        }
+        if c.domain.periodic.as_ref().is_some_and(|p| p[axis]) {
+            return Err(format!(
+                "key `{}`: axis {axis} is periodic (`domain.periodic`); an open boundary needs a non-periodic axis",
+                key("face")
+            ));
+        }
+        if let Some(j) = c.wall.iter().position(|w| w.face() == Some((axis, upper))) {
+            return Err(format!(
+                "key `{}`: the face {:?} already has `wall[{j}]`",
+                key("face"),
+                self.face
+            ));
+        }
+        if c.symmetry_faces().contains(&(axis, upper)) {
+            return Err(format!(
+                "key `{}`: the face {:?} is a symmetry plane",
+                key("face"),
+                self.face
+            ));
+        }
+        if let Some(j) = c.open[..i]
+            .iter()
+            .position(|o| parse_face(&o.face) == Some((axis, upper)))
+        {
+            return Err(format!(
+                "key `{}`: the face {:?} already has `open[{j}]`",
+                key("face"),
+                self.face
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A solid wall (see `boundary::walls`): either a face of the domain
@@ -295,7 +442,7 @@ pub struct Numerics {
     #[serde(default)]
     pub body_force: Option<Vec<f64>>,
     /// Cut-off distance r0 of the wall repulsion, in units of dx (default
-    /// 0.5), see `boundary::walls`.
+    /// 0.75), see `boundary::walls`.
     #[serde(default)]
     pub wall_repulsion_distance: Option<f64>,
     /// Strength s of the wall repulsion, D = s c² (default 1; 0 = off).
@@ -628,6 +775,22 @@ impl Case {
                 ));
             }
         }
+        if self.wall.len() > crate::particles::MAX_WALLS {
+            return Err(format!(
+                "table `[[wall]]`: at most {} walls are supported (got {})",
+                crate::particles::MAX_WALLS,
+                self.wall.len()
+            ));
+        }
+        if self.open.len() > 64 {
+            return Err(format!(
+                "table `[[open]]`: at most 64 open boundaries are supported (got {})",
+                self.open.len()
+            ));
+        }
+        for (i, o) in self.open.iter().enumerate() {
+            o.validate(i, self)?;
+        }
         let periodic = self.periodic();
         for a in 0..d {
             if periodic[a] {
@@ -636,10 +799,14 @@ impl Case {
             for up in [false, true] {
                 if !self.wall.iter().any(|w| w.face() == Some((a, up)))
                     && !self.symmetry_faces().contains(&(a, up))
+                    && !self
+                        .open
+                        .iter()
+                        .any(|o| parse_face(&o.face) == Some((a, up)))
                 {
                     let face = format!("{}{}", ["x", "y", "z"][a], if up { '+' } else { '-' });
                     return Err(format!(
-                        "key `domain.periodic`: axis {a} is not periodic but the face {face:?} has no boundary; add [[wall]] with face = {face:?}, list it in `domain.symmetry` or make the axis periodic"
+                        "key `domain.periodic`: axis {a} is not periodic but the face {face:?} has no boundary; add [[wall]] with face = {face:?}, add [[open]], list it in `domain.symmetry` or make the axis periodic"
                     ));
                 }
             }
@@ -847,6 +1014,10 @@ impl Case {
                 .map(|a| {
                     !self.wall.iter().any(|w| w.face().is_some_and(|f| f.0 == a))
                         && !sym.iter().any(|f| f.0 == a)
+                        && !self
+                            .open
+                            .iter()
+                            .any(|o| parse_face(&o.face).is_some_and(|f| f.0 == a))
                 })
                 .collect(),
         }
@@ -915,6 +1086,20 @@ impl Case {
             w.slip.get_or_insert(false);
         }
         c.initial.hydrostatic.get_or_insert(false);
+        let bg = c.initial.fluid.clone();
+        for (i, o) in c.open.iter_mut().enumerate() {
+            match o.kind {
+                OpenCaseKind::Inlet => {
+                    o.name.get_or_insert(format!("inlet{i}"));
+                    o.fluid.get_or_insert(bg.clone());
+                    o.velocity.get_or_insert(vec![0.0; d]);
+                }
+                OpenCaseKind::Outlet => {
+                    o.name.get_or_insert(format!("outlet{i}"));
+                    o.pressure.get_or_insert(0.0);
+                }
+            }
+        }
         let kind = c.kernel();
         let n = &mut c.numerics;
         n.kernel = Some(kind);
@@ -926,7 +1111,7 @@ impl Case {
         n.pressure_form
             .get_or_insert(crate::physics::PressureForm::DensityWeighted);
         n.body_force.get_or_insert(vec![0.0; d]);
-        n.wall_repulsion_distance.get_or_insert(0.5);
+        n.wall_repulsion_distance.get_or_insert(0.75);
         n.wall_repulsion_strength.get_or_insert(1.0);
         for f in c.fluid.iter_mut() {
             f.gamma.get_or_insert(7.0);

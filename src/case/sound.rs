@@ -66,9 +66,17 @@ impl Scales {
                 u_fluid[a] = u_fluid[a].max(u);
             }
         }
-        // a moving wall drags every fluid along
-        for w in &c.wall {
-            let uw = speed(&w.velocity).max(speed(&w.change_velocity));
+        // a moving wall or an inflow drags every fluid along
+        let open = c
+            .open
+            .iter()
+            .map(|o| speed(&o.velocity).max(speed(&o.change_velocity)));
+        for uw in c
+            .wall
+            .iter()
+            .map(|w| speed(&w.velocity).max(speed(&w.change_velocity)))
+            .chain(open)
+        {
             for u in u_fluid.iter_mut() {
                 *u = u.max(uw);
             }

@@ -7,7 +7,7 @@
 use super::{Model, pressure, viscosity};
 use crate::boundary::walls;
 use crate::neighbors::NeighborList;
-use crate::particles::{FLUID, MAX_PHASES, Particles};
+use crate::particles::{FLUID, MAX_PHASES, Particles, is_wall};
 use crate::vector::{axpy, dot, norm2, sub};
 use rayon::prelude::*;
 
@@ -90,7 +90,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 let volj = vol[j];
                 axpy(&mut gc, volj * fk, &d);
                 let kj = kind[j];
-                if kj != FLUID {
+                if is_wall(kj) {
                     // a wall particle: its extrapolated pressure and
                     // velocity, the fluid's density (boundary::walls)
                     let sp =

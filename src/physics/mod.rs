@@ -60,8 +60,24 @@ impl Model {
 /// all owned particles from the current positions and velocities. The
 /// halo's kinematics must be fresh.
 pub fn evaluate<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    evaluate_with(p, nl, model, |_| false);
+}
+
+/// [`evaluate`] with a pass run right after the density pass (the open
+/// boundaries' markers and buffer values); it returns whether it changed
+/// any values (then the halo is refreshed again).
+pub fn evaluate_with<const D: usize>(
+    p: &mut Particles<D>,
+    nl: &NeighborList,
+    model: &Model,
+    mut after_density: impl FnMut(&mut Particles<D>) -> bool,
+) {
     density::density_pass(p, nl, model);
+    let changed = after_density(p);
     p.refresh_halo(HaloFields::Thermo);
+    if changed {
+        p.refresh_halo(HaloFields::Wall);
+    }
     if !model.walls.is_empty() {
         crate::boundary::walls::wall_pass(p, nl, model);
         p.refresh_halo(HaloFields::Wall);

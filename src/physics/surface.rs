@@ -82,7 +82,7 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             for &j in nl.of(i).iter().filter(|_| fluid_i) {
                 let j = j as usize;
                 let aj = phase[j];
-                if aj == ai || kind[j] != crate::particles::FLUID {
+                if aj == ai || crate::particles::is_wall(kind[j]) {
                     continue;
                 }
                 let d = sub(&xi, &x[j]);

@@ -8,7 +8,8 @@
 //! * static drop: Laplace jump σ/R (2D), 2σ/R (3D);
 //! * oscillating drop, 2D mode 2: ω² = (n³ − n) σ / ((ρ_i + ρ_o) R³);
 //! * Taylor–Green vortex, Re 100: E_k ∝ exp(−4 ν k² t);
-//! * walls ([`walls`]): Poiseuille and Couette profiles, hydrostatic column.
+//! * boundaries ([`walls`]): Poiseuille and Couette profiles, hydrostatic
+//!   column, symmetry planes, open channel, a drop through the outlet.
 
 pub mod cases;
 pub mod walls;
@@ -88,6 +89,12 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(walls::poiseuille(20, 0.02));
         out.extend(walls::couette(20, 0.01));
         out.extend(walls::hydrostatic(20, 0.02));
+        progress("symmetry: half Poiseuille, quarter static drop");
+        out.extend(walls::poiseuille_half(20, 0.02));
+        out.extend(walls::static_drop_quarter(20.0, 83.0, 0.04));
+        progress("open channel 2D, 10 across; a drop through the outlet");
+        out.extend(walls::open_channel(2, 10, 2.0, 10.0));
+        out.extend(walls::drop_through_outlet());
     } else {
         progress("Taylor-Green 2D, 100x100");
         out.extend(cases::taylor_green(100, 0.5, 0.02));
@@ -109,6 +116,13 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(walls::poiseuille(40, 0.02));
         out.extend(walls::couette(40, 0.01));
         out.extend(walls::hydrostatic(40, 0.02));
+        progress("symmetry: half Poiseuille, quarter static drop");
+        out.extend(walls::poiseuille_half(40, 0.02));
+        out.extend(walls::static_drop_quarter(30.0, 83.0, 0.02));
+        progress("open channel 2D and 3D; a drop through the outlet");
+        out.extend(walls::open_channel(2, 20, 2.0, 10.0));
+        out.extend(walls::open_channel(3, 10, 1.2, 10.0));
+        out.extend(walls::drop_through_outlet());
     }
     out
 }

@@ -296,3 +296,261 @@ pub fn static_drop_quarter(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
         ),
     }]
 }
+
+/// Text of the open channel: air (the paper's Table 1) entering at `u` =
+/// 22.5 m/s through the inlet at x = 0 into a square channel of height H =
+/// 8.3 d0 (d0 = 57 µm) and length `len` H with walls sliding at `u`, out
+/// through an outlet at x = len H at the background pressure; started from
+/// rest (a sudden load), `n` particles across, `flows` flow-through times.
+pub fn open_channel_text(dim: usize, n: usize, len: f64, flows: f64) -> String {
+    let u = 22.5;
+    let h = 8.3 * 57e-6;
+    let l = len * h;
+    let t_end = flows * l / u;
+    let (lo, hi, vel, walls) = if dim == 2 {
+        (
+            "[0.0, 0.0]".to_string(),
+            format!("[{l:?}, {h:?}]"),
+            format!("[{u:?}, 0.0]"),
+            vec!["y-", "y+"],
+        )
+    } else {
+        (
+            "[0.0, 0.0, 0.0]".to_string(),
+            format!("[{l:?}, {h:?}, {h:?}]"),
+            format!("[{u:?}, 0.0, 0.0]"),
+            vec!["y-", "y+", "z-", "z+"],
+        )
+    };
+    let mut text = format!(
+        r#"[case]
+name = "open channel"
+dim = {dim}
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = {lo}
+hi = {hi}
+
+[resolution]
+dx = {dx:?}
+
+[[fluid]]
+name = "air"
+density = 9.95
+viscosity = 3.4e-5
+
+[initial]
+fluid = "air"
+
+[[open]]
+name = "inlet"
+face = "x-"
+kind = "inlet"
+velocity = {vel}
+
+[[open]]
+name = "outlet"
+face = "x+"
+kind = "outlet"
+"#,
+        dx = h / n as f64,
+    );
+    for w in walls {
+        text += &format!("\n[[wall]]\nface = \"{w}\"\nvelocity = {vel}\n");
+    }
+    text
+}
+
+/// Open channel (see [`open_channel_text`]): over the second half of the
+/// run, mass flux out against in (1 %), the fluid particle count (its mean
+/// over the second half against the initial count, 1 %; the instantaneous
+/// count steps by up to one layer of particles as layers cross in and out
+/// a few steps apart, so the range and the spread of the flow-through
+/// means are reported in the note), the gauge pressure of the fluid within 2 dx of the outlet against
+/// the imposed 0 (1 % of ρu²), the mean velocity in the core (|y − H/2|,
+/// |z − H/2| < H/4) against the inflow (1 %); and zero wall crossings.
+pub fn open_channel(dim: usize, n: usize, len: f64, flows: f64) -> Vec<Check> {
+    match dim {
+        2 => open_channel_d::<2>(n, len, flows),
+        _ => open_channel_d::<3>(n, len, flows),
+    }
+}
+
+fn open_channel_d<const D: usize>(n: usize, len: f64, flows: f64) -> Vec<Check> {
+    let (u, rho) = (22.5, 9.95);
+    let h = 8.3 * 57e-6;
+    let l = len * h;
+    let t_end = flows * l / u;
+    let text = open_channel_text(D, n, len, flows);
+    let mut sim = setup::<D>(&text, "open channel");
+    let dx = h / n as f64;
+    let p_out = sim.model.p_background;
+    let n0 = sim.p.n_fluid();
+    // time-weighted averages over the second half, every step (sampling at
+    // fixed times would alias with the layers crossing the faces)
+    let t_half = 0.5 * t_end;
+    sim.run_until(t_half)
+        .unwrap_or_else(|e| panic!("open channel failed: {e}"));
+    let (m_in0, m_out0) = (sim.open.stats.mass_in, sim.open.stats.mass_out);
+    let (mut cmin, mut cmax) = (usize::MAX, 0usize);
+    let (mut csum, mut pw, mut uw, mut tw) = (0.0, 0.0, 0.0, 0.0);
+    // mean fluid count in each flow-through time of the second half
+    let t_flow = l / u;
+    let mut flow_means: Vec<(f64, f64)> = Vec::new();
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("open channel failed: {e}"));
+        let dt = sim.dt_last();
+        let c = sim.p.n_fluid();
+        cmin = cmin.min(c);
+        cmax = cmax.max(c);
+        csum += c as f64 * dt;
+        tw += dt;
+        let f = (((sim.t - t_half) / t_flow) as usize).min(flows as usize / 2 - 1);
+        if flow_means.len() <= f {
+            flow_means.push((0.0, 0.0));
+        }
+        flow_means[f].0 += c as f64 * dt;
+        flow_means[f].1 += dt;
+        let (mut sp, mut np_, mut su, mut nu) = (0.0, 0.0f64, 0.0, 0.0f64);
+        for i in 0..sim.p.n_owned {
+            if !sim.p.is_fluid(i) {
+                continue;
+            }
+            let x = sim.p.x[i];
+            if x[0] > l - 2.0 * dx {
+                sp += sim.p.p[i] - p_out;
+                np_ += 1.0;
+            }
+            if (1..D).all(|k| (x[k] - 0.5 * h).abs() < 0.25 * h) {
+                su += sim.p.v[i][0];
+                nu += 1.0;
+            }
+        }
+        pw += sp / np_.max(1.0) * dt;
+        uw += su / nu.max(1.0) * dt;
+    }
+    let flow_means: Vec<f64> = flow_means.iter().map(|(a, b)| a / b).collect();
+    let ns = tw;
+    let st = &sim.open.stats;
+    let (din, dout) = (st.mass_in - m_in0, st.mass_out - m_out0);
+    let cmean = csum / ns;
+    let case = format!("open channel {D}D, {n} across, {flows} flow-throughs");
+    let note = format!(
+        "{} created, {} removed, {} inlet backflow, {} steps",
+        st.created, st.removed, st.inlet_backflow, sim.step
+    );
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "mass out / mass in".into(),
+            measured: dout / din,
+            expected: 1.0,
+            tolerance: 0.01,
+            note: format!("second half; {note}"),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "mean fluid count".into(),
+            measured: cmean,
+            expected: n0 as f64,
+            tolerance: 0.01,
+            note: format!(
+                "second half; flow-through means {:.1} … {:.1}; instantaneous {cmin} … {cmax}",
+                flow_means.iter().copied().fold(f64::INFINITY, f64::min),
+                flow_means.iter().copied().fold(0.0, f64::max)
+            ),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "outlet p / rho u^2".into(),
+            measured: pw / ns / (rho * u * u),
+            expected: 0.0,
+            tolerance: 0.01,
+            note: "gauge pressure within 2 dx of the outlet".into(),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "core velocity".into(),
+            measured: uw / ns,
+            expected: u,
+            tolerance: 0.01,
+            note: "|y - H/2| < H/4".into(),
+        },
+        crossings_d(&case, &sim),
+    ]
+}
+
+fn crossings_d<const D: usize>(case: &str, sim: &Simulation<D>) -> Check {
+    Check {
+        case: case.into(),
+        quantity: "wall crossings".into(),
+        measured: sim.wall_crossings as f64,
+        expected: 0.0,
+        tolerance: 0.0,
+        note: format!("{} steps, {} fluid particles", sim.step, sim.p.n_fluid()),
+    }
+}
+
+/// A fuel drop (Table 1: 825 kg/m³, σ = 0.028 N/m, 8 particles across)
+/// carried by the 2D open channel's plug flow through the outlet: every
+/// fuel particle must leave as fuel (removed and counted per fluid), none
+/// may turn into air, and air and fuel counts must balance exactly.
+pub fn drop_through_outlet() -> Vec<Check> {
+    let h = 8.3 * 57e-6;
+    let n = 20;
+    let dx = h / n as f64;
+    let r = 4.0 * dx;
+    let u = 22.5;
+    // from its centre at 1.5 H the drop's rear must pass the buffer's end
+    let t_end = (0.5 * h + r + 6.0 * dx) / u * 1.2;
+    let text = open_channel_text(2, n, 2.0, 1.0)
+        .replace("[initial]\nfluid = \"air\"", &format!(
+            "[initial]\nfluid = \"air\"\nvelocity = [{u:?}, 0.0]\n\n[[region]]\nfluid = \"fuel\"\nshape = \"sphere\"\ncenter = [{:?}, {:?}]\nradius = {r:?}\n\n[surface_tension]\n\"air-fuel\" = 0.028",
+            1.5 * h,
+            0.5 * h
+        ))
+        .replace(
+            "[initial]",
+            "[[fluid]]\nname = \"fuel\"\ndensity = 825.0\nviscosity = 2.93e-3\n\n[initial]",
+        );
+    let mut sim = setup::<2>(&text, "drop through outlet");
+    let count = |sim: &Simulation<2>, ph: u8| {
+        (0..sim.p.n_owned)
+            .filter(|&i| sim.p.phase[i] == ph && !crate::particles::is_wall(sim.p.kind[i]))
+            .count()
+    };
+    let fuel0 = (0..sim.p.n_owned)
+        .filter(|&i| sim.p.is_fluid(i) && sim.p.phase[i] == 1)
+        .count();
+    let air_in_domain0 = count(&sim, 0);
+    sim.run_until(t_end)
+        .unwrap_or_else(|e| panic!("drop through the outlet failed: {e}"));
+    let st = &sim.open.stats;
+    let fuel_left = count(&sim, 1);
+    let air_now = count(&sim, 0);
+    let case = "drop through outlet 2D".to_string();
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "fuel removed / fuel".into(),
+            measured: st.removed_per_fluid[1] as f64 / fuel0 as f64,
+            expected: 1.0,
+            tolerance: 0.0,
+            note: format!("{fuel0} fuel particles, {fuel_left} left"),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "air balance".into(),
+            measured: (air_now as i64 + st.removed_per_fluid[0] as i64
+                - st.created as i64
+                - air_in_domain0 as i64) as f64,
+            expected: 0.0,
+            tolerance: 0.0,
+            note: "air now + air removed - created - air at start (buffers included)".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}

@@ -1,0 +1,398 @@
+//! Permeable boundaries: an inlet buffer zone with imposed velocity and an
+//! outlet buffer zone with imposed pressure, controlled by markers on the
+//! boundary surface (the paper's "Boundary Conditions", after Braun et al.).
+//!
+//! **Buffer zones.** Behind an open face of the domain lies a zone
+//! `L = (⌈2h/dx⌉ + 1) dx` deep (one support plus one layer of slack) of
+//! *buffer particles*. They take part in every sum of the fluid particles,
+//! so the fluid next to the boundary sees a complete support, but they are
+//! not integrated: their values are imposed.
+//!
+//! **Markers.** On the boundary surface sits a lattice of markers (spacing
+//! dx along the face). Each step every marker takes the Shepard average of
+//! the fluid particles within one support of it, `φ_m = Σ_f φ_f W_mf /
+//! Σ_f W_mf`; markers do not take part in the approximation. A buffer
+//! particle reads the marker at its place on the face:
+//!
+//! * inlet: velocity imposed (`u_in`, switchable at `change_time`: the
+//!   sudden load), pressure from the marker (zero normal gradient);
+//! * outlet: pressure imposed (`p_out`), velocity from the marker (zero
+//!   normal gradient).
+//!
+//! The buffer particle's density follows from its pressure by its fluid's
+//! Tait law, its volume from its mass.
+//!
+//! **Creating and removing particles.** Inlet buffer particles move at
+//! `u_in`; one that crosses the face becomes a fluid particle, and a new
+//! buffer particle is queued at its position shifted back by `L` (so the
+//! buffer lattice repeats and the inflow is exactly `ρ u_in A`). A fluid
+//! particle that crosses an outlet face becomes an outlet buffer particle
+//! of *its own fluid* (a liquid is never turned into air) and moves on at
+//! the marker velocity; it is removed when it leaves the zone's far end,
+//! and counted per fluid. Creation and removal change the particle arrays,
+//! so they wait for the next neighbour rebuild; the extra layer of slack
+//! covers the travel between rebuilds (at most half the skin, 0.3 dx).
+//! A fluid particle that flows back into an inlet zone is mirrored back
+//! and counted (`inlet_backflow`).
+//!
+//! The mass that crossed each face (`mass_in`, `mass_out`) and the particles
+//! created and removed are kept in [`OpenStats`] for history.csv.
+
+use crate::kernel::Kernel;
+use crate::particles::{BUFFER0, FLUID, MAX_PHASES, Particles};
+use crate::physics::Model;
+
+/// Inlet or outlet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OpenKind {
+    Inlet,
+    Outlet,
+}
+
+/// One open boundary of a case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OpenSpec<const D: usize> {
+    pub name: String,
+    pub kind: OpenKind,
+    /// The face: axis and side (upper = the domain's hi face).
+    pub axis: usize,
+    pub upper: bool,
+    /// Coordinate of the face.
+    pub plane: f64,
+    /// Depth L of the buffer zone.
+    pub depth: f64,
+    /// Inlet: the fluid that flows in, its velocity and its change.
+    pub fluid: u8,
+    pub velocity: [f64; D],
+    pub change: Option<(f64, [f64; D])>,
+    /// Outlet: the imposed pressure (absolute, background included).
+    pub pressure: f64,
+    /// Mass of a created particle (inlet).
+    pub mass: f64,
+    /// Lattice of the markers on the face: origin, spacing and count along
+    /// each axis (the face's own axis has count 1).
+    pub marker_lo: [f64; D],
+    pub marker_dx: [f64; D],
+    pub marker_n: [usize; D],
+}
+
+impl<const D: usize> OpenSpec<D> {
+    /// +1 when the domain lies at larger coordinates than the face.
+    pub fn inward(&self) -> f64 {
+        if self.upper { -1.0 } else { 1.0 }
+    }
+
+    /// Signed distance into the domain (negative inside the buffer zone).
+    #[inline]
+    pub fn depth_of(&self, x: &[f64; D]) -> f64 {
+        self.inward() * (x[self.axis] - self.plane)
+    }
+
+    pub fn velocity_at(&self, t: f64) -> [f64; D] {
+        match self.change {
+            Some((tc, v)) if t >= tc => v,
+            _ => self.velocity,
+        }
+    }
+
+    fn n_markers(&self) -> usize {
+        self.marker_n.iter().product()
+    }
+
+    /// Index of the marker nearest to `x` along the face.
+    fn marker_of(&self, x: &[f64; D]) -> usize {
+        let mut idx = 0;
+        for k in 0..D {
+            let c = if k == self.axis {
+                0
+            } else {
+                let f = ((x[k] - self.marker_lo[k]) / self.marker_dx[k]).floor();
+                (f.max(0.0) as usize).min(self.marker_n[k] - 1)
+            };
+            idx = idx * self.marker_n[k] + c;
+        }
+        idx
+    }
+
+    fn marker_pos(&self, mut idx: usize) -> [f64; D] {
+        let mut x = [0.0; D];
+        for k in (0..D).rev() {
+            let c = idx % self.marker_n[k];
+            idx /= self.marker_n[k];
+            x[k] = if k == self.axis {
+                self.plane
+            } else {
+                self.marker_lo[k] + (c as f64 + 0.5) * self.marker_dx[k]
+            };
+        }
+        x
+    }
+}
+
+/// Counters of what crossed the open boundaries.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OpenStats {
+    /// Mass that entered through inlets [kg] (per unit depth in 2D).
+    pub mass_in: f64,
+    /// Net mass that left through outlets.
+    pub mass_out: f64,
+    pub created: u64,
+    pub removed: u64,
+    /// Particles removed at outlets, per fluid.
+    pub removed_per_fluid: [u64; MAX_PHASES],
+    /// Fluid particles that flowed back into an inlet zone (mirrored back).
+    pub inlet_backflow: u64,
+}
+
+/// All open boundaries of a case, with the creation queue and counters.
+#[derive(Clone, Debug, Default)]
+pub struct OpenBoundaries<const D: usize> {
+    pub specs: Vec<OpenSpec<D>>,
+    /// Inlet particles waiting for the next rebuild: (boundary, position).
+    pending: Vec<(usize, [f64; D])>,
+    pub stats: OpenStats,
+    /// Next particle id to hand out.
+    pub next_id: u32,
+    /// Marker values of the last pass, per boundary: (Σ W, Σ p W, Σ v W).
+    markers: Vec<Vec<(f64, f64, [f64; D])>>,
+}
+
+impl<const D: usize> OpenBoundaries<D> {
+    pub fn new(specs: Vec<OpenSpec<D>>, next_id: u32) -> Self {
+        let markers = specs
+            .iter()
+            .map(|s| vec![(0.0, 0.0, [0.0; D]); s.n_markers()])
+            .collect();
+        OpenBoundaries {
+            specs,
+            pending: Vec::new(),
+            stats: OpenStats::default(),
+            next_id,
+            markers,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.specs.is_empty()
+    }
+
+    /// Whether particles wait to be created or removed.
+    pub fn has_pending(&self, p: &Particles<D>) -> bool {
+        !self.pending.is_empty() || self.removable(p).is_some()
+    }
+
+    fn removable(&self, p: &Particles<D>) -> Option<usize> {
+        (0..p.n_owned).find(|&i| {
+            let k = p.kind[i];
+            k >= BUFFER0 && {
+                let s = &self.specs[(k - BUFFER0) as usize];
+                s.kind == OpenKind::Outlet && s.depth_of(&p.x[i]) < -s.depth
+            }
+        })
+    }
+
+    /// After a drift: particles that crossed a face change kind (inlet
+    /// buffer → fluid, fluid → outlet buffer and back), backflow into an
+    /// inlet is mirrored, and the creation queue moves with the inflow.
+    pub fn transfer(&mut self, p: &mut Particles<D>, t: f64, dt: f64) {
+        if self.specs.is_empty() {
+            return;
+        }
+        for (b, x) in self.pending.iter_mut() {
+            let v = self.specs[*b].velocity_at(t);
+            for k in 0..D {
+                x[k] += v[k] * dt;
+            }
+        }
+        for i in 0..p.n_owned {
+            let kind = p.kind[i];
+            if kind >= BUFFER0 {
+                let b = (kind - BUFFER0) as usize;
+                let s = &self.specs[b];
+                if s.depth_of(&p.x[i]) >= 0.0 {
+                    p.kind[i] = FLUID;
+                    match s.kind {
+                        OpenKind::Inlet => {
+                            self.stats.mass_in += p.m[i];
+                            let mut x = p.x[i];
+                            x[s.axis] -= s.inward() * s.depth;
+                            self.pending.push((b, x));
+                        }
+                        OpenKind::Outlet => self.stats.mass_out -= p.m[i],
+                    }
+                }
+            } else if kind == FLUID {
+                for (b, s) in self.specs.iter().enumerate() {
+                    let d = s.depth_of(&p.x[i]);
+                    if d >= 0.0 {
+                        continue;
+                    }
+                    match s.kind {
+                        OpenKind::Outlet => {
+                            p.kind[i] = BUFFER0 + b as u8;
+                            self.stats.mass_out += p.m[i];
+                        }
+                        OpenKind::Inlet => {
+                            p.x[i][s.axis] = 2.0 * s.plane - p.x[i][s.axis];
+                            let vin = s.velocity_at(t)[s.axis];
+                            p.v[i][s.axis] = 2.0 * vin - p.v[i][s.axis];
+                            self.stats.inlet_backflow += 1;
+                        }
+                    }
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Creates the queued inlet particles and removes outlet particles past
+    /// the far end of their zone. The halo must have been cleared.
+    pub fn apply_pending(&mut self, p: &mut Particles<D>, model: &Model, t: f64) {
+        if self.specs.is_empty() {
+            return;
+        }
+        if self.removable(p).is_some() {
+            let keep: Vec<bool> = (0..p.n_owned)
+                .map(|i| {
+                    let k = p.kind[i];
+                    if k < BUFFER0 {
+                        return true;
+                    }
+                    let s = &self.specs[(k - BUFFER0) as usize];
+                    let gone = s.kind == OpenKind::Outlet && s.depth_of(&p.x[i]) < -s.depth;
+                    if gone {
+                        self.stats.removed += 1;
+                        self.stats.removed_per_fluid[p.phase[i] as usize] += 1;
+                    }
+                    !gone
+                })
+                .collect();
+            p.retain_owned(&keep);
+        }
+        for (b, x) in std::mem::take(&mut self.pending) {
+            let s = &self.specs[b];
+            let rho0 = model.eos[s.fluid as usize].rho0;
+            p.push_owned(
+                x,
+                s.velocity_at(t),
+                s.mass,
+                rho0,
+                s.fluid,
+                BUFFER0 + b as u8,
+                self.next_id,
+            );
+            self.next_id = self.next_id.wrapping_add(1);
+            self.stats.created += 1;
+        }
+    }
+
+    /// The marker pass: Shepard averages of p and v of the fluid near each
+    /// face, then the imposed and extrapolated values of every owned buffer
+    /// particle. Runs after the density pass.
+    pub fn open_pass(&mut self, p: &mut Particles<D>, model: &Model, t: f64) -> bool {
+        if self.specs.is_empty() {
+            return false;
+        }
+        let kernel: &Kernel = &model.kernel;
+        let sup = kernel.support;
+        for (b, s) in self.specs.iter().enumerate() {
+            let mk = &mut self.markers[b];
+            for m in mk.iter_mut() {
+                *m = (0.0, 0.0, [0.0; D]);
+            }
+            // scatter the fluid within one support of the face to the
+            // markers (few particles; serial, so deterministic)
+            for i in 0..p.len() {
+                if p.kind[i] != FLUID {
+                    continue;
+                }
+                let d = s.depth_of(&p.x[i]);
+                if !(0.0..sup).contains(&d) {
+                    continue;
+                }
+                // markers within one support along the face
+                let mut lo = [0usize; D];
+                let mut hi = [0usize; D];
+                for k in 0..D {
+                    if k == s.axis {
+                        continue;
+                    }
+                    let a = ((p.x[i][k] - sup - s.marker_lo[k]) / s.marker_dx[k]).floor();
+                    let z = ((p.x[i][k] + sup - s.marker_lo[k]) / s.marker_dx[k]).ceil();
+                    lo[k] = a.max(0.0) as usize;
+                    hi[k] = (z.max(0.0) as usize).min(s.marker_n[k]);
+                }
+                let mut c = lo;
+                'cells: loop {
+                    let mut idx = 0;
+                    let mut ok = true;
+                    for k in 0..D {
+                        if k != s.axis && c[k] >= hi[k] {
+                            ok = false;
+                        }
+                        idx = idx * s.marker_n[k] + if k == s.axis { 0 } else { c[k] };
+                    }
+                    if ok {
+                        let xm = s.marker_pos(idx);
+                        let r2: f64 = (0..D).map(|k| (xm[k] - p.x[i][k]).powi(2)).sum();
+                        if r2 < kernel.support2 {
+                            let w = kernel.w_r2(r2);
+                            let e = &mut mk[idx];
+                            e.0 += w;
+                            e.1 += w * p.p[i];
+                            for k in 0..D {
+                                e.2[k] += w * p.v[i][k];
+                            }
+                        }
+                    }
+                    // next tangential cell
+                    let mut k = 0;
+                    loop {
+                        if k == D {
+                            break 'cells;
+                        }
+                        if k == s.axis {
+                            k += 1;
+                            continue;
+                        }
+                        c[k] += 1;
+                        if c[k] < hi[k] {
+                            break;
+                        }
+                        c[k] = lo[k];
+                        k += 1;
+                    }
+                }
+            }
+        }
+        for i in 0..p.n_owned {
+            let kind = p.kind[i];
+            if kind < BUFFER0 {
+                continue;
+            }
+            let b = (kind - BUFFER0) as usize;
+            let s = &self.specs[b];
+            let (sw, sp, sv) = self.markers[b][s.marker_of(&p.x[i])];
+            let eos = &model.eos[p.phase[i] as usize];
+            match s.kind {
+                OpenKind::Inlet => {
+                    p.v[i] = s.velocity_at(t);
+                    p.p[i] = if sw > 0.0 {
+                        sp / sw
+                    } else {
+                        model.p_background
+                    };
+                }
+                OpenKind::Outlet => {
+                    p.p[i] = s.pressure;
+                    if sw > 0.0 {
+                        p.v[i] = std::array::from_fn(|k| sv[k] / sw);
+                    }
+                }
+            }
+            p.rho[i] = eos.density(p.p[i] - model.p_background);
+            p.vol[i] = p.m[i] / p.rho[i];
+        }
+        true
+    }
+}
