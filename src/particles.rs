@@ -78,6 +78,10 @@ pub struct Particles<const D: usize> {
     /// Σ_{j∈k} V_j W_ij: the smoothed colour of phase k at the particle
     /// (gives its distance to the interface, see `physics::surface`).
     pub cfrac: Vec<f64>,
+    /// Wall particles: the pressure extrapolated from the fluid of each
+    /// phase k alone (`i * nphase + k`), which a fluid particle of phase k
+    /// sees (see [`crate::boundary::walls`]); unused for fluid particles.
+    pub pwall: Vec<f64>,
     /// Curvature of the particle's strongest interface (for output).
     pub curv: Vec<f64>,
     /// Index of the strongest interface's other phase (for output), or 255.
@@ -133,6 +137,7 @@ impl<const D: usize> Particles<D> {
             normal: vec![[0.0; D]; n * nphase],
             nmag: vec![0.0; n * nphase],
             cfrac: vec![0.0; n * nphase],
+            pwall: vec![0.0; n * nphase],
             curv: vec![0.0; n],
             dominant: vec![255; n],
             grad_c: vec![[0.0; D]; n],
@@ -195,6 +200,7 @@ impl<const D: usize> Particles<D> {
             self.normal.push([0.0; D]);
             self.nmag.push(0.0);
             self.cfrac.push(0.0);
+            self.pwall.push(0.0);
         }
         self.curv.push(0.0);
         self.dominant.push(255);
@@ -228,6 +234,7 @@ impl<const D: usize> Particles<D> {
         self.normal.truncate(n * self.nphase);
         self.nmag.truncate(n * self.nphase);
         self.cfrac.truncate(n * self.nphase);
+        self.pwall.truncate(n * self.nphase);
         self.curv.truncate(n);
         self.dominant.truncate(n);
         self.halo_src.clear();
@@ -259,6 +266,7 @@ impl<const D: usize> Particles<D> {
             self.normal.push(flip(&self.normal[src * np + k], mask));
             self.nmag.push(self.nmag[src * np + k]);
             self.cfrac.push(self.cfrac[src * np + k]);
+            self.pwall.push(self.pwall[src * np + k]);
         }
         self.curv.push(self.curv[src]);
         self.dominant.push(self.dominant[src]);
@@ -288,6 +296,11 @@ impl<const D: usize> Particles<D> {
                     if self.kind[s] != FLUID {
                         self.p[g] = self.p[s];
                         self.v[g] = flip(&self.v[s], self.halo_flip[k]);
+                        let np = self.nphase;
+                        for q in 0..np {
+                            self.cfrac[g * np + q] = self.cfrac[s * np + q];
+                            self.pwall[g * np + q] = self.pwall[s * np + q];
+                        }
                     }
                 }
                 HaloFields::Normals => {
@@ -328,6 +341,7 @@ impl<const D: usize> Particles<D> {
         perm(&mut self.normal, &flat);
         perm(&mut self.nmag, &flat);
         perm(&mut self.cfrac, &flat);
+        perm(&mut self.pwall, &flat);
         perm(&mut self.curv, order);
         perm(&mut self.dominant, order);
         perm(&mut self.grad_c, order);

@@ -34,6 +34,12 @@ fn couette_profile() {
 }
 
 #[test]
+fn poiseuille_between_box_walls() {
+    // the same profile and tolerance with a box obstacle as the walls
+    assert_checks(&walls::poiseuille_box(20, 0.02));
+}
+
+#[test]
 fn hydrostatic_column() {
     // p(bottom) - p(top) within 2 % of rho g H after settling
     assert_checks(&walls::hydrostatic(20, 0.02));
@@ -67,4 +73,13 @@ fn open_channel_3d() {
 #[test]
 fn liquid_leaves_through_the_outlet_as_liquid() {
     assert_checks(&walls::drop_through_outlet());
+}
+
+#[test]
+fn sessile_drop_contact_angles() {
+    // prescribed 60, 90 and 120 degrees, 30 per diameter, 6 capillary
+    // times: measured within 5 degrees (61.4, 93.5, 122.6)
+    for theta in [60.0, 90.0, 120.0] {
+        assert_checks(&walls::sessile_drop(30.0, theta, 6.0, 5.0));
+    }
 }

@@ -18,6 +18,11 @@
 //!   the velocity interpolated at the wall surface is the wall's;
 //!   free-slip (`slip = true`): the wall exerts no viscous force.
 //!
+//! With contact angles given (wetting), the pass also extrapolates the
+//! fluids' colour into the wall: `c_w^k = Σ_{f∈k} W_wf / Σ_f W_wf`, stored
+//! in the wall particle's `cfrac`, which the colour gradient (9) then sees
+//! (see [`crate::physics::surface`]).
+//!
 //! In the pair terms a wall particle j takes the density of the fluid
 //! particle i it interacts with (so the density-weighted pressure of
 //! [`crate::physics::pressure`] is `(p_i + p_w)/2`) and its lattice volume
@@ -48,7 +53,7 @@
 //! never loses a particle into a wall; tests assert the count is zero.
 
 use crate::neighbors::NeighborList;
-use crate::particles::{FLUID, Particles, is_wall};
+use crate::particles::{FLUID, MAX_PHASES, Particles, is_wall};
 use crate::physics::Model;
 use crate::vector::{norm2, sub};
 use rayon::prelude::*;
@@ -203,9 +208,11 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
     let k = model.kernel;
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
-    let (x, rho, kind, pf, vf) = (&p.x, &p.rho, &p.kind, &p.p, &p.v);
+    let (x, rho, kind, pf, vf, phase) = (&p.x, &p.rho, &p.kind, &p.p, &p.v, &p.phase);
+    let wetting = !model.wetting.is_empty();
     // wall entries are written, fluid entries read: gather into a buffer
-    let out: Vec<(usize, f64, [f64; D])> = (0..n)
+    type WallValues<const D: usize> = (usize, f64, [f64; D], [f64; MAX_PHASES], [f64; MAX_PHASES]);
+    let out: Vec<WallValues<D>> = (0..n)
         .into_par_iter()
         .with_min_len(256)
         .filter(|&i| is_wall(kind[i]))
@@ -214,6 +221,8 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
             let xi = x[i];
             let (mut sw, mut sp) = (0.0, 0.0);
             let mut sv = [0.0; D];
+            let mut sc = [0.0; MAX_PHASES];
+            let mut spk = [0.0; MAX_PHASES];
             for &j in nl.of(i) {
                 let j = j as usize;
                 if is_wall(kind[j]) {
@@ -230,23 +239,34 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
                 for c in 0..D {
                     gd += g[c] * d[c];
                 }
-                sp += (pf[j] + rho[j] * gd) * w;
+                let pj = (pf[j] + rho[j] * gd) * w;
+                sp += pj;
+                spk[phase[j] as usize] += pj;
+                sc[phase[j] as usize] += w;
                 for c in 0..D {
                     sv[c] += vf[j][c] * w;
                 }
             }
             if sw > 0.0 {
                 let v = std::array::from_fn(|c| 2.0 * state.velocity[c] - sv[c] / sw);
-                (i, sp / sw, v)
+                let pw = sp / sw;
+                let pk = std::array::from_fn(|q| if sc[q] > 0.0 { spk[q] / sc[q] } else { pw });
+                (i, pw, v, sc.map(|c| c / sw), pk)
             } else {
                 let v = std::array::from_fn(|c| state.velocity[c]);
-                (i, model.p_background, v)
+                let pb = model.p_background;
+                (i, pb, v, [0.0; MAX_PHASES], [pb; MAX_PHASES])
             }
         })
         .collect();
-    for (i, pw, vw) in out {
+    let np = p.nphase;
+    for (i, pw, vw, cw, pk) in out {
         p.p[i] = pw;
         p.v[i] = vw;
+        p.pwall[i * np..(i + 1) * np].copy_from_slice(&pk[..np]);
+        if wetting {
+            p.cfrac[i * np..(i + 1) * np].copy_from_slice(&cw[..np]);
+        }
     }
 }
 

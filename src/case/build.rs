@@ -107,11 +107,38 @@ pub fn model(c: &Case) -> Model {
         walls: Vec::new(),
         wall_r0: n.wall_repulsion_distance.unwrap_or(0.75) * dx,
         wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
+        wetting: wetting(c),
+        wetting_band: dx,
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
             .pressure_form
             .unwrap_or(crate::physics::PressureForm::DensityWeighted),
     }
+}
+
+/// Static contact angles per wall and ordered pair of fluids [rad] (NaN:
+/// none), or empty when no wall has any.
+pub fn wetting(c: &Case) -> Vec<[[f64; MAX_PHASES]; MAX_PHASES]> {
+    if c.wall
+        .iter()
+        .all(|w| w.contact_angle.as_ref().is_none_or(|m| m.is_empty()))
+    {
+        return Vec::new();
+    }
+    c.wall
+        .iter()
+        .map(|w| {
+            let mut t = [[f64::NAN; MAX_PHASES]; MAX_PHASES];
+            for (key, deg) in w.contact_angle.iter().flatten() {
+                let mut it = key.split('-').map(|n| c.fluid_index(n));
+                if let (Some(Some(a)), Some(Some(b))) = (it.next(), it.next()) {
+                    t[a][b] = deg.to_radians();
+                    t[b][a] = std::f64::consts::PI - deg.to_radians();
+                }
+            }
+            t
+        })
+        .collect()
 }
 
 /// The walls of a resolved case.

@@ -255,6 +255,11 @@ pub struct WallCase {
     /// Free-slip instead of no-slip (default false).
     #[serde(default)]
     pub slip: Option<bool>,
+    /// Static contact angles [degrees] where an interface meets this wall,
+    /// `"a-b" = θ` measured inside fluid a (default: none, the wall is
+    /// neutral to the colour function).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_angle: Option<BTreeMap<String, f64>>,
 }
 
 /// Parses a face name "x-" … "z+" into (axis, upper).
@@ -283,7 +288,7 @@ impl WallCase {
         self.face.as_deref().and_then(parse_face)
     }
 
-    fn validate(&self, i: usize, d: usize) -> Result<(), String> {
+    fn validate(&self, i: usize, d: usize, fluids: &[&str]) -> Result<(), String> {
         let key = |k: &str| format!("wall[{i}].{k}");
         match (&self.face, &self.lo, &self.hi) {
             (Some(f), None, None) => {
@@ -338,6 +343,25 @@ impl WallCase {
                     ));
                 }
                 _ => {}
+            }
+        }
+        for (pair, &deg) in self.contact_angle.iter().flatten() {
+            let parts: Vec<&str> = pair.split('-').collect();
+            let ok = parts.len() == 2
+                && parts[0] != parts[1]
+                && parts.iter().all(|p| fluids.iter().any(|f| f == p));
+            if !ok {
+                return Err(format!(
+                    "key `{}.{pair}`: must name two different fluids as \"a-b\" (fluids: {})",
+                    key("contact_angle"),
+                    fluids.join(", ")
+                ));
+            }
+            if !(deg > 0.0 && deg < 180.0) {
+                return Err(format!(
+                    "key `{}.{pair}`: allowed 0 < θ < 180 degrees (got {deg})",
+                    key("contact_angle")
+                ));
             }
         }
         match (self.change_time, &self.change_velocity) {
@@ -733,7 +757,8 @@ impl Case {
             ));
         }
         for (i, w) in self.wall.iter().enumerate() {
-            w.validate(i, d)?;
+            let names: Vec<&str> = self.fluid.iter().map(|f| f.name.as_str()).collect();
+            w.validate(i, d, &names)?;
             if let Some((a, up)) = w.face() {
                 if let Some(j) = self.wall[..i]
                     .iter()

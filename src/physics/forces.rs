@@ -21,6 +21,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let (x, v, vol, pr, phase, m) = (&p.x, &p.v, &p.vol, &p.p, &p.phase, &p.m);
     let rho = &p.rho;
     let kind = &p.kind;
+    let pwall = &p.pwall;
     let walls = &model.walls;
     let (r0, lj) = (model.wall_r0, model.wall_strength);
     let form = model.pressure_form;
@@ -93,8 +94,16 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 if is_wall(kj) {
                     // a wall particle: its extrapolated pressure and
                     // velocity, the fluid's density (boundary::walls)
-                    let sp =
-                        pressure::pair_coefficient(form, voli, volj, pi, pr[j], rhoi, rhoi, fk);
+                    let sp = pressure::pair_coefficient(
+                        form,
+                        voli,
+                        volj,
+                        pi,
+                        pwall[j * np + phi],
+                        rhoi,
+                        rhoi,
+                        fk,
+                    );
                     axpy(&mut f, sp, &d);
                     if !walls[kj as usize - 1].slip {
                         let sv = viscosity::pair_coefficient(voli, volj, mu_row[phi], fk, r2, eta2);

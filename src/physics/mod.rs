@@ -48,6 +48,12 @@ pub struct Model {
     pub wall_r0: f64,
     /// Strength s of the wall repulsion (D = s c²).
     pub wall_strength: f64,
+    /// Static contact angle [rad] per wall, `[wall][a][b]` measured inside
+    /// fluid a (NaN: none given); empty when no wall has one. See
+    /// [`surface`].
+    pub wetting: Vec<[[f64; MAX_PHASES]; MAX_PHASES]>,
+    /// Particles closer to a wall than this get the contact-angle normal.
+    pub wetting_band: f64,
 }
 
 impl Model {

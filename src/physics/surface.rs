@@ -42,6 +42,35 @@
 //! With this sign κ is the divergence of n̂, i.e. +(d−1)/R on the liquid
 //! side of a drop.
 //!
+//! **Wetting** (static contact angle at walls, the normal-correction idea
+//! of Wieth et al. cited by the paper, as in Breinlinger et al. 2013).
+//! For a particle of phase a closer than one particle spacing dx to a wall
+//! whose contact angle θ_ab (measured inside a; θ_ba = π − θ_ab) is given
+//! (the distance from the wall's smoothed volume fraction Σ_w V_w W_iw, by
+//! the plane-fraction table), the unit normal towards b is replaced by
+//! `n = sin θ t + cos θ e`, where
+//! `e = −Σ_w V_w ∇W_iw / |…|` is the wall normal into the fluid (from the
+//! wall particles themselves, so any wall shape works) and `t` the unit
+//! projection of the computed normal onto the wall plane (along the wall,
+//! from a towards b). So that the computed normal is meaningful at the
+//! wall, the colour gradient includes the wall particles with the colour
+//! extrapolated into them by the wall pass (a neutral, mirror-like
+//! continuation of the fluids); without it the wall looks like the own
+//! phase to every particle and drops dewet (measured: a half disc on a
+//! wall without correction went to 180°).
+//!
+//! Only the first layer is corrected: a band one support thick (tried
+//! first) forces the interface straight there, where it then carries no
+//! Laplace jump; the liquid squeezed out along the wall and 90°, 60° and
+//! 120° came out as 101°, 67° and 136–149° with spurious speeds of 0.3–0.7
+//! σ/μ-units. With the first layer only (30 per diameter, ratio 1, after
+//! 6 capillary times): 61.4°, 93.5°, 122.6°, spurious speeds ≈ 0.07. The
+//! remaining bias (+2…+4°) towards non-wetting is that of the neutral wall
+//! (no correction: 97° for a half disc) and shrinks with resolution (at 20
+//! per diameter +2°, +4.5°, +4.9°). The curvature of these normals then bends the
+//! interface until it meets the wall at θ. The wall with the nearest
+//! particle decides which angle applies.
+//!
 //! **Force (10).** `F_i = −σ_ak κ_i n_i^k V_i` (force density −σκ∇C times
 //! the particle volume). Both sides of an interface are pushed towards its
 //! centre of curvature; integrated across the interface this gives the
@@ -63,6 +92,18 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
     let np = p.nphase;
     let k = model.kernel;
     let eps = NORMAL_EPS / k.h;
+    let wetting = !model.wetting.is_empty();
+    // distance to the wall from its smoothed volume fraction
+    let wall_dist = |phi: f64| {
+        if model.plane_table.is_empty() {
+            0.0
+        } else {
+            crate::kernel::distance_from_fraction(&model.plane_table, k.support, phi)
+        }
+    };
+    // the wall particles' extrapolated colour (their cfrac, kept as is)
+    let wcol: Vec<f64> = if wetting { p.cfrac.clone() } else { Vec::new() };
+    let wcol = &wcol;
     let (x, vol, rho, phase, kind) = (&p.x, &p.vol, &p.rho, &p.phase, &p.kind);
     p.normal[..n * np]
         .par_chunks_mut(np)
@@ -79,15 +120,50 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             // walls have no colour (and wall particles no normal)
             let mut any = false;
             let fluid_i = kind[i] == crate::particles::FLUID;
+            if crate::particles::is_wall(kind[i]) && wetting {
+                return;
+            }
+            // wetting: the wall colour gradient and the nearest wall
+            let mut gw = [0.0; D];
+            let mut phi_w = 0.0;
+            let mut nearest = (f64::INFINITY, 0u8);
             for &j in nl.of(i).iter().filter(|_| fluid_i) {
                 let j = j as usize;
                 let aj = phase[j];
-                if aj == ai || crate::particles::is_wall(kind[j]) {
+                let wall_j = crate::particles::is_wall(kind[j]);
+                if wall_j && !wetting {
+                    continue;
+                }
+                if aj == ai && !wall_j {
                     continue;
                 }
                 let d = sub(&xi, &x[j]);
-                let r = norm2(&d).sqrt();
+                let r2 = norm2(&d);
+                if r2 >= k.support2 {
+                    continue;
+                }
+                let r = r2.sqrt();
                 let f = k.f(r);
+                if wall_j {
+                    axpy(&mut gw, vol[j] * f, &d);
+                    if r2 < nearest.0 {
+                        nearest = (r2, kind[j]);
+                    }
+                    // the colour extrapolated into the wall (wall pass)
+                    let vj = vol[j];
+                    let c = (vi2 + vj * vj) * 0.5 * f;
+                    let w = k.w(r);
+                    phi_w += vj * w;
+                    for q in 0..np {
+                        let cw = wcol[j * np + q];
+                        if q != ai as usize && cw > 0.0 {
+                            axpy(&mut acc[q], c * cw, &d);
+                            col[q] += vj * w * cw;
+                            any = true;
+                        }
+                    }
+                    continue;
+                }
                 if f == 0.0 {
                     continue;
                 }
@@ -112,6 +188,30 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                 } else {
                     nrm[q] = [0.0; D];
                     mag[q] = 0.0;
+                    continue;
+                }
+                // static contact angle at a wall (see the module docs)
+                if nearest.1 != 0 && wall_dist(phi_w) < model.wetting_band {
+                    let theta = model.wetting[nearest.1 as usize - 1][ai as usize][q];
+                    if theta.is_nan() {
+                        continue;
+                    }
+                    let gwn = norm2(&gw).sqrt();
+                    if gwn == 0.0 {
+                        continue;
+                    }
+                    // e: wall normal into the fluid; t: along the wall,
+                    // from this phase towards q
+                    let e = scale(&gw, -1.0 / gwn);
+                    let ne = crate::vector::dot(&nrm[q], &e);
+                    let mut t = nrm[q];
+                    axpy(&mut t, -ne, &e);
+                    let tn = norm2(&t).sqrt();
+                    if tn < 1e-3 {
+                        continue;
+                    }
+                    let (s, c) = theta.sin_cos();
+                    nrm[q] = std::array::from_fn(|m| s * t[m] / tn + c * e[m]);
                 }
             }
         });

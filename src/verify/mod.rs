@@ -89,12 +89,15 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(walls::poiseuille(20, 0.02));
         out.extend(walls::couette(20, 0.01));
         out.extend(walls::hydrostatic(20, 0.02));
+        out.extend(walls::poiseuille_box(20, 0.02));
         progress("symmetry: half Poiseuille, quarter static drop");
         out.extend(walls::poiseuille_half(20, 0.02));
         out.extend(walls::static_drop_quarter(20.0, 83.0, 0.04));
         progress("open channel 2D, 10 across; a drop through the outlet");
         out.extend(walls::open_channel(2, 10, 2.0, 10.0));
         out.extend(walls::drop_through_outlet());
+        progress("sessile drop 2D, 30 per diameter, 90 degrees");
+        out.extend(walls::sessile_drop(30.0, 90.0, 6.0, 5.0));
     } else {
         progress("Taylor-Green 2D, 100x100");
         out.extend(cases::taylor_green(100, 0.5, 0.02));
@@ -116,6 +119,7 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(walls::poiseuille(40, 0.02));
         out.extend(walls::couette(40, 0.01));
         out.extend(walls::hydrostatic(40, 0.02));
+        out.extend(walls::poiseuille_box(40, 0.02));
         progress("symmetry: half Poiseuille, quarter static drop");
         out.extend(walls::poiseuille_half(40, 0.02));
         out.extend(walls::static_drop_quarter(30.0, 83.0, 0.02));
@@ -123,6 +127,12 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(walls::open_channel(2, 20, 2.0, 10.0));
         out.extend(walls::open_channel(3, 10, 1.2, 10.0));
         out.extend(walls::drop_through_outlet());
+        for theta in [60.0, 90.0, 120.0] {
+            progress(&format!(
+                "sessile drop 2D, 30 per diameter, {theta} degrees"
+            ));
+            out.extend(walls::sessile_drop(30.0, theta, 6.0, 5.0));
+        }
     }
     out
 }

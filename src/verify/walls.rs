@@ -148,11 +148,77 @@ pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
     ]
 }
 
-/// Couette flow with `n` particles across the channel; the check is the
-/// L2 error relative to the wall speed.
+/// Poiseuille flow between the faces of a box obstacle: the domain is
+/// periodic along x and y, 1.4 H tall, and a box wall fills 1 ≤ y/H < 1.4
+/// (its periodic image bounds the channel from below); the same profile
+/// and tolerance as [`poiseuille`].
+pub fn poiseuille_box(n: usize, tol: f64) -> Vec<Check> {
+    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let dx = 1.0 / n as f64;
+    let text = format!(
+        r#"[case]
+name = "channel between box walls"
+dim = 2
+end_time = 7.0
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [{lx:?}, 1.4]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+velocity_scale = 1.0
+body_force = [{g:?}, 0.0]
+
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = {nu:?}
+
+[initial]
+fluid = "water"
+
+[[wall]]
+name = "slab"
+lo = [-1.0, 1.0]
+hi = [{xhi:?}, 1.4]
+"#,
+        lx = 10.0 * dx,
+        xhi = 10.0 * dx + 1.0,
+    );
+    let mut sim = setup::<2>(&text, "poiseuille-box");
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("poiseuille (box walls) failed: {e}"));
+    let peak = g * h * h / (8.0 * nu);
+    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let case = format!("poiseuille between box walls, {n}");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / peak".into(),
+            measured: err,
+            expected: 0.0,
+            tolerance: tol,
+            note: "box obstacle 1 <= y < 1.4, periodic in y".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Couette flow with `n` particles across the channel; the top wall is at
+/// rest until t = 0.5 and then slides at U (a velocity change); the check
+/// is the L2 error relative to U at t = 7.
 pub fn couette(n: usize, tol: f64) -> Vec<Check> {
     let u = 1.0;
-    let mut sim = setup::<2>(&channel_text(n, 0.0, u, 7.0), "couette");
+    let text = channel_text(n, 0.0, 0.0, 7.0).replace(
+        "velocity = [0.0, 0.0]\n",
+        &format!("velocity = [0.0, 0.0]\nchange_time = 0.5\nchange_velocity = [{u:?}, 0.0]\n"),
+    );
+    assert!(text.contains("change_time"));
+    let mut sim = setup::<2>(&text, "couette");
     sim.run_until(7.0)
         .unwrap_or_else(|e| panic!("couette failed: {e}"));
     let err = profile_error(&sim, |y| u * y, u);
@@ -164,7 +230,7 @@ pub fn couette(n: usize, tol: f64) -> Vec<Check> {
             measured: err,
             expected: 0.0,
             tolerance: tol,
-            note: "u = U y / H, top wall sliding".into(),
+            note: "u = U y / H, top wall sliding from t = 0.5".into(),
         },
         crossings(&case, &sim),
     ]
@@ -553,4 +619,158 @@ pub fn drop_through_outlet() -> Vec<Check> {
         },
         crossings(&case, &sim),
     ]
+}
+
+/// Text of the sessile drop: a half disc of liquid (R = 0.5, σ = 1, ρ = 1,
+/// density ratio 1) on the wall y = 0 of a box periodic along x, with the
+/// static contact angle `theta` (degrees, inside the liquid).
+pub fn sessile_drop_text(ppd: f64, theta: f64, end_time: f64) -> String {
+    format!(
+        r#"[case]
+name = "sessile drop"
+dim = 2
+end_time = {end_time:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [2.4, 1.2]
+
+[resolution]
+particles_per_diameter = {ppd:?}
+
+[[fluid]]
+name = "gas"
+density = 1.0
+viscosity = 0.1
+
+[[fluid]]
+name = "liquid"
+density = 1.0
+viscosity = 0.1
+
+[surface_tension]
+"gas-liquid" = 1.0
+
+[initial]
+fluid = "gas"
+
+[[region]]
+fluid = "liquid"
+shape = "sphere"
+center = [1.2, 0.0]
+radius = 0.5
+
+[[wall]]
+name = "floor"
+face = "y-"
+contact_angle = {{ "liquid-gas" = {theta:?} }}
+
+[[wall]]
+name = "lid"
+face = "y+"
+"#
+    )
+}
+
+/// Sessile drop with a prescribed static contact angle: after relaxing for
+/// `end_time`, a circle is fitted through the interface more than one
+/// kernel support above the wall ([`contact_angle_fit`]); the angle follows from the circle's centre height y_c
+/// and radius R as θ = acos(−y_c / R). Compared with the prescribed angle
+/// with an absolute tolerance `tol_deg` (the check's `expected` is θ in
+/// degrees, its tolerance relative).
+pub fn sessile_drop(ppd: f64, theta: f64, end_time: f64, tol_deg: f64) -> Vec<Check> {
+    let mut sim = setup::<2>(&sessile_drop_text(ppd, theta, end_time), "sessile drop");
+    sim.run_until(end_time)
+        .unwrap_or_else(|e| panic!("sessile drop failed: {e}"));
+    let (measured, radius) = contact_angle_fit(&sim, 1, 0);
+    let vmax = sim.diagnostics().max_speed;
+    let case = format!("sessile drop 2D ppd {ppd}, {theta} deg");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "contact angle [deg]".into(),
+            measured,
+            expected: theta,
+            tolerance: tol_deg / theta,
+            note: format!(
+                "cap radius {radius:.3}; |v|max {vmax:.2e}; {} steps",
+                sim.step
+            ),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
+/// Fits a circle (Kåsa) through the a|b interface and returns the contact
+/// angle in degrees inside fluid a, and the circle's radius. The interface
+/// points are the particles of both fluids within half a support of the
+/// interface and more than one support above the wall y = 0, each moved
+/// along its normal by its distance to the interface (estimated from the
+/// smoothed colour). Checked on the mirror-symmetric half drop (a symmetry
+/// plane instead of the wall): 90° within a fraction of a degree.
+pub fn contact_angle_fit(sim: &Simulation<2>, a: u8, b: u8) -> (f64, f64) {
+    let p = &sim.p;
+    let np = p.nphase;
+    let ymin = sim.model.kernel.support;
+    // weighted Kåsa fit: x² + y² + D x + E y + F = 0
+    let mut m = [[0.0f64; 3]; 3];
+    let mut rhs = [0.0f64; 3];
+    for i in 0..p.n_owned {
+        if !p.is_fluid(i) || p.x[i][1] < ymin {
+            continue;
+        }
+        let q = match p.phase[i] {
+            ph if ph == a => b as usize,
+            ph if ph == b => a as usize,
+            _ => continue,
+        };
+        if p.nmag[i * np + q] == 0.0 {
+            continue;
+        }
+        // the interface point: the particle moved along its normal by its
+        // distance to the interface (from the smoothed colour, as the
+        // curvature's distance correction does)
+        let dist = crate::kernel::distance_from_fraction(
+            &sim.model.plane_table,
+            sim.model.kernel.support,
+            p.cfrac[i * np + q],
+        );
+        if !(dist < 0.5 * sim.model.kernel.support) {
+            continue;
+        }
+        let nn = p.normal[i * np + q];
+        let (x, y) = (p.x[i][0] + dist * nn[0], p.x[i][1] + dist * nn[1]);
+        let w = 1.0;
+        let row = [x, y, 1.0];
+        let z = -(x * x + y * y);
+        for r in 0..3 {
+            for c in 0..3 {
+                m[r][c] += w * row[r] * row[c];
+            }
+            rhs[r] += w * row[r] * z;
+        }
+    }
+    let sol = solve3(m, rhs);
+    let (cx, cy) = (-0.5 * sol[0], -0.5 * sol[1]);
+    let r = (cx * cx + cy * cy - sol[2]).max(0.0).sqrt();
+    let c = (-cy / r).clamp(-1.0, 1.0);
+    (c.acos().to_degrees(), r)
+}
+
+/// Solves a 3×3 linear system (Cramer's rule).
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let det = |a: &[[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(&m);
+    std::array::from_fn(|k| {
+        let mut a = m;
+        for r in 0..3 {
+            a[r][k] = b[r];
+        }
+        det(&a) / d
+    })
 }
