@@ -17,6 +17,7 @@ pub mod boundary;
 pub mod case;
 pub mod integrate;
 pub mod kernel;
+pub mod measure;
 pub mod neighbors;
 pub mod output;
 pub mod particles;

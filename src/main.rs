@@ -26,7 +26,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a case file (without CASE: the built-in default, cases/default.toml: a 2D fuel
-    /// drop in air oscillating in mode 2, about a minute on 2 cores).
+    /// droplet in a 22.5 m/s air stream, We ≈ 10, about a minute on 2 cores). Writes
+    /// case.toml, history.csv, frames/ and frames.pvd, and for a droplet case summary.json.
     Run {
         /// The case file (TOML). Without it the built-in default case runs.
         case: Option<PathBuf>,
@@ -37,6 +38,14 @@ enum Cmd {
         /// or `--set fluid.1.density=800` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Dimension, 2 or 3 (sets `case.dim`; a `[droplet]` case builds its
+        /// channel for it).
+        #[arg(long)]
+        dim: Option<usize>,
+        /// Particles per initial diameter (sets `droplet.resolution` in a
+        /// droplet case, else `resolution.particles_per_diameter`).
+        #[arg(long)]
+        resolution: Option<f64>,
         /// Print the resolved case (every default filled in) and exit.
         #[arg(long)]
         dry_run: bool,
@@ -72,10 +81,34 @@ fn main() {
         Cmd::Run {
             case,
             out,
-            set,
+            mut set,
+            dim,
+            resolution,
             dry_run,
             quiet,
-        } => run(case, out, set, dry_run, quiet),
+        } => {
+            // --dim and --resolution are overrides applied before --set
+            let text = match &case {
+                Some(p) => std::fs::read_to_string(p).unwrap_or_default(),
+                None => DEFAULT_CASE.to_string(),
+            };
+            let droplet = toml::from_str::<toml::Table>(&text)
+                .map(|t| t.contains_key("droplet"))
+                .unwrap_or(false);
+            let mut pre = Vec::new();
+            if let Some(d) = dim {
+                pre.push(format!("case.dim={d}"));
+            }
+            if let Some(r) = resolution {
+                pre.push(if droplet {
+                    format!("droplet.resolution={r:?}")
+                } else {
+                    format!("resolution.particles_per_diameter={r:?}")
+                });
+            }
+            pre.append(&mut set);
+            run(case, out, pre, dry_run, quiet)
+        }
         Cmd::Verify { quick } => verify(quick),
         Cmd::Bench { n, steps, set } => bench(n, steps, &set),
     };

@@ -6,6 +6,7 @@
 //! `frames.pvd` (ParaView opens the series), written atomically.
 
 use crate::case::{Case, build};
+use crate::measure::droplet::DropletMonitor;
 use crate::output::{csv::HistoryWriter, pvd::PvdWriter, vtu};
 use crate::sim::Simulation;
 use crate::vector::to3;
@@ -54,6 +55,7 @@ pub fn run_case(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary
 /// Column names of history.csv after `t` and `step`.
 pub fn history_columns(case: &Case) -> Vec<String> {
     let mut c: Vec<String> = [
+        "step",
         "dt",
         "kinetic_energy",
         "total_mass",
@@ -243,7 +245,19 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         .with_context(|| format!("cannot create the output folder {}", out.display()))?;
     crate::output::atomic::write_atomic(&out.join("case.toml"), case.to_toml().as_bytes())?;
     let mut sim = build::simulation::<D>(case, file)?;
-    let mut hist = HistoryWriter::create(&out.join("history.csv"), &history_columns(case))?;
+    // a droplet case's columns come first (fixed names, see measure::droplet)
+    let mut monitor = DropletMonitor::new(case);
+    let mut columns = monitor.as_ref().map(|m| m.columns()).unwrap_or_default();
+    columns.extend(history_columns(case));
+    let mut hist = HistoryWriter::create(&out.join("history.csv"), &columns)?;
+    let mut row = |sim: &Simulation<D>, meter: &mut FluxMeter| -> Vec<f64> {
+        let mut r = vec![sim.t];
+        if let Some(m) = monitor.as_mut() {
+            r.extend(m.row(sim));
+        }
+        r.extend(&history_row(sim, meter)[1..]);
+        r
+    };
     let mut pvd = PvdWriter::new(&out.join("frames.pvd"));
     let t_end = case.case.end_time;
     let dt_hist = case.case.history_interval.unwrap_or(t_end / 200.0);
@@ -257,7 +271,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         Ok(())
     };
     let mut meter = FluxMeter::default();
-    hist.append(&history_row(&sim, &mut meter))?;
+    hist.append(&row(&sim, &mut meter))?;
     write(&sim, &mut pvd, &mut frames)?;
     let mut next_hist = dt_hist;
     let mut next_frame = if dt_frame > 0.0 {
@@ -286,7 +300,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
             .map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
         if sim.t >= next_hist || close(sim.t, next_hist) || close(sim.t, t_end) {
-            hist.append(&history_row(&sim, &mut meter))?;
+            hist.append(&row(&sim, &mut meter))?;
             while next_hist <= sim.t * (1.0 + 1e-9) {
                 next_hist += dt_hist;
             }
@@ -317,6 +331,10 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     // the final state is always a frame
     if pvd.entries().last().is_none_or(|(t, _)| *t < sim.t) {
         write(&sim, &mut pvd, &mut frames)?;
+    }
+    if let Some(m) = &monitor {
+        let json = serde_json::to_string_pretty(&m.summary())?;
+        crate::output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
     }
     if let Some(b) = bar {
         b.finish();

@@ -63,6 +63,16 @@ pub struct PhaseDiagnostics {
     pub mean_pressure: f64,
 }
 
+/// A sudden load: at `time`, every particle of fluid `phase` is set to
+/// `velocity` (the droplet experiment sets the air in motion at once).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Load<const D: usize> {
+    pub time: f64,
+    pub phase: u8,
+    pub velocity: [f64; D],
+    pub done: bool,
+}
+
 pub struct Simulation<const D: usize> {
     pub p: Particles<D>,
     pub model: Model,
@@ -81,6 +91,8 @@ pub struct Simulation<const D: usize> {
     pub wall_crossings: u64,
     /// Inlets and outlets.
     pub open: OpenBoundaries<D>,
+    /// The sudden load, if any.
+    pub load: Option<Load<D>>,
     /// Time of the state being evaluated.
     t_eval: f64,
     /// Size of the last step.
@@ -107,6 +119,7 @@ impl<const D: usize> Simulation<D> {
             wall_crossings: 0,
             open,
             t_eval: 0.0,
+            load: None,
             dt_taken: 0.0,
             p,
             model,
@@ -137,12 +150,14 @@ impl<const D: usize> Simulation<D> {
     /// Advances one time step of size `self.dt` (optionally clipped so as
     /// not to step past `t_stop`).
     pub fn step(&mut self, t_stop: Option<f64>) -> Result<(), SimError> {
+        self.apply_load();
         let mut dt = self.dt;
-        if let Some(ts) = t_stop
-            && self.t + dt > ts
-            && ts > self.t
-        {
-            dt = ts - self.t;
+        // land exactly on the stop time and on the load
+        let load_at = self.load.as_ref().filter(|l| !l.done).map(|l| l.time);
+        for ts in [t_stop, load_at].into_iter().flatten() {
+            if self.t + dt > ts && ts > self.t {
+                dt = ts - self.t;
+            }
         }
         integrate::kick(&mut self.p, 0.5 * dt);
         integrate::drift(&mut self.p, dt);
@@ -202,6 +217,25 @@ impl<const D: usize> Simulation<D> {
         physics::evaluate_with(&mut self.p, &self.search.list, model, |p| {
             open.open_pass(p, model, t)
         });
+    }
+
+    /// The sudden load: once `t` reaches its time, every fluid and buffer
+    /// particle of its fluid takes its velocity (the walls and inlets switch
+    /// by their own schedules). The halo is refreshed by the next step.
+    fn apply_load(&mut self) {
+        let Some(l) = self.load.as_mut() else {
+            return;
+        };
+        if l.done || self.t < l.time * (1.0 - 1e-12) {
+            return;
+        }
+        l.done = true;
+        let p = &mut self.p;
+        for i in 0..p.n_owned {
+            if !crate::particles::is_wall(p.kind[i]) && p.phase[i] == l.phase {
+                p.v[i] = l.velocity;
+            }
+        }
     }
 
     /// The size of the step just taken.

@@ -170,11 +170,16 @@ fn built_in_default_case_is_valid() {
     let text = include_str!("../cases/default.toml");
     let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();
     assert_eq!(case.case.dim, 2);
-    // sound-speed rule: c ≥ 10 U and ρc² ≥ 100 P in every fluid
+    // sound-speed rule: ρc² ≥ 100 P in every fluid; the air (which flows at
+    // u0 after the load) has c ≥ 10 u0, and P ≥ ρ_air u0² (the drop's
+    // speed is bounded by sqrt(P/ρ_fuel), so c_fuel ≥ 10 times it)
     let p = case.numerics.background_pressure.unwrap();
+    let u0 = case.droplet.as_ref().unwrap().u0;
     for f in &case.fluid {
         let c = f.sound_speed.unwrap();
         assert!(f.density * c * c >= 100.0 * p * (1.0 - 1e-12));
-        assert!(c >= 10.0 * case.numerics.velocity_scale.unwrap() * (1.0 - 1e-12));
     }
+    let air = &case.fluid[case.fluid_index("air").unwrap()];
+    assert!(air.sound_speed.unwrap() >= 10.0 * u0 * (1.0 - 1e-12));
+    assert!(p >= air.density * u0 * u0 * (1.0 - 1e-12));
 }

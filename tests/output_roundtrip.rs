@@ -132,7 +132,7 @@ fn pvd_add_and_parse_back() {
 fn history_csv_roundtrip_exact() {
     let dir = scratch("csv");
     let path = dir.join("history.csv");
-    let cols: Vec<String> = ["kinetic_energy", "max_speed", "mass"]
+    let cols: Vec<String> = ["step", "kinetic_energy", "max_speed", "mass"]
         .iter()
         .map(ToString::to_string)
         .collect();

@@ -316,6 +316,68 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
     let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
     let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
     let total: usize = counts_ext.iter().product();
+    // exact-volume spheres: the lattice points (linear index) nearest the
+    // centre, as many as fill the sphere's volume (halved by each symmetry
+    // plane through the centre)
+    let position_of = |lin: usize| -> Option<[f64; D]> {
+        let mut rem = lin;
+        let mut pos = [0.0; D];
+        let mut inside_dom = true;
+        for k in (0..D).rev() {
+            let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
+            rem /= counts_ext[k];
+            pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
+            inside_dom &= ik >= 0 && ik < counts[k] as i64;
+        }
+        inside_dom.then_some(pos)
+    };
+    let exact: Vec<Option<Vec<usize>>> = c
+        .region
+        .iter()
+        .zip(&shapes)
+        .map(|(r, (_, s, _))| {
+            let Shape::Sphere {
+                center,
+                radius,
+                mode,
+                ..
+            } = s
+            else {
+                return None;
+            };
+            if !r.exact_volume.unwrap_or(false) || *mode != 0 {
+                return None;
+            }
+            let mut frac = 1.0;
+            for k in 0..D {
+                for b in [lo[k], hi[k]] {
+                    if (b - center[k]).abs() < 1e-9 * radius {
+                        frac *= 0.5;
+                    } else if (b - center[k]).abs() < *radius {
+                        return None; // cut by the domain otherwise: no exact volume
+                    }
+                }
+            }
+            let vol = if D == 3 {
+                4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
+            } else {
+                std::f64::consts::PI * radius * radius
+            };
+            let n_target = (frac * vol / dv).round() as usize;
+            let reach = (radius + 2.0 * spacing.iter().copied().fold(0.0, f64::max)).powi(2);
+            let mut cand: Vec<(f64, usize)> = (0..total)
+                .filter_map(|lin| {
+                    let p = position_of(lin)?;
+                    let d2: f64 = (0..D).map(|k| (p[k] - center[k]).powi(2)).sum();
+                    (d2 < reach).then_some((d2, lin))
+                })
+                .collect();
+            cand.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+            let mut chosen: Vec<usize> = cand.iter().take(n_target).map(|c| c.1).collect();
+            chosen.sort_unstable();
+            Some(chosen)
+        })
+        .collect();
     let eos = &model.eos;
     // hydrostatic pressure: height s = x·e against g, from the domain's top
     let g: [f64; D] = std::array::from_fn(|k| model.body_force[k]);
@@ -425,8 +487,12 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
         let mut vel: Vec<f64> = u0.clone();
         // Laplace pressure of the spheres containing the point
         let mut p_lap = 0.0;
-        for (f, s, rv) in &shapes {
-            if inside(s, &pos) {
+        for ((f, s, rv), ex) in shapes.iter().zip(&exact) {
+            let is_in = match ex {
+                Some(set) => set.binary_search(&lin).is_ok(),
+                None => inside(s, &pos),
+            };
+            if is_in {
                 if let Shape::Sphere { radius, .. } = s
                     && *f != fluid
                 {
@@ -530,7 +596,16 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     let skin = c.numerics.skin.unwrap_or(0.15) * model.kernel.support;
     let next_id = p.n_owned as u32;
     let open = open_boundaries::<D>(c, &model);
-    Simulation::new(
+    let load = match (c.initial.load_time, &c.initial.load_velocity) {
+        (Some(time), Some(v)) => Some(crate::sim::Load {
+            time,
+            phase: c.fluid_index(&c.initial.fluid).unwrap_or(0) as u8,
+            velocity: std::array::from_fn(|k| v[k]),
+            done: false,
+        }),
+        _ => None,
+    };
+    let mut sim = Simulation::new(
         p,
         model,
         dom,
@@ -539,5 +614,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         walls::<D>(c),
         OpenBoundaries::new(open, next_id),
     )
-    .map_err(|e| err(format!("the initial state is invalid: {e}")))
+    .map_err(|e| err(format!("the initial state is invalid: {e}")))?;
+    sim.load = load;
+    Ok(sim)
 }

@@ -46,6 +46,7 @@
 //! ```
 
 pub mod build;
+pub mod droplet;
 pub mod sound;
 
 use crate::kernel::KernelKind;
@@ -80,6 +81,10 @@ pub struct Case {
     pub wall: Vec<WallCase>,
     #[serde(default)]
     pub open: Vec<OpenCase>,
+    /// The droplet experiment (see [`droplet`]); its channel is expanded
+    /// into the other tables when the case is read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub droplet: Option<droplet::DropletSpec>,
 }
 
 /// An inlet or outlet on a face of the domain (see `boundary::open`).
@@ -505,6 +510,13 @@ pub struct Initial {
     /// (s_top − s), s the height against g (default false).
     #[serde(default)]
     pub hydrostatic: Option<bool>,
+    /// The sudden load: at `load_time` every particle of the initial fluid
+    /// takes `load_velocity` at once (walls and inlets switch by their own
+    /// `change_time`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_time: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_velocity: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -540,6 +552,11 @@ pub struct Region {
     /// Initial velocity of this region [m/s] (default: the initial one).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub velocity: Option<Vec<f64>>,
+    /// A sphere takes exactly its volume: the N = V/dV lattice points
+    /// nearest its centre instead of those inside it (default false; the
+    /// droplet stamp sets it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exact_volume: Option<bool>,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -691,6 +708,7 @@ impl Case {
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
         }
+        droplet::expand(&mut table).map_err(err)?;
         let case: Case = Case::deserialize(toml::Value::Table(table))
             .map_err(|e| err(format!("{}", e).trim_end().to_string()))?;
         case.validate().map_err(err)?;
@@ -972,6 +990,20 @@ impl Case {
         if let Some(v) = &self.initial.velocity {
             vec_len("initial.velocity", v, d)?;
         }
+        match (self.initial.load_time, &self.initial.load_velocity) {
+            (Some(t), Some(v)) => {
+                if !(t >= 0.0 && t.is_finite()) {
+                    return Err(format!("key `initial.load_time`: must be ≥ 0 s (got {t})"));
+                }
+                vec_len("initial.load_velocity", v, d)?;
+            }
+            (None, None) => {}
+            _ => {
+                return Err(
+                    "key `initial.load_time`: `load_time` and `load_velocity` go together".into(),
+                );
+            }
+        }
         if let Some(VelocityField::TaylorGreen { amplitude }) = &self.initial.field {
             if !amplitude.is_finite() {
                 return Err("key `initial.field.amplitude`: must be finite".into());
@@ -1147,8 +1179,9 @@ impl Case {
         c.numerics
             .background_pressure
             .get_or_insert(scales.background_pressure());
-        for f in c.fluid.iter_mut() {
-            f.sound_speed.get_or_insert(scales.sound_speed(f.density));
+        for (a, f) in c.fluid.iter_mut().enumerate() {
+            f.sound_speed
+                .get_or_insert(scales.sound_speed(a, f.density));
         }
         c
     }

@@ -4,16 +4,22 @@
 //! Weak compressibility holds the density error |Δρ/ρ| ≈ |Δp|/(ρ c²) to
 //! about 1 % when, in **every** fluid a,
 //!
-//! 1. `c_a ≥ 10 U` (Mach ≤ 0.1, so `ρU²/(ρc²) ≤ 1 %`), and
+//! 1. `c_a ≥ 10 U_a` (Mach ≤ 0.1 in that fluid, so `ρU²/(ρc²) ≤ 1 %`), and
 //! 2. `ρ_a c_a² ≥ 100 P`, where P is the largest pressure difference the
 //!    case creates, which every fluid at an interface has to carry.
 //!
-//! Hence `c_a = max(10 U, 10 sqrt(P / ρ_a))`. The scales are
+//! Hence `c_a = max(10 U_a, 10 sqrt(P / ρ_a))`. The scales are
 //!
-//! * U: `numerics.velocity_scale` if given, else the largest of the initial
-//!   speeds (uniform, per region, Taylor–Green amplitude, wall velocities), the capillary
-//!   velocity `sqrt(σ_max / (ρ_max R_min))` and the free-fall velocity
-//!   `sqrt(|g| L)`;
+//! * U_a, the fluid's own velocity scale: `numerics.velocity_scale` if
+//!   given (then the same for all), else the largest of the fluid's initial
+//!   speeds (uniform, per region, Taylor–Green amplitude; an inflow for the
+//!   fluid it brings in, moving walls for the fluid that fills the domain),
+//!   the capillary velocity `sqrt(σ_max / (ρ_max R_min))` and the free-fall
+//!   velocity `sqrt(|g| L)`. A liquid drop in a gas stream moves at about
+//!   `sqrt(ρ_g u²/ρ_l)`, which rule 2 covers. (A global U, tried first,
+//!   made the fuel of the droplet case as stiff as the 22.5 m/s air, c =
+//!   225 m/s, ρc² = 4e7 Pa against a background pressure of 5e3 Pa: the
+//!   drop went tensile-unstable while relaxing.)
 //! * P: the largest of the dynamic pressure `ρ_a U_a²` of each fluid at its
 //!   own initial speed (and U for the capillary/gravity parts), the Laplace
 //!   pressure `σ_max (d−1)/R_min` and the hydrostatic pressure `ρ_max |g| L`.
@@ -29,9 +35,12 @@
 
 use super::{Case, VelocityField};
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Scales {
+    /// The largest velocity scale (reported as `numerics.velocity_scale`).
     pub velocity: f64,
+    /// Each fluid's own velocity scale U_a.
+    pub per_fluid: Vec<f64>,
     pub pressure: f64,
 }
 
@@ -66,19 +75,28 @@ impl Scales {
                 u_fluid[a] = u_fluid[a].max(u);
             }
         }
-        // a moving wall or an inflow drags every fluid along
-        let open = c
-            .open
-            .iter()
-            .map(|o| speed(&o.velocity).max(speed(&o.change_velocity)));
-        for uw in c
-            .wall
-            .iter()
-            .map(|w| speed(&w.velocity).max(speed(&w.change_velocity)))
-            .chain(open)
-        {
-            for u in u_fluid.iter_mut() {
-                *u = u.max(uw);
+        // an inflow moves its fluid, a moving wall the fluid that fills the
+        // domain (not a drop inside it: its dynamic pressure is set by the
+        // gas, ρ_g u², not by ρ_l u²)
+        let bg = c.fluid_index(&c.initial.fluid);
+        let mut u_any = 0.0f64;
+        for w in &c.wall {
+            let uw = speed(&w.velocity).max(speed(&w.change_velocity));
+            u_any = u_any.max(uw);
+            if let Some(b) = bg {
+                u_fluid[b] = u_fluid[b].max(uw);
+            }
+        }
+        if let (Some(b), Some(v)) = (bg, &c.initial.load_velocity) {
+            let ul = speed(&Some(v.clone()));
+            u_any = u_any.max(ul);
+            u_fluid[b] = u_fluid[b].max(ul);
+        }
+        for o in &c.open {
+            let uo = speed(&o.velocity).max(speed(&o.change_velocity));
+            u_any = u_any.max(uo);
+            if let Some(f) = o.fluid.as_deref().and_then(|f| c.fluid_index(f)).or(bg) {
+                u_fluid[f] = u_fluid[f].max(uo);
             }
         }
         let sigma_max = c.surface_tension.values().copied().fold(0.0, f64::max);
@@ -107,13 +125,15 @@ impl Scales {
         let u = c
             .numerics
             .velocity_scale
-            .unwrap_or_else(|| u_fluid.iter().copied().fold(u_extra, f64::max));
+            .unwrap_or_else(|| u_fluid.iter().copied().fold(u_extra.max(u_any), f64::max));
+        let mut per_fluid = Vec::with_capacity(nf);
         for (a, f) in c.fluid.iter().enumerate() {
             let ua = if c.numerics.velocity_scale.is_some() {
                 u
             } else {
                 u_fluid[a].max(u_extra)
             };
+            per_fluid.push(if ua > 0.0 { ua } else { u.max(1e-300) });
             p = p.max(f.density * ua * ua);
         }
         let u = if u > 0.0 { u } else { 1.0 };
@@ -122,13 +142,14 @@ impl Scales {
         }
         Scales {
             velocity: u,
+            per_fluid,
             pressure: p,
         }
     }
 
-    /// `c_a = max(10 U, 10 sqrt(P/ρ_a))`.
-    pub fn sound_speed(&self, density: f64) -> f64 {
-        (10.0 * self.velocity).max(10.0 * (self.pressure / density).sqrt())
+    /// `c_a = max(10 U_a, 10 sqrt(P/ρ_a))` for fluid `a`.
+    pub fn sound_speed(&self, a: usize, density: f64) -> f64 {
+        (10.0 * self.per_fluid[a]).max(10.0 * (self.pressure / density).sqrt())
     }
 
     pub fn background_pressure(&self) -> f64 {

@@ -6,8 +6,8 @@
 //! 1.25e-4,1e1,3.0517578125e-5,1.2e-2
 //! ```
 //!
-//! The first two columns are always `t` and `step`; the caller names the
-//! rest. Every number (including `step`) is written with Rust's `{:e}`
+//! The first column is always `t`; the caller names the rest (dropsph puts
+//! `step` next, or the droplet columns first in a droplet case). Every number (including `step`) is written with Rust's `{:e}`
 //! formatting, the shortest string that parses back to the identical `f64`,
 //! so output is deterministic and round-trips exactly (including `-0e0` and
 //! subnormals). Non-finite values are written as `nan`, `inf` and `-inf`
@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use super::atomic::with_path;
 
 /// The fixed leading columns of every history file.
-const LEADING: [&str; 2] = ["t", "step"];
+const LEADING: [&str; 1] = ["t"];
 
 /// Appends rows to a `history.csv`.
 #[derive(Debug)]
@@ -57,12 +57,12 @@ fn format_value(x: f64) -> String {
 
 impl HistoryWriter {
     /// Creates (truncating) `path` and writes the header line
-    /// `t,step,<columns...>`.
+    /// `t,<columns...>`.
     ///
     /// `columns` are the diagnostic columns *after* the implicit leading
-    /// `t` and `step`; each row passed to [`append`](Self::append) then has
-    /// `columns.len() + 2` values. Column names must be non-empty, unique,
-    /// must not be `t` or `step`, and must not contain `,`, `"`, `\r` or
+    /// `t`; each row passed to [`append`](Self::append) then has
+    /// `columns.len() + 1` values. Column names must be non-empty, unique,
+    /// must not be `t`, and must not contain `,`, `"`, `\r` or
     /// `\n`; otherwise [`io::ErrorKind::InvalidInput`] is returned.
     pub fn create(path: &Path, columns: &[String]) -> io::Result<Self> {
         for (i, c) in columns.iter().enumerate() {
@@ -76,7 +76,7 @@ impl HistoryWriter {
                 return Err(invalid_input(
                     path,
                     format!(
-                        "history column {c:?} is implicit: `columns` lists only the columns after t,step"
+                        "history column {c:?} is implicit: `columns` lists only the columns after t"
                     ),
                 ));
             }
@@ -112,7 +112,7 @@ impl HistoryWriter {
         })
     }
 
-    /// Appends one row `[t, step, values...]` (length `columns.len() + 2`)
+    /// Appends one row `[t, values...]` (length `columns.len() + 1`)
     /// as a single complete line, then flushes.
     ///
     /// A row of the wrong length gives [`io::ErrorKind::InvalidInput`] and

@@ -12,6 +12,7 @@
 //!   column, symmetry planes, open channel, a drop through the outlet.
 
 pub mod cases;
+pub mod droplet;
 pub mod walls;
 
 use serde::Serialize;

@@ -1,0 +1,445 @@
+//! The droplet experiment as a case type (the paper's "Numerical Setup").
+//!
+//! A `[droplet]` table describes the experiment in its own terms; before
+//! the case is read, [`expand`] writes the channel it implies into the
+//! case's tables, so the resolved `case.toml` shows every particle source
+//! explicitly:
+//!
+//! * the square channel, `channel_height` × `channel_length` in units of
+//!   d0 (default 8.3 and 33.3, the paper's), an inlet at x = 0 with `u0`, an
+//!   outlet at the far end at the background pressure, walls in y (and z)
+//!   that move with the inflow;
+//! * the stamp: a sphere of the liquid, diameter d0, centred at `position`
+//!   d0 downstream of the inlet and on the channel axis: the lattice
+//!   particles nearest its centre become liquid with the liquid's mass, as
+//!   many as fill its volume exactly (`exact_volume`: the particles inside
+//!   the sphere would be 3.5 % too many for a 2D drop of 16 particles
+//!   centred on a cell corner, 4 % too few centred on a particle); an
+//!   optional inclusion of a
+//!   second liquid, volume fraction φ (diameter φ^(1/3) d0), centred or
+//!   displaced downstream, upstream, +y or −y by `offset` (default: its
+//!   surface two particle spacings inside the drop's surface);
+//! * relaxation and the sudden load: air and walls at rest until
+//!   `relax_time` (default one t*), during which the stamped drop relaxes
+//!   to a steady sphere; then all the air, the inlet and the walls jump to
+//!   u0 at once (`initial.load_time`). Setting only the inlet and walls in
+//!   motion instead (tried first) sends a pressure wave ρ_g c u0 = 10 ρ_g
+//!   u0² down the channel, ten times the background pressure: the gas went
+//!   tensile-unstable behind it.
+//!   (The paper first settles the air flow and then stops it; starting the
+//!   air at rest on its lattice is the same state.)
+//! * `symmetry = "half"` (2D: the plane y = H/2; 3D: z = H/2, which keeps
+//!   the x–y observation plane whole) or `"quarter"` (3D: y and z) runs a
+//!   part of the channel with symmetry planes through the drop.
+//!
+//! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
+//! `[initial]` and `case.end_time` given explicitly is kept (a custom
+//! channel); the others are generated.
+
+use serde::{Deserialize, Serialize};
+
+/// The `[droplet]` table.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DropletSpec {
+    /// The drop's fluid.
+    pub liquid: String,
+    /// The surrounding gas (fills the channel).
+    pub gas: String,
+    /// Initial drop diameter [m].
+    pub d0: f64,
+    /// Inflow velocity [m/s] after the load.
+    pub u0: f64,
+    /// Channel height (and width in 3D) in units of d0 (default 8.3).
+    #[serde(default)]
+    pub channel_height: Option<f64>,
+    /// Channel length in units of d0 (default 33.3).
+    #[serde(default)]
+    pub channel_length: Option<f64>,
+    /// Distance of the drop's centre from the inlet, in d0 (default: half
+    /// the channel height, capped at a third of the length).
+    #[serde(default)]
+    pub position: Option<f64>,
+    /// Particles per initial diameter (default 16).
+    #[serde(default)]
+    pub resolution: Option<f64>,
+    /// Time [s] the drop relaxes with air and walls at rest before the
+    /// load (default one t*).
+    #[serde(default)]
+    pub relax_time: Option<f64>,
+    /// Simulated time after the load, in t* (default 3); sets
+    /// `case.end_time` unless given.
+    #[serde(default)]
+    pub load_duration: Option<f64>,
+    /// "none" (default), "half" or "quarter" (3D only).
+    #[serde(default)]
+    pub symmetry: Option<String>,
+    #[serde(default)]
+    pub inclusion: Option<Inclusion>,
+}
+
+/// A second liquid inside the drop.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Inclusion {
+    pub fluid: String,
+    /// Volume fraction φ of the drop, 0 < φ < 1.
+    pub phi: f64,
+    /// "centre" (default), "downstream", "upstream", "+y" or "-y".
+    #[serde(default)]
+    pub placement: Option<String>,
+    /// Distance [m] of the inclusion's centre from the drop's centre
+    /// (default: R − r − 2 dx, its surface two spacings inside the drop's).
+    #[serde(default)]
+    pub offset: Option<f64>,
+}
+
+pub const PLACEMENTS: [&str; 5] = ["centre", "downstream", "upstream", "+y", "-y"];
+
+impl DropletSpec {
+    pub fn height(&self) -> f64 {
+        self.channel_height.unwrap_or(8.3)
+    }
+    pub fn length(&self) -> f64 {
+        self.channel_length.unwrap_or(33.3)
+    }
+    pub fn position(&self) -> f64 {
+        self.position
+            .unwrap_or((0.5 * self.height()).min(self.length() / 3.0))
+    }
+    pub fn ppd(&self) -> f64 {
+        self.resolution.unwrap_or(16.0)
+    }
+    pub fn dx(&self) -> f64 {
+        self.d0 / self.ppd()
+    }
+    pub fn symmetry(&self) -> &str {
+        self.symmetry.as_deref().unwrap_or("none")
+    }
+    /// Axes mirrored by the symmetry option (planes through the channel
+    /// axis, at the lower face of the part simulated).
+    pub fn mirrored_axes(&self, dim: usize) -> Vec<usize> {
+        match (self.symmetry(), dim) {
+            ("half", 2) => vec![1],
+            ("half", _) => vec![2],
+            ("quarter", _) => vec![1, 2],
+            _ => vec![],
+        }
+    }
+    /// Inclusion diameter [m].
+    pub fn inclusion_diameter(&self) -> Option<f64> {
+        self.inclusion.as_ref().map(|i| i.phi.cbrt() * self.d0)
+    }
+    /// Centre offset of the inclusion from the drop's centre (vector in d
+    /// dimensions).
+    pub fn inclusion_offset(&self, dim: usize) -> Vec<f64> {
+        let mut off = vec![0.0; dim];
+        let Some(inc) = &self.inclusion else {
+            return off;
+        };
+        let r = 0.5 * self.d0;
+        let ri = 0.5 * self.inclusion_diameter().unwrap_or(0.0);
+        let dist = inc.offset.unwrap_or((r - ri - 2.0 * self.dx()).max(0.0));
+        match inc.placement.as_deref().unwrap_or("centre") {
+            "downstream" => off[0] = dist,
+            "upstream" => off[0] = -dist,
+            "+y" => off[1] = dist,
+            "-y" => off[1] = -dist,
+            _ => {}
+        }
+        off
+    }
+
+    /// Checks the values; messages name the key.
+    pub fn validate(&self, dim: usize, fluids: &[&str]) -> Result<(), String> {
+        let known = |key: &str, name: &str| {
+            if fluids.contains(&name) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "key `droplet.{key}`: unknown fluid {name:?} (fluids: {})",
+                    fluids.join(", ")
+                ))
+            }
+        };
+        known("liquid", &self.liquid)?;
+        known("gas", &self.gas)?;
+        if self.liquid == self.gas {
+            return Err("key `droplet.liquid`: must differ from `droplet.gas`".into());
+        }
+        for (key, v) in [
+            ("d0", Some(self.d0)),
+            ("u0", Some(self.u0)),
+            ("channel_height", self.channel_height),
+            ("channel_length", self.channel_length),
+            ("position", self.position),
+            ("resolution", self.resolution),
+            ("relax_time", self.relax_time),
+            ("load_duration", self.load_duration),
+        ] {
+            if let Some(v) = v
+                && !(v > 0.0 && v.is_finite())
+            {
+                return Err(format!(
+                    "key `droplet.{key}`: must be a positive number (got {v})"
+                ));
+            }
+        }
+        if !(self.ppd() >= 8.0) {
+            return Err(format!(
+                "key `droplet.resolution`: at least 8 particles per diameter (got {})",
+                self.ppd()
+            ));
+        }
+        let (h, l, x) = (self.height(), self.length(), self.position());
+        if h < 1.5 {
+            return Err(format!(
+                "key `droplet.channel_height`: the drop (1 d0) does not fit a channel {h} d0 high with room around it (at least 1.5 d0)"
+            ));
+        }
+        if !(x - 0.5 >= 0.25 && x + 0.5 <= l - 0.25) {
+            return Err(format!(
+                "key `droplet.position`: the drop (centre {x} d0, diameter 1 d0) must lie inside the channel (length {l} d0) with 0.25 d0 to spare"
+            ));
+        }
+        let sym = self.symmetry();
+        if !["none", "half", "quarter"].contains(&sym) {
+            return Err(format!(
+                "key `droplet.symmetry`: allowed \"none\", \"half\", \"quarter\" (got {sym:?})"
+            ));
+        }
+        if sym == "quarter" && dim == 2 {
+            return Err(
+                "key `droplet.symmetry`: \"quarter\" needs a 3D case; use \"half\" in 2D".into(),
+            );
+        }
+        if let Some(inc) = &self.inclusion {
+            known("inclusion.fluid", &inc.fluid)?;
+            if inc.fluid == self.liquid || inc.fluid == self.gas {
+                return Err(
+                    "key `droplet.inclusion.fluid`: must differ from the drop's liquid and the gas"
+                        .into(),
+                );
+            }
+            if !(inc.phi > 0.0 && inc.phi < 1.0) {
+                return Err(format!(
+                    "key `droplet.inclusion.phi`: the volume fraction must lie in (0, 1) (got {})",
+                    inc.phi
+                ));
+            }
+            let placement = inc.placement.as_deref().unwrap_or("centre");
+            if !PLACEMENTS.contains(&placement) {
+                return Err(format!(
+                    "key `droplet.inclusion.placement`: allowed {} (got {placement:?})",
+                    PLACEMENTS
+                        .iter()
+                        .map(|p| format!("{p:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            if placement.ends_with('y') && self.mirrored_axes(dim).contains(&1) {
+                return Err(format!(
+                    "key `droplet.inclusion.placement`: {placement:?} breaks the y-symmetry of `droplet.symmetry = {sym:?}`"
+                ));
+            }
+            let (r, ri) = (
+                0.5 * self.d0,
+                0.5 * self.inclusion_diameter().unwrap_or(0.0),
+            );
+            if let Some(o) = inc.offset
+                && !(o >= 0.0 && o + ri <= r)
+            {
+                return Err(format!(
+                    "key `droplet.inclusion.offset`: the inclusion (radius {ri:e} m) displaced by {o:e} m leaves the drop (radius {r:e} m)"
+                ));
+            }
+            if 2.0 * ri < 8.0 * self.dx() {
+                return Err(format!(
+                    "key `droplet.resolution`: the inclusion (diameter {:e} m = {:.1} dx) needs at least 8 particles across; raise the resolution to {:.0}",
+                    2.0 * ri,
+                    2.0 * ri / self.dx(),
+                    (8.0 * self.d0 / (2.0 * ri)).ceil()
+                ));
+            }
+            if ri > r - self.dx() {
+                return Err(format!(
+                    "key `droplet.inclusion.phi`: the inclusion (diameter {:e} m) leaves less than one particle spacing of the drop around it at this resolution",
+                    2.0 * ri
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn arr(v: &[f64]) -> toml::Value {
+    toml::Value::Array(v.iter().map(|x| toml::Value::Float(*x)).collect())
+}
+
+fn table(pairs: Vec<(&str, toml::Value)>) -> toml::Value {
+    let mut t = toml::Table::new();
+    for (k, v) in pairs {
+        t.insert(k.to_string(), v);
+    }
+    toml::Value::Table(t)
+}
+
+/// Writes the channel of a `[droplet]` table into the case's tables (those
+/// not given); `t*` needs the fluids' densities. Errors name the key.
+pub fn expand(t: &mut toml::Table) -> Result<(), String> {
+    let Some(dv) = t.get("droplet").cloned() else {
+        return Ok(());
+    };
+    let spec: DropletSpec = DropletSpec::deserialize(dv)
+        .map_err(|e| format!("table `droplet`: {}", e.to_string().trim_end()))?;
+    let dim = t
+        .get("case")
+        .and_then(|c| c.get("dim"))
+        .and_then(|d| d.as_integer())
+        .unwrap_or(3) as usize;
+    if dim != 2 && dim != 3 {
+        return Err(format!("key `case.dim`: must be 2 or 3 (got {dim})"));
+    }
+    let fluids: Vec<(String, f64)> = t
+        .get("fluid")
+        .and_then(|f| f.as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|f| {
+                    Some((
+                        f.get("name")?.as_str()?.to_string(),
+                        f.get("density")
+                            .and_then(|d| d.as_float().or(d.as_integer().map(|i| i as f64)))
+                            .unwrap_or(1.0),
+                    ))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let names: Vec<&str> = fluids.iter().map(|f| f.0.as_str()).collect();
+    spec.validate(dim, &names)?;
+    let rho = |n: &str| fluids.iter().find(|f| f.0 == n).map_or(1.0, |f| f.1);
+    let tstar = spec.d0 * (rho(&spec.liquid) / rho(&spec.gas)).sqrt() / spec.u0;
+    let relax = spec.relax_time.unwrap_or(tstar);
+    let d0 = spec.d0;
+    let (h, l) = (spec.height() * d0, spec.length() * d0);
+    let mirrored = spec.mirrored_axes(dim);
+    let mut lo = vec![0.0; dim];
+    let mut hi = vec![h; dim];
+    hi[0] = l;
+    for &a in &mirrored {
+        lo[a] = 0.5 * h;
+    }
+    let mut centre = vec![0.5 * h; dim];
+    centre[0] = spec.position() * d0;
+    let vel_u0 = {
+        let mut v = vec![0.0; dim];
+        v[0] = spec.u0;
+        v
+    };
+    let zero = vec![0.0; dim];
+    if !t.contains_key("domain") {
+        let mut pairs = vec![("lo", arr(&lo)), ("hi", arr(&hi))];
+        if !mirrored.is_empty() {
+            pairs.push((
+                "symmetry",
+                toml::Value::Array(
+                    mirrored
+                        .iter()
+                        .map(|&a| toml::Value::String(format!("{}-", ["x", "y", "z"][a])))
+                        .collect(),
+                ),
+            ));
+        }
+        t.insert("domain".into(), table(pairs));
+    }
+    if !t.contains_key("resolution") {
+        t.insert(
+            "resolution".into(),
+            table(vec![("dx", toml::Value::Float(spec.dx()))]),
+        );
+    }
+    if !t.contains_key("initial") {
+        t.insert(
+            "initial".into(),
+            table(vec![
+                ("fluid", toml::Value::String(spec.gas.clone())),
+                ("load_time", toml::Value::Float(relax)),
+                ("load_velocity", arr(&vel_u0)),
+            ]),
+        );
+    }
+    let moving = |name: &str, extra: Vec<(&str, toml::Value)>| {
+        let mut p = vec![
+            ("name", toml::Value::String(name.into())),
+            ("velocity", arr(&zero)),
+            ("change_time", toml::Value::Float(relax)),
+            ("change_velocity", arr(&vel_u0)),
+        ];
+        p.extend(extra);
+        table(p)
+    };
+    if !t.contains_key("wall") {
+        let mut walls = Vec::new();
+        for a in 1..dim {
+            for up in [false, true] {
+                if !up && mirrored.contains(&a) {
+                    continue;
+                }
+                let face = format!("{}{}", ["x", "y", "z"][a], if up { '+' } else { '-' });
+                walls.push(moving(
+                    &format!("wall {face}"),
+                    vec![("face", toml::Value::String(face.clone()))],
+                ));
+            }
+        }
+        t.insert("wall".into(), toml::Value::Array(walls));
+    }
+    if !t.contains_key("open") {
+        let inlet = moving(
+            "inlet",
+            vec![
+                ("face", toml::Value::String("x-".into())),
+                ("kind", toml::Value::String("inlet".into())),
+                ("fluid", toml::Value::String(spec.gas.clone())),
+            ],
+        );
+        let outlet = table(vec![
+            ("name", toml::Value::String("outlet".into())),
+            ("face", toml::Value::String("x+".into())),
+            ("kind", toml::Value::String("outlet".into())),
+        ]);
+        t.insert("open".into(), toml::Value::Array(vec![inlet, outlet]));
+    }
+    if !t.contains_key("region") {
+        let mut regions = vec![table(vec![
+            ("fluid", toml::Value::String(spec.liquid.clone())),
+            ("shape", toml::Value::String("sphere".into())),
+            ("center", arr(&centre)),
+            ("radius", toml::Value::Float(0.5 * d0)),
+            ("exact_volume", toml::Value::Boolean(true)),
+        ])];
+        if let (Some(inc), Some(di)) = (&spec.inclusion, spec.inclusion_diameter()) {
+            let off = spec.inclusion_offset(dim);
+            let c: Vec<f64> = centre.iter().zip(&off).map(|(a, b)| a + b).collect();
+            regions.push(table(vec![
+                ("fluid", toml::Value::String(inc.fluid.clone())),
+                ("shape", toml::Value::String("sphere".into())),
+                ("center", arr(&c)),
+                ("radius", toml::Value::Float(0.5 * di)),
+                ("exact_volume", toml::Value::Boolean(true)),
+            ]));
+        }
+        t.insert("region".into(), toml::Value::Array(regions));
+    }
+    if let Some(toml::Value::Table(case)) = t.get_mut("case")
+        && !case.contains_key("end_time")
+    {
+        case.insert(
+            "end_time".into(),
+            toml::Value::Float(relax + spec.load_duration.unwrap_or(3.0) * tstar),
+        );
+    }
+    Ok(())
+}

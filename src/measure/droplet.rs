@@ -1,0 +1,530 @@
+//! The droplet's extents, centroid, velocity and volume, measured as the
+//! paper does (and as experiments do): the liquid is projected onto the
+//! x–y observation plane; `d_str` is its extent along the stream (x),
+//! `d_cross` across it (y; in 3D also z, reported separately).
+//!
+//! **Particle-size correction.** A particle stands for a cell of side dx
+//! around its centre, so the extent of the liquid is that of the union of
+//! its cells: `max − min + dx` (the span of the centres alone would make a
+//! resting drop of N particles across measure (N − 1)/N of its diameter).
+//! Along an axis mirrored by a symmetry plane the drop is whole only with
+//! its image: extent `2 (max − plane + dx/2)`, and the volume counts twice.
+//!
+//! **The drop is its largest connected body** ([`main_body`]: particles
+//! closer than 1.5 dx linked): single particles torn off the surface would
+//! otherwise set the extents (measured: at We = 1, 10 per diameter, a few
+//! stray particles made d_str and d_cross grow to 5 d0 while the drop
+//! itself oscillated about 1.3 d0). The particles outside it are counted
+//! (`detached_liquid_particles`).
+//!
+//! The monitor ([`DropletMonitor`]) turns these into the history columns of
+//! a droplet case, keeps the extrema after the load, and writes
+//! `summary.json` (see `run.rs`).
+
+use super::numbers::{self, Numbers};
+use crate::case::Case;
+use crate::sim::Simulation;
+use serde::Serialize;
+
+/// Extents and moments of a set of particles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Extents {
+    /// Extent along x (the stream).
+    pub d_str: f64,
+    /// Extent along y.
+    pub d_cross_y: f64,
+    /// Extent along z (NaN in 2D).
+    pub d_cross_z: f64,
+    /// Mass-weighted centroid (3 components; z = 0 in 2D).
+    pub centroid: [f64; 3],
+    /// Mass-weighted velocity.
+    pub velocity: [f64; 3],
+    /// Total volume Σ V (images included).
+    pub volume: f64,
+    pub count: usize,
+}
+
+/// Measures the particles `sel` of a set: positions `x`, velocities `v`,
+/// masses `m`, volumes `vol`, spacing `dx`, symmetry planes `mirror`
+/// (axis, plane coordinate; the simulated part lies above the plane).
+/// `None` when no particle is selected.
+pub fn extents<const D: usize>(
+    x: &[[f64; D]],
+    v: &[[f64; D]],
+    m: &[f64],
+    vol: &[f64],
+    sel: impl Fn(usize) -> bool,
+    dx: f64,
+    mirror: &[(usize, f64)],
+) -> Option<Extents> {
+    let mut lo = [f64::INFINITY; D];
+    let mut hi = [f64::NEG_INFINITY; D];
+    let (mut mass, mut volume, mut count) = (0.0, 0.0, 0usize);
+    let mut c = [0.0; 3];
+    let mut u = [0.0; 3];
+    for i in 0..x.len() {
+        if !sel(i) {
+            continue;
+        }
+        count += 1;
+        mass += m[i];
+        volume += vol[i];
+        for k in 0..D {
+            lo[k] = lo[k].min(x[i][k]);
+            hi[k] = hi[k].max(x[i][k]);
+            c[k] += m[i] * x[i][k];
+            u[k] += m[i] * v[i][k];
+        }
+    }
+    if count == 0 {
+        return None;
+    }
+    let mut ext = [0.0; 3];
+    for k in 0..D {
+        c[k] /= mass;
+        u[k] /= mass;
+        ext[k] = hi[k] - lo[k] + dx;
+        if let Some(&(_, plane)) = mirror.iter().find(|(a, _)| *a == k) {
+            ext[k] = 2.0 * (hi[k] - plane + 0.5 * dx);
+            c[k] = plane;
+            u[k] = 0.0;
+            volume *= 2.0;
+        }
+    }
+    Some(Extents {
+        d_str: ext[0],
+        d_cross_y: ext[1],
+        d_cross_z: if D == 3 { ext[2] } else { f64::NAN },
+        centroid: c,
+        velocity: u,
+        volume,
+        count,
+    })
+}
+
+/// Which owned particles of the given fluids belong to the largest body
+/// connected by pairs closer than `link` (union–find over the neighbour
+/// list; halo copies count as their owned originals, so a body is whole
+/// across periodic and symmetry boundaries).
+pub fn main_body<const D: usize>(sim: &Simulation<D>, phases: &[u8], link: f64) -> Vec<bool> {
+    let p = &sim.p;
+    let n = p.n_owned;
+    let sel = |i: usize| p.is_fluid(i) && phases.contains(&p.phase[i]);
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    let l2 = link * link;
+    for i in 0..n {
+        if !sel(i) {
+            continue;
+        }
+        for &j in sim.search.list.of(i) {
+            let j = j as usize;
+            if !(p.is_fluid(j) && phases.contains(&p.phase[j])) {
+                continue;
+            }
+            let d: f64 = (0..D).map(|k| (p.x[i][k] - p.x[j][k]).powi(2)).sum();
+            if d >= l2 {
+                continue;
+            }
+            let jo = if j < n { j } else { p.halo_src[j - n] as usize };
+            let (a, b) = (find(&mut parent, i as u32), find(&mut parent, jo as u32));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut size = vec![0u32; n];
+    for i in 0..n {
+        if sel(i) {
+            let r = find(&mut parent, i as u32);
+            size[r as usize] += 1;
+        }
+    }
+    let best = (0..n).max_by_key(|&r| (size[r], std::cmp::Reverse(r)));
+    let mut out = vec![false; n];
+    if let Some(b) = best
+        && size[b] > 0
+    {
+        for i in 0..n {
+            out[i] = sel(i) && find(&mut parent, i as u32) == b as u32;
+        }
+    }
+    out
+}
+
+/// Column names of a droplet case's history.csv, after `t`.
+pub const COLUMNS: [&str; 9] = [
+    "t_over_tstar",
+    "t_over_T",
+    "d_str_over_d0",
+    "d_cross_y_over_d0",
+    "d_cross_z_over_d0",
+    "x_c_over_d0",
+    "u_c_over_u0",
+    "volume_ratio",
+    "detached_liquid_particles",
+];
+
+/// Inclusion columns (present when the case has an inclusion).
+pub const INCLUSION_COLUMNS: [&str; 5] = [
+    "inclusion_d_str_over_d0",
+    "inclusion_d_cross_y_over_d0",
+    "inclusion_offset_x_over_d0",
+    "inclusion_offset_y_over_d0",
+    "inclusion_volume_ratio",
+];
+
+/// What `summary.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub dim: usize,
+    pub we: f64,
+    pub oh: f64,
+    pub re: f64,
+    pub tstar_s: f64,
+    pub t_char_s: f64,
+    pub d0_m: f64,
+    pub u0_m_per_s: f64,
+    pub particles_per_diameter: f64,
+    pub load_time_s: f64,
+    pub aspect_ratio_at_load: f64,
+    pub volume_ratio_at_load: f64,
+    pub d_cross_max_over_d0: f64,
+    pub t_cross_max_over_tstar: f64,
+    pub t_cross_max_over_t_char: f64,
+    pub d_str_min_over_d0: f64,
+    pub t_str_min_over_tstar: f64,
+    pub t_str_min_over_t_char: f64,
+    pub hsiang_faeth_d_cross_max_over_d0: f64,
+    pub hsiang_faeth_d_str_min_over_d0: f64,
+    pub deviation_d_cross_max: f64,
+    pub deviation_d_str_min: f64,
+    /// Drag coefficient from the centroid's acceleration over the first t*
+    /// after the load (3D: sphere, 2D: cylinder per unit depth).
+    pub drag_coefficient: f64,
+    /// Whether the maximum was reached before the run ended (a maximum at
+    /// the last sample may be no maximum).
+    pub cross_max_is_interior: bool,
+    pub note: String,
+}
+
+/// Follows a droplet case through its run.
+#[derive(Clone, Debug)]
+pub struct DropletMonitor {
+    pub numbers: Numbers,
+    d0: f64,
+    u0: f64,
+    ppd: f64,
+    dim: usize,
+    rho_l: f64,
+    rho_g: f64,
+    t_load: f64,
+    v0: f64,
+    v0_inclusion: f64,
+    liquid: u8,
+    inclusion: Option<u8>,
+    mirror: Vec<(usize, f64)>,
+    dx: f64,
+    at_load: Option<(f64, f64)>,
+    cross_max: (f64, f64),
+    str_min: (f64, f64),
+    last_t: f64,
+    /// (t − t_load, u_c) over the first t* after the load.
+    early: Vec<(f64, f64)>,
+}
+
+impl DropletMonitor {
+    /// For a resolved case with a `[droplet]` table.
+    pub fn new(c: &Case) -> Option<Self> {
+        let s = c.droplet.as_ref()?;
+        let liquid = c.fluid_index(&s.liquid)?;
+        let gas = c.fluid_index(&s.gas)?;
+        let (fl, fg) = (&c.fluid[liquid], &c.fluid[gas]);
+        let sigma = c.sigma(liquid, gas).unwrap_or(0.0);
+        let numbers = Numbers::new(
+            fg.density,
+            fg.viscosity,
+            fl.density,
+            fl.viscosity,
+            sigma,
+            s.d0,
+            s.u0,
+        );
+        let dim = c.case.dim;
+        let ball = |d: f64| {
+            if dim == 3 {
+                std::f64::consts::PI * d.powi(3) / 6.0
+            } else {
+                std::f64::consts::PI * d * d / 4.0
+            }
+        };
+        let mirror = c
+            .symmetry_faces()
+            .into_iter()
+            .filter(|(_, up)| !up)
+            .map(|(a, _)| (a, c.domain.lo[a]))
+            .collect();
+        let t_load = c.open.iter().find_map(|o| o.change_time).unwrap_or(0.0);
+        Some(DropletMonitor {
+            numbers,
+            d0: s.d0,
+            u0: s.u0,
+            ppd: s.d0 / c.dx(),
+            dim,
+            rho_l: fl.density,
+            rho_g: fg.density,
+            t_load,
+            v0: ball(s.d0),
+            v0_inclusion: s.inclusion_diameter().map_or(0.0, ball),
+            liquid: liquid as u8,
+            inclusion: s
+                .inclusion
+                .as_ref()
+                .and_then(|i| c.fluid_index(&i.fluid))
+                .map(|i| i as u8),
+            mirror,
+            dx: c.dx(),
+            at_load: None,
+            cross_max: (f64::NEG_INFINITY, 0.0),
+            str_min: (f64::INFINITY, 0.0),
+            last_t: 0.0,
+            early: Vec::new(),
+        })
+    }
+
+    /// Column names (after `t`).
+    pub fn columns(&self) -> Vec<String> {
+        let mut c: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+        if self.inclusion.is_some() {
+            c.extend(INCLUSION_COLUMNS.iter().map(|s| s.to_string()));
+        }
+        c
+    }
+
+    /// Extents of the largest connected body of the given fluids, and the
+    /// number of their particles outside it.
+    fn measure<const D: usize>(
+        &self,
+        sim: &Simulation<D>,
+        phases: &[u8],
+    ) -> (Option<Extents>, usize) {
+        let p = &sim.p;
+        let n = p.n_owned;
+        let member = main_body(sim, phases, 1.5 * self.dx);
+        let detached = (0..n)
+            .filter(|&i| p.is_fluid(i) && phases.contains(&p.phase[i]) && !member[i])
+            .count();
+        let e = extents(
+            &p.x[..n],
+            &p.v[..n],
+            &p.m[..n],
+            &p.vol[..n],
+            |i| member[i],
+            self.dx,
+            &self.mirror,
+        );
+        (e, detached)
+    }
+
+    /// The row values after `t`, updating the extrema.
+    pub fn row<const D: usize>(&mut self, sim: &Simulation<D>) -> Vec<f64> {
+        let mut phases = vec![self.liquid];
+        phases.extend(self.inclusion);
+        let (e, detached) = self.measure(sim, &phases);
+        let tl = sim.t - self.t_load;
+        let nan = f64::NAN;
+        let d0 = self.d0;
+        let mut r = vec![tl / self.numbers.tstar, tl / self.numbers.t_char];
+        match e {
+            Some(e) => {
+                r.extend([
+                    e.d_str / d0,
+                    e.d_cross_y / d0,
+                    e.d_cross_z / d0,
+                    e.centroid[0] / d0,
+                    e.velocity[0] / self.u0,
+                    e.volume / self.v0,
+                ]);
+                if tl < 0.0 || (self.at_load.is_none() && tl >= 0.0) {
+                    self.at_load = Some((e.d_str / e.d_cross_y, e.volume / self.v0));
+                }
+                // extrema only while the whole drop is in the channel (it
+                // may be carried out through the outlet)
+                let whole = e.volume >= 0.95 * self.v0 * self.at_load.map_or(1.0, |a| a.1);
+                if tl > 0.0 && whole {
+                    if e.d_cross_y > self.cross_max.0 {
+                        self.cross_max = (e.d_cross_y, tl);
+                    }
+                    if e.d_str < self.str_min.0 {
+                        self.str_min = (e.d_str, tl);
+                    }
+                    if tl <= self.numbers.tstar {
+                        self.early.push((tl, e.velocity[0]));
+                    }
+                }
+            }
+            None => r.extend([nan; 6]),
+        }
+        self.last_t = tl;
+        r.push(detached as f64);
+        if let Some(inc) = self.inclusion {
+            let (ei, _) = self.measure(sim, &[inc]);
+            match (ei, e) {
+                (Some(ei), Some(e)) => r.extend([
+                    ei.d_str / d0,
+                    ei.d_cross_y / d0,
+                    (ei.centroid[0] - e.centroid[0]) / d0,
+                    (ei.centroid[1] - e.centroid[1]) / d0,
+                    ei.volume / self.v0_inclusion,
+                ]),
+                _ => r.extend([nan; 5]),
+            }
+        }
+        r
+    }
+
+    /// The summary of the run so far.
+    pub fn summary(&self) -> Summary {
+        let n = &self.numbers;
+        let hf_c = numbers::hsiang_faeth_cross_max(n.we);
+        let hf_s = numbers::hsiang_faeth_str_min(n.we);
+        let (cmax, tc) = (self.cross_max.0 / self.d0, self.cross_max.1);
+        let (smin, ts) = (self.str_min.0 / self.d0, self.str_min.1);
+        // least-squares slope of u_c(t) over the first t* after the load
+        let k = self.early.len() as f64;
+        let a = if k >= 3.0 {
+            let mt = self.early.iter().map(|e| e.0).sum::<f64>() / k;
+            let mu = self.early.iter().map(|e| e.1).sum::<f64>() / k;
+            let cov: f64 = self.early.iter().map(|e| (e.0 - mt) * (e.1 - mu)).sum();
+            let var: f64 = self.early.iter().map(|e| (e.0 - mt).powi(2)).sum();
+            cov / var
+        } else {
+            f64::NAN
+        };
+        let u_rel = self.u0 - self.early.last().map_or(0.0, |e| 0.5 * e.1);
+        let cd = if self.dim == 3 {
+            4.0 / 3.0 * self.rho_l * self.d0 * a / (self.rho_g * u_rel * u_rel)
+        } else {
+            std::f64::consts::PI * self.rho_l * self.d0 * a / (2.0 * self.rho_g * u_rel * u_rel)
+        };
+        let (aspect, vol) = self.at_load.unwrap_or((f64::NAN, f64::NAN));
+        Summary {
+            dim: self.dim,
+            we: n.we,
+            oh: n.oh,
+            re: n.re,
+            tstar_s: n.tstar,
+            t_char_s: n.t_char,
+            d0_m: self.d0,
+            u0_m_per_s: self.u0,
+            particles_per_diameter: self.ppd,
+            load_time_s: self.t_load,
+            aspect_ratio_at_load: aspect,
+            volume_ratio_at_load: vol,
+            d_cross_max_over_d0: cmax,
+            t_cross_max_over_tstar: tc / n.tstar,
+            t_cross_max_over_t_char: tc / n.t_char,
+            d_str_min_over_d0: smin,
+            t_str_min_over_tstar: ts / n.tstar,
+            t_str_min_over_t_char: ts / n.t_char,
+            hsiang_faeth_d_cross_max_over_d0: hf_c,
+            hsiang_faeth_d_str_min_over_d0: hf_s,
+            deviation_d_cross_max: cmax / hf_c - 1.0,
+            deviation_d_str_min: smin / hf_s - 1.0,
+            drag_coefficient: cd,
+            cross_max_is_interior: tc < self.last_t * 0.98,
+            note: if self.dim == 2 {
+                "2D: a planar drop is a liquid cylinder; Hsiang & Faeth (11) is a 3D law and is given for reference only".into()
+            } else {
+                String::new()
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A lattice disc of diameter n dx measures n dx across: the
+    /// particle-size correction.
+    #[test]
+    fn lattice_disc_measures_its_diameter() {
+        let (n, dx) = (16, 0.1);
+        let r = 0.5 * n as f64 * dx;
+        let mut x = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let p = [(i as f64 + 0.5) * dx - r, (j as f64 + 0.5) * dx - r];
+                if p[0] * p[0] + p[1] * p[1] < r * r {
+                    x.push(p);
+                }
+            }
+        }
+        let k = x.len();
+        let e = extents(
+            &x,
+            &vec![[0.0; 2]; k],
+            &vec![1.0; k],
+            &vec![dx * dx; k],
+            |_| true,
+            dx,
+            &[],
+        )
+        .unwrap();
+        assert!((e.d_str - 2.0 * r).abs() < 1e-12, "{}", e.d_str);
+        assert!((e.d_cross_y - 2.0 * r).abs() < 1e-12);
+        assert!(e.d_cross_z.is_nan());
+        assert!(e.centroid[0].abs() < 1e-12 && e.centroid[1].abs() < 1e-12);
+        // the volume is the sum of the particle volumes
+        assert!((e.volume - k as f64 * dx * dx).abs() < 1e-12);
+        assert_eq!(e.count, k);
+    }
+
+    /// A box of particles 3 × 5 × 2 cells, and its upper half with a
+    /// symmetry plane: the same extents and volume.
+    #[test]
+    fn box_extents_and_mirror() {
+        let dx = 0.5;
+        let mut x = Vec::new();
+        for i in 0..3 {
+            for j in 0..5 {
+                for k in 0..2 {
+                    x.push([
+                        (i as f64 + 0.5) * dx,
+                        (j as f64 + 0.5) * dx,
+                        (k as f64 + 0.5) * dx - 0.5,
+                    ]);
+                }
+            }
+        }
+        let n = x.len();
+        let v: Vec<[f64; 3]> = (0..n).map(|i| [1.0, 0.0, x[i][2]]).collect();
+        let e = extents(&x, &v, &vec![2.0; n], &vec![0.125; n], |_| true, dx, &[]).unwrap();
+        assert_eq!((e.d_str, e.d_cross_y, e.d_cross_z), (1.5, 2.5, 1.0));
+        assert_eq!(e.count, 30);
+        assert!((e.volume - 3.75).abs() < 1e-12);
+        assert!((e.velocity[0] - 1.0).abs() < 1e-12);
+        // only z > 0, mirrored at z = 0
+        let m = extents(
+            &x,
+            &v,
+            &vec![2.0; n],
+            &vec![0.125; n],
+            |i| x[i][2] > 0.0,
+            dx,
+            &[(2, 0.0)],
+        )
+        .unwrap();
+        assert_eq!((m.d_str, m.d_cross_y, m.d_cross_z), (1.5, 2.5, 1.0));
+        assert!((m.volume - 3.75).abs() < 1e-12);
+        assert_eq!(m.centroid[2], 0.0);
+        assert_eq!(m.velocity[2], 0.0);
+    }
+}

@@ -1,0 +1,183 @@
+//! The droplet experiment (issue 4): stamp, relaxation, the response to the
+//! sudden load, the presets, and refused parameters.
+
+use dropsph::case::{Case, build};
+use dropsph::measure::droplet::DropletMonitor;
+use dropsph::verify::droplet::{fuel_drop_2d_text, run_droplet_2d};
+
+fn refusal(text: &str, sets: &[&str]) -> String {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    match Case::parse(text, "d.toml", &sets) {
+        Ok(_) => panic!("accepted {sets:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Liquid volume of the stamped drop at t = 0 relative to the sphere's.
+fn stamp_volume(dim: usize, ppd: f64) -> f64 {
+    let text = fuel_drop_2d_text(5.0, ppd, 1e-6, 0.1);
+    let sets = [
+        format!("case.dim={dim}"),
+        "droplet.channel_height=2.0".into(),
+        "droplet.channel_length=3.0".into(),
+        "droplet.position=1.5".into(),
+    ];
+    let case = Case::parse(&text, "d.toml", &sets).unwrap().resolve();
+    let mut mon = DropletMonitor::new(&case).unwrap();
+    match dim {
+        2 => {
+            let sim = build::simulation::<2>(&case, "d.toml").unwrap();
+            mon.row(&sim)[7]
+        }
+        _ => {
+            let sim = build::simulation::<3>(&case, "d.toml").unwrap();
+            mon.row(&sim)[7]
+        }
+    }
+}
+
+#[test]
+fn stamp_volume_within_2_percent() {
+    // the lattice points inside the sphere, each of volume 1/ΣW: 2D and 3D
+    // at 16, 20 and 24 particles per diameter
+    for dim in [2, 3] {
+        for ppd in [16.0, 20.0, 24.0] {
+            let v = stamp_volume(dim, ppd);
+            println!("stamp {dim}D ppd {ppd}: volume ratio {v:.4}");
+            assert!((v - 1.0).abs() < 0.02, "{dim}D ppd {ppd}: {v}");
+        }
+    }
+}
+
+#[test]
+fn relaxed_drop_is_round_and_responds_to_the_load() {
+    // We = 2 at 10 per diameter: after 2e-5 s at rest the aspect ratio is
+    // within 2 % of 1; after the load d_cross grows and d_str shrinks
+    let (s, rows) = run_droplet_2d(&fuel_drop_2d_text(2.0, 10.0, 2e-5, 1.0), 20);
+    println!("{s:#?}");
+    assert!(
+        (s.aspect_ratio_at_load - 1.0).abs() < 0.02,
+        "{}",
+        s.aspect_ratio_at_load
+    );
+    let at_load = rows.iter().find(|r| r[0] >= 0.0).unwrap();
+    let last = rows.last().unwrap();
+    assert!(last[0] > 0.9, "{last:?}");
+    assert!(
+        last[2] > at_load[2] * 1.1,
+        "d_cross did not grow: {at_load:?} → {last:?}"
+    );
+    assert!(
+        last[1] < at_load[1] * 0.95,
+        "d_str did not shrink: {at_load:?} → {last:?}"
+    );
+}
+
+#[test]
+fn cross_stream_maximum_grows_with_weber_number() {
+    // 2D at low We (DESIGN.md: a planar drop flattens into a sheet at
+    // We ≈ 10), 8 per diameter: the first maximum of d_cross for We = 0.5,
+    // 1, 1.5 must increase, and each must be a maximum inside the run
+    let mut last = 0.0;
+    for we in [0.5, 1.0, 1.5] {
+        let (s, _) = run_droplet_2d(&fuel_drop_2d_text(we, 8.0, 2e-5, 2.0), 40);
+        println!(
+            "We {we}: d_cross,max/d0 {:.3} at t/t* {:.2}, d_str,min/d0 {:.3}",
+            s.d_cross_max_over_d0, s.t_cross_max_over_tstar, s.d_str_min_over_d0
+        );
+        assert!(
+            s.cross_max_is_interior,
+            "We {we}: no maximum inside the run"
+        );
+        assert!(
+            s.d_cross_max_over_d0 > last,
+            "We {we}: {} ≤ {last}",
+            s.d_cross_max_over_d0
+        );
+        last = s.d_cross_max_over_d0;
+    }
+}
+
+#[test]
+fn paper_presets_have_the_quoted_weber_numbers() {
+    // the 14 presets of cases/paper parse; We as quoted: fuel 10 and 12,
+    // water 4.1 and 4.8 (d0 = 57 µm)
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/paper");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let case = Case::load(&path, &[]).unwrap().resolve();
+        let mon = DropletMonitor::new(&case).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let expected = match (name.starts_with("water"), name.contains("24.34")) {
+            (false, false) => 10.2,
+            (false, true) => 12.0,
+            (true, false) => 4.1,
+            (true, true) => 4.8,
+        };
+        assert!(
+            (mon.numbers.we - expected).abs() < 0.1,
+            "{name}: We {}",
+            mon.numbers.we
+        );
+        assert_eq!(case.case.dim, 3);
+        n += 1;
+    }
+    assert_eq!(n, 14);
+}
+
+#[test]
+fn bad_droplet_parameters_are_refused_with_the_key() {
+    let good = fuel_drop_2d_text(2.0, 10.0, 2e-5, 1.0);
+    Case::parse(&good, "d.toml", &[]).unwrap();
+    // a drop larger than the channel
+    let e = refusal(&good, &["droplet.channel_height=0.9"]);
+    assert!(e.contains("droplet.channel_height"), "{e}");
+    let e = refusal(&good, &["droplet.position=7.9"]);
+    assert!(e.contains("droplet.position"), "{e}");
+    // with a third fluid for an inclusion
+    let three =
+        format!("{good}\n[[fluid]]\nname = \"water\"\ndensity = 1000.0\nviscosity = 1e-3\n");
+    let with = |extra: &[&str]| -> Vec<String> {
+        [
+            "droplet.inclusion.fluid=\"water\"",
+            "droplet.resolution=16.0",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let parse = |sets: Vec<String>| match Case::parse(&three, "d.toml", &sets) {
+        Ok(_) => panic!("accepted {sets:?}"),
+        Err(e) => e.to_string(),
+    };
+    Case::parse(&three, "d.toml", &with(&["droplet.inclusion.phi=0.23"])).unwrap();
+    let e = parse(with(&["droplet.inclusion.phi=1.2"]));
+    assert!(
+        e.contains("droplet.inclusion.phi") && e.contains("(0, 1)"),
+        "{e}"
+    );
+    let e = parse(with(&["droplet.inclusion.phi=0.0"]));
+    assert!(e.contains("droplet.inclusion.phi"), "{e}");
+    let e = parse(with(&[
+        "droplet.inclusion.phi=0.23",
+        "droplet.inclusion.placement=\"sideways\"",
+    ]));
+    assert!(
+        e.contains("droplet.inclusion.placement") && e.contains("downstream"),
+        "{e}"
+    );
+    let e = parse(with(&[
+        "droplet.inclusion.phi=0.23",
+        "droplet.inclusion.offset=1e-4",
+    ]));
+    assert!(e.contains("droplet.inclusion.offset"), "{e}");
+    // an inclusion too small for the resolution names droplet.resolution
+    let e = parse(with(&["droplet.inclusion.phi=0.05"]));
+    assert!(e.contains("droplet.resolution"), "{e}");
+    let e = refusal(&good, &["droplet.liquid=\"oil\""]);
+    assert!(e.contains("droplet.liquid") && e.contains("oil"), "{e}");
+    let e = refusal(&good, &["droplet.colour=1"]);
+    assert!(e.contains("colour"), "{e}");
+}
