@@ -24,5 +24,6 @@ pub mod particles;
 pub mod physics;
 pub mod run;
 pub mod sim;
+pub mod sweep;
 pub mod vector;
 pub mod verify;

@@ -53,6 +53,23 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run many cases of one base case (a sweep file, see src/sweep.rs) in parallel
+    /// processes, resumably (a case with a summary.json is not run again), then write
+    /// DIR/sweep.csv with one row per finished case.
+    Sweep {
+        /// The sweep file (TOML), e.g. cases/sweeps/hsiang-faeth.toml.
+        file: PathBuf,
+        /// Output folder [default: runs/sweeps/<sweep name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once [default: the number of cores]; the cores are shared
+        /// between them.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Override a key in every case (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Run the verification cases against their analytic values and print a table;
     /// exits with status 3 if any case fails.
     Verify {
@@ -110,9 +127,69 @@ fn main() {
             run(case, out, pre, dry_run, quiet)
         }
         Cmd::Verify { quick } => verify(quick),
+        Cmd::Sweep {
+            file,
+            out,
+            jobs,
+            set,
+        } => sweep(&file, out, jobs, &set),
         Cmd::Bench { n, steps, set } => bench(n, steps, &set),
     };
     std::process::exit(code);
+}
+
+fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set: &[String]) -> i32 {
+    let name = toml::from_str::<toml::Table>(&std::fs::read_to_string(file).unwrap_or_default())
+        .ok()
+        .and_then(|t| {
+            t.get("sweep")
+                .and_then(|s| s.get("name"))
+                .and_then(|n| n.as_str().map(String::from))
+        })
+        .unwrap_or_else(|| "sweep".into());
+    let out = out.unwrap_or_else(|| PathBuf::from("runs").join("sweeps").join(&name));
+    let (base, plan) = match dropsph::sweep::plan(file, &out, set) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return 1;
+        }
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let parallel = jobs.unwrap_or(cores).clamp(1, plan.len().max(1));
+    let threads = (cores / parallel).max(1);
+    eprintln!(
+        "sweep {name}: {} cases into {}, {parallel} at once with {threads} thread(s) each",
+        plan.len(),
+        out.display()
+    );
+    let failed = match dropsph::sweep::run_all(&base, &plan, parallel, threads) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return 1;
+        }
+    };
+    match dropsph::sweep::combine(&plan, &out.join("sweep.csv")) {
+        Ok(n) => eprintln!(
+            "sweep: {n} finished cases in {}",
+            out.join("sweep.csv").display()
+        ),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return 1;
+        }
+    }
+    if failed.is_empty() {
+        0
+    } else {
+        eprintln!(
+            "sweep: {} case(s) failed: {}",
+            failed.len(),
+            failed.join(", ")
+        );
+        1
+    }
 }
 
 fn run(

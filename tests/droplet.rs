@@ -181,3 +181,82 @@ fn bad_droplet_parameters_are_refused_with_the_key() {
     let e = refusal(&good, &["droplet.colour=1"]);
     assert!(e.contains("colour"), "{e}");
 }
+
+#[test]
+fn sweep_runs_resumes_and_combines() {
+    // two very short 2D cases; the second invocation runs nothing again
+    let dir = std::env::temp_dir().join(format!("dropsph_sweep_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = dir.join("base.toml");
+    std::fs::write(
+        &base,
+        fuel_drop_2d_text(2.0, 8.0, 1e-6, 0.05).replace(
+            "frame_interval = 0.0",
+            "frame_interval = 0.0\nhistory_interval = 1e-6",
+        ),
+    )
+    .unwrap();
+    let sweep = dir.join("s.toml");
+    std::fs::write(
+        &sweep,
+        "[sweep]\nname = \"t\"\nbase = \"base.toml\"\n\n[[sweep.case]]\nname = \"a\"\nwe = 1.0\n\n[[sweep.case]]\nname = \"b\"\nwe = 2.0\noh = 0.05\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let exe = env!("CARGO_BIN_EXE_dropsph");
+    let run = || {
+        std::process::Command::new(exe)
+            .args([
+                "sweep",
+                sweep.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let o = run();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let we_col = header.iter().position(|h| *h == "we").unwrap();
+    let we: Vec<f64> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(we_col).unwrap().parse().unwrap())
+        .collect();
+    assert!(
+        (we[0] - 1.0).abs() < 1e-9 && (we[1] - 2.0).abs() < 1e-9,
+        "{we:?}"
+    );
+    let oh_col = header.iter().position(|h| *h == "oh").unwrap();
+    let oh: f64 = lines[2].split(',').nth(oh_col).unwrap().parse().unwrap();
+    assert!((oh - 0.05).abs() < 1e-9, "{oh}");
+    let stamp = std::fs::metadata(out.join("a/summary.json"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let o = run();
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("a finished before, skipped"));
+    assert_eq!(
+        std::fs::metadata(out.join("a/summary.json"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        stamp
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_presets_are_valid() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/sweeps");
+    for f in ["hsiang-faeth.toml", "hsiang-faeth-2d.toml"] {
+        let (_, jobs) =
+            dropsph::sweep::plan(&dir.join(f), &std::env::temp_dir().join("never"), &[]).unwrap();
+        assert!(jobs.len() >= 6, "{f}");
+    }
+}

@@ -1,0 +1,231 @@
+//! `dropsph sweep`: many runs of one base case, in parallel processes,
+//! resumable, with one combined CSV.
+//!
+//! ```toml
+//! [sweep]
+//! name = "hsiang-faeth"
+//! base = "../paper/fuel-u22.5.toml"   # relative to this file
+//! set = ["case.dim=2"]                # overrides for every case
+//!
+//! [[sweep.case]]
+//! name = "we2-oh0.1"
+//! we = 2.0          # sets droplet.u0 from We = ρ_g u0² d0 / σ
+//! oh = 0.1          # sets the liquid's viscosity from Oh = μ / sqrt(ρ σ d0)
+//! set = []          # more overrides for this case
+//! ```
+//!
+//! Each case runs as `dropsph run BASE --out DIR/<name> --set …` in its own
+//! process (`--jobs` at once, the cores shared between them), so a crash
+//! of one leaves the others. A case whose folder holds a `summary.json`
+//! is finished and is not run again; an interrupted one is run from the
+//! start. At the end `DIR/sweep.csv` holds one row per finished case: its
+//! name, We, Oh and the numbers of its `summary.json`.
+
+use crate::case::Case;
+use anyhow::{Context, Result, bail};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    pub sweep: Sweep,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    pub name: String,
+    pub base: String,
+    #[serde(default)]
+    pub set: Vec<String>,
+    pub case: Vec<SweepCase>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepCase {
+    pub name: String,
+    #[serde(default)]
+    pub we: Option<f64>,
+    #[serde(default)]
+    pub oh: Option<f64>,
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+/// A case of the sweep, ready to run.
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub name: String,
+    pub sets: Vec<String>,
+    pub out: PathBuf,
+}
+
+/// Reads a sweep file and turns every case into the overrides of its run;
+/// `extra` are applied to every case first. Errors name the file and key.
+pub fn plan(path: &Path, out: &Path, extra: &[String]) -> Result<(PathBuf, Vec<Job>)> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {file}"))?;
+    let sf: SweepFile =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{file}: {}", e.to_string().trim()))?;
+    let base = path
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(&sf.sweep.base);
+    if sf.sweep.case.is_empty() {
+        bail!("{file}: table `sweep.case`: at least one case is needed");
+    }
+    let mut jobs = Vec::new();
+    for (i, c) in sf.sweep.case.iter().enumerate() {
+        if c.name.is_empty() || c.name.contains(['/', '\\']) || c.name.starts_with('.') {
+            bail!(
+                "{file}: key `sweep.case[{i}].name`: must be a plain folder name (got {:?})",
+                c.name
+            );
+        }
+        if sf.sweep.case[..i].iter().any(|o| o.name == c.name) {
+            bail!(
+                "{file}: key `sweep.case[{i}].name`: {:?} is used twice",
+                c.name
+            );
+        }
+        let mut sets: Vec<String> = sf.sweep.set.clone();
+        sets.extend(extra.iter().cloned());
+        // the base case as this case sees it, for We and Oh
+        let probe =
+            Case::load(&base, &sets).map_err(|e| anyhow::anyhow!("{file}: the base case: {e}"))?;
+        let d = probe.droplet.as_ref().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{file}: key `sweep.base`: {} has no [droplet] table",
+                base.display()
+            )
+        })?;
+        let liquid = probe.fluid_index(&d.liquid).unwrap_or(0);
+        let gas = probe.fluid_index(&d.gas).unwrap_or(0);
+        let sigma = probe.sigma(liquid, gas).unwrap_or(0.0);
+        let (rho_g, rho_l) = (probe.fluid[gas].density, probe.fluid[liquid].density);
+        if let Some(we) = c.we {
+            if !(we > 0.0 && we.is_finite()) || sigma <= 0.0 {
+                bail!(
+                    "{file}: key `sweep.case[{i}].we`: must be positive (and σ of the drop positive)"
+                );
+            }
+            let u0 = (we * sigma / (rho_g * d.d0)).sqrt();
+            sets.push(format!("droplet.u0={u0:?}"));
+        }
+        if let Some(oh) = c.oh {
+            if !(oh > 0.0 && oh.is_finite()) || sigma <= 0.0 {
+                bail!("{file}: key `sweep.case[{i}].oh`: must be positive");
+            }
+            let mu = oh * (rho_l * sigma * d.d0).sqrt();
+            sets.push(format!("fluid.{liquid}.viscosity={mu:?}"));
+        }
+        sets.extend(c.set.iter().cloned());
+        sets.push(format!("case.name=\"{}\"", c.name));
+        // validate now, not hours later
+        Case::load(&base, &sets).map_err(|e| anyhow::anyhow!("{file}: case {:?}: {e}", c.name))?;
+        jobs.push(Job {
+            name: c.name.clone(),
+            sets,
+            out: out.join(&c.name),
+        });
+    }
+    Ok((base, jobs))
+}
+
+/// Whether a case's folder holds a finished run.
+pub fn finished(job: &Job) -> bool {
+    job.out.join("summary.json").is_file()
+}
+
+/// Runs the unfinished jobs, `jobs` processes at once, each with
+/// `threads` rayon threads; returns the names of the cases that failed.
+pub fn run_all(base: &Path, jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<String>> {
+    let exe = std::env::current_exe().context("cannot find the dropsph executable")?;
+    let mut pending: Vec<&Job> = jobs.iter().filter(|j| !finished(j)).collect();
+    for j in jobs.iter().filter(|j| finished(j)) {
+        eprintln!("sweep: {} finished before, skipped", j.name);
+    }
+    pending.reverse();
+    let mut running: Vec<(String, std::process::Child)> = Vec::new();
+    let mut failed = Vec::new();
+    while !pending.is_empty() || !running.is_empty() {
+        while running.len() < parallel.max(1)
+            && let Some(j) = pending.pop()
+        {
+            std::fs::create_dir_all(&j.out)?;
+            let log = std::fs::File::create(j.out.join("run.log"))?;
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.arg("run")
+                .arg(base)
+                .arg("--out")
+                .arg(&j.out)
+                .arg("--quiet");
+            for s in &j.sets {
+                cmd.arg("--set").arg(s);
+            }
+            cmd.env("RAYON_NUM_THREADS", threads.max(1).to_string())
+                .stdout(log.try_clone()?)
+                .stderr(log);
+            eprintln!("sweep: {} started", j.name);
+            running.push((j.name.clone(), cmd.spawn()?));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let mut k = 0;
+        while k < running.len() {
+            if let Some(status) = running[k].1.try_wait()? {
+                let (name, _) = running.remove(k);
+                if status.success() {
+                    eprintln!("sweep: {name} finished");
+                } else {
+                    eprintln!("sweep: {name} FAILED ({status}); see its run.log");
+                    failed.push(name);
+                }
+            } else {
+                k += 1;
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// Writes `sweep.csv` from the finished cases' summary.json (numbers and
+/// booleans, in the order of the first summary's keys).
+pub fn combine(jobs: &[Job], path: &Path) -> Result<usize> {
+    let mut header: Vec<String> = Vec::new();
+    let mut rows = Vec::new();
+    for j in jobs.iter().filter(|j| finished(j)) {
+        let text = std::fs::read_to_string(j.out.join("summary.json"))?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not valid JSON", j.out.join("summary.json").display()))?;
+        let obj = v.as_object().cloned().unwrap_or_default();
+        if header.is_empty() {
+            header = obj
+                .iter()
+                .filter(|(_, x)| x.is_number() || x.is_boolean() || x.is_null())
+                .map(|(k, _)| k.clone())
+                .collect();
+        }
+        let mut row = vec![j.name.clone()];
+        for k in &header {
+            row.push(match obj.get(k) {
+                Some(serde_json::Value::Number(n)) => n
+                    .as_f64()
+                    .map_or_else(|| n.to_string(), |f| format!("{f:e}")),
+                Some(serde_json::Value::Bool(b)) => b.to_string(),
+                _ => "nan".into(),
+            });
+        }
+        rows.push(row.join(","));
+    }
+    let mut out = String::from("case,");
+    out += &header.join(",");
+    out.push('\n');
+    for r in &rows {
+        out += r;
+        out.push('\n');
+    }
+    crate::output::atomic::write_atomic(path, out.as_bytes())?;
+    Ok(rows.len())
+}
