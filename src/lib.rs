@@ -22,6 +22,7 @@ pub mod neighbors;
 pub mod output;
 pub mod particles;
 pub mod physics;
+pub mod report;
 pub mod run;
 pub mod sim;
 pub mod sweep;

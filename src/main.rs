@@ -70,6 +70,12 @@ enum Cmd {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Redraw the plots and report.md of a finished droplet run, or the figures of a
+    /// sweep folder (one holding sweep.csv), from the files they left.
+    Report {
+        /// A run folder or a sweep folder.
+        dir: PathBuf,
+    },
     /// Run the verification cases against their analytic values and print a table;
     /// exits with status 3 if any case fails.
     Verify {
@@ -127,6 +133,22 @@ fn main() {
             run(case, out, pre, dry_run, quiet)
         }
         Cmd::Verify { quick } => verify(quick),
+        Cmd::Report { dir } => {
+            let r = if dir.join("sweep.csv").is_file() {
+                dropsph::report::sweep_report(&dir)
+                    .map(|n| eprintln!("report: {n} cases → {}", dir.join("plots").display()))
+            } else {
+                dropsph::report::run_report(&dir)
+                    .map(|()| eprintln!("report: {}", dir.join("report.md").display()))
+            };
+            match r {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    1
+                }
+            }
+        }
         Cmd::Sweep {
             file,
             out,
@@ -177,6 +199,13 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
         ),
         Err(e) => {
             eprintln!("error: {e:#}");
+            return 1;
+        }
+    }
+    match dropsph::report::sweep_report(&out) {
+        Ok(_) => eprintln!("sweep: figures in {}", out.join("plots").display()),
+        Err(e) => {
+            eprintln!("error: the figures: {e:#}");
             return 1;
         }
     }

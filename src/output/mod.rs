@@ -30,6 +30,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod plot;
 pub mod pvd;
 pub mod vtu;
 

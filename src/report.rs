@@ -1,0 +1,304 @@
+//! Plots and reports of finished droplet runs and sweeps (PNG via
+//! [`crate::output::plot`]), drawn from the files a run leaves behind
+//! (history.csv, summary.json), so `dropsph report DIR` can redraw them.
+//!
+//! * a run: `plots/deformation.png` (d_str/d0 and d_cross/d0 over t/t*, the
+//!   Hsiang & Faeth extrema dashed) and `report.md`;
+//! * a sweep: `plots/fig7a_cross_max.png` and `plots/fig7b_str_min.png`
+//!   (d_cross,max/d0 and d0/d_str,min against We with correlation (11)),
+//!   `plots/fig8a_cross_tstar.png`, `fig8b_cross_T.png` (d_cross/d0 over
+//!   t/t* and t/T), `fig9a_str_tstar.png`, `fig9b_str_T.png` (d_str/d0).
+
+use crate::measure::numbers;
+use crate::output::csv::read_history;
+use crate::output::plot::{Chart, PALETTE, Series, Style};
+use anyhow::{Context, Result};
+use std::path::Path;
+
+/// A finished run's history columns and summary.
+struct RunData {
+    name: String,
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+    summary: serde_json::Map<String, serde_json::Value>,
+}
+
+impl RunData {
+    fn load(dir: &Path) -> Result<RunData> {
+        let (columns, rows) = read_history(&dir.join("history.csv"))
+            .with_context(|| format!("cannot read {}", dir.join("history.csv").display()))?;
+        let text = std::fs::read_to_string(dir.join("summary.json"))
+            .with_context(|| format!("cannot read {}", dir.join("summary.json").display()))?;
+        let summary = serde_json::from_str::<serde_json::Value>(&text)?
+            .as_object()
+            .cloned()
+            .unwrap_or_default();
+        Ok(RunData {
+            name: dir
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default(),
+            columns,
+            rows,
+            summary,
+        })
+    }
+    fn col(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+    /// (x, y) of two columns over the rows after the load.
+    fn curve(&self, x: &str, y: &str) -> Vec<(f64, f64)> {
+        let (Some(i), Some(j), Some(t)) = (self.col(x), self.col(y), self.col("t_over_tstar"))
+        else {
+            return Vec::new();
+        };
+        self.rows
+            .iter()
+            .filter(|r| r[t] >= 0.0)
+            .map(|r| (r[i], r[j]))
+            .collect()
+    }
+    fn num(&self, k: &str) -> f64 {
+        self.summary
+            .get(k)
+            .and_then(|v| v.as_f64())
+            .unwrap_or(f64::NAN)
+    }
+}
+
+fn hline(label: &str, y: f64, x0: f64, x1: f64, colour: [u8; 3]) -> Series {
+    Series {
+        label: label.into(),
+        points: vec![(x0, y), (x1, y)],
+        colour,
+        style: Style::Dashed,
+    }
+}
+
+/// Writes `plots/deformation.png` and `report.md` of a finished droplet run.
+pub fn run_report(dir: &Path) -> Result<()> {
+    let r = RunData::load(dir)?;
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots)?;
+    let ds = r.curve("t_over_tstar", "d_str_over_d0");
+    let dc = r.curve("t_over_tstar", "d_cross_y_over_d0");
+    let tmax = ds.last().map_or(1.0, |p| p.0);
+    let we = r.num("we");
+    let mut series = vec![
+        Series {
+            label: "d_str/d0".into(),
+            points: ds,
+            colour: PALETTE[0],
+            style: Style::Line,
+        },
+        Series {
+            label: "d_cross,y/d0".into(),
+            points: dc,
+            colour: PALETTE[1],
+            style: Style::Line,
+        },
+    ];
+    if r.num("dim") == 3.0 {
+        series.push(Series {
+            label: "d_cross,z/d0".into(),
+            points: r.curve("t_over_tstar", "d_cross_z_over_d0"),
+            colour: PALETTE[3],
+            style: Style::Line,
+        });
+    }
+    series.push(hline(
+        "Hsiang & Faeth d_cross,max",
+        numbers::hsiang_faeth_cross_max(we),
+        0.0,
+        tmax,
+        PALETTE[1],
+    ));
+    series.push(hline(
+        "Hsiang & Faeth d_str,min",
+        numbers::hsiang_faeth_str_min(we),
+        0.0,
+        tmax,
+        PALETTE[0],
+    ));
+    Chart {
+        title: format!("{}: We {:.2}, Oh {:.3}", r.name, we, r.num("oh")),
+        x_label: "t / t*  (from the load)".into(),
+        y_label: "extent / d0".into(),
+        series,
+    }
+    .save_png(&plots.join("deformation.png"))?;
+    let f = |k: &str| {
+        let v = r.num(k);
+        if v.is_finite() && v != 0.0 && v.abs() < 1e-2 {
+            format!("{v:.4e}")
+        } else if v.is_finite() {
+            format!("{v:.4}")
+        } else {
+            "n/a".into()
+        }
+    };
+    let md = format!(
+        "# {name}\n\n![deformation](plots/deformation.png)\n\n\
+         | quantity | value |\n|---|---|\n\
+         | We | {we} |\n| Oh | {oh} |\n| Re | {re} |\n| t* [s] | {ts} |\n| T = We^0.4 t* [s] | {tc} |\n\
+         | particles per diameter | {ppd} |\n| aspect ratio at the load | {ar} |\n| volume ratio at the load | {vr} |\n\
+         | d_cross,max / d0 | {cm} (at t/t* = {tcm}, t/T = {tcmT}) |\n| Hsiang & Faeth (11) | {hfc} (deviation {dc}) |\n\
+         | d_str,min / d0 | {sm} (at t/t* = {tsm}, t/T = {tsmT}) |\n| Hsiang & Faeth (11) | {hfs} (deviation {dsd}) |\n\
+         | drag coefficient (first t*) | {cd} |\n\n{note}\n",
+        name = r.name,
+        we = f("we"),
+        oh = f("oh"),
+        re = f("re"),
+        ts = f("tstar_s"),
+        tc = f("t_char_s"),
+        ppd = f("particles_per_diameter"),
+        ar = f("aspect_ratio_at_load"),
+        vr = f("volume_ratio_at_load"),
+        cm = f("d_cross_max_over_d0"),
+        tcm = f("t_cross_max_over_tstar"),
+        tcmT = f("t_cross_max_over_t_char"),
+        hfc = f("hsiang_faeth_d_cross_max_over_d0"),
+        dc = f("deviation_d_cross_max"),
+        sm = f("d_str_min_over_d0"),
+        tsm = f("t_str_min_over_tstar"),
+        tsmT = f("t_str_min_over_t_char"),
+        hfs = f("hsiang_faeth_d_str_min_over_d0"),
+        dsd = f("deviation_d_str_min"),
+        cd = f("drag_coefficient"),
+        note = r
+            .summary
+            .get("note")
+            .and_then(|v| v.as_str())
+            .unwrap_or_default(),
+    );
+    crate::output::atomic::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(())
+}
+
+/// Draws the sweep figures from the finished cases (sub-folders with a
+/// summary.json) of a sweep folder; returns how many cases it used.
+pub fn sweep_report(dir: &Path) -> Result<usize> {
+    let mut runs = Vec::new();
+    let mut entries: Vec<_> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("summary.json").is_file())
+        .collect();
+    entries.sort();
+    for p in entries {
+        runs.push(RunData::load(&p)?);
+    }
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots)?;
+    let we_max = runs.iter().map(|r| r.num("we")).fold(12.0, f64::max);
+    let curve = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+        (0..=60)
+            .map(|k| {
+                let we = we_max * k as f64 / 60.0;
+                (we, f(we))
+            })
+            .collect()
+    };
+    let scatter = |k: &str, inv: bool| -> Vec<(f64, f64)> {
+        runs.iter()
+            .map(|r| {
+                let v = r.num(k);
+                (r.num("we"), if inv { 1.0 / v } else { v })
+            })
+            .collect()
+    };
+    Chart {
+        title: "maximum cross-stream extent (Fig. 7a)".into(),
+        x_label: "We".into(),
+        y_label: "d_cross,max / d0".into(),
+        series: vec![
+            Series {
+                label: "dropsph".into(),
+                points: scatter("d_cross_max_over_d0", false),
+                colour: PALETTE[1],
+                style: Style::Markers,
+            },
+            Series {
+                label: "Hsiang & Faeth: 1 + 0.19 We^0.5".into(),
+                points: curve(&numbers::hsiang_faeth_cross_max),
+                colour: BLACK_LINE,
+                style: Style::Line,
+            },
+        ],
+    }
+    .save_png(&plots.join("fig7a_cross_max.png"))?;
+    Chart {
+        title: "minimum stream-wise extent (Fig. 7b)".into(),
+        x_label: "We".into(),
+        y_label: "d0 / d_str,min".into(),
+        series: vec![
+            Series {
+                label: "dropsph".into(),
+                points: scatter("d_str_min_over_d0", true),
+                colour: PALETTE[0],
+                style: Style::Markers,
+            },
+            Series {
+                label: "Hsiang & Faeth: (1 + 0.19 We^0.5)^2".into(),
+                points: curve(&|we| numbers::hsiang_faeth_cross_max(we).powi(2)),
+                colour: BLACK_LINE,
+                style: Style::Line,
+            },
+        ],
+    }
+    .save_png(&plots.join("fig7b_str_min.png"))?;
+    for (file, x, y, title, xl, yl) in [
+        (
+            "fig8a_cross_tstar.png",
+            "t_over_tstar",
+            "d_cross_y_over_d0",
+            "cross-stream extent (Fig. 8a)",
+            "t / t*",
+            "d_cross / d0",
+        ),
+        (
+            "fig8b_cross_T.png",
+            "t_over_T",
+            "d_cross_y_over_d0",
+            "cross-stream extent (Fig. 8b)",
+            "t / T",
+            "d_cross / d0",
+        ),
+        (
+            "fig9a_str_tstar.png",
+            "t_over_tstar",
+            "d_str_over_d0",
+            "stream-wise extent (Fig. 9a)",
+            "t / t*",
+            "d_str / d0",
+        ),
+        (
+            "fig9b_str_T.png",
+            "t_over_T",
+            "d_str_over_d0",
+            "stream-wise extent (Fig. 9b)",
+            "t / T",
+            "d_str / d0",
+        ),
+    ] {
+        let series = runs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| Series {
+                label: format!("{} (We {:.1})", r.name, r.num("we")),
+                points: r.curve(x, y),
+                colour: PALETTE[k % PALETTE.len()],
+                style: Style::Line,
+            })
+            .collect();
+        Chart {
+            title: title.into(),
+            x_label: xl.into(),
+            y_label: yl.into(),
+            series,
+        }
+        .save_png(&plots.join(file))?;
+    }
+    Ok(runs.len())
+}
+
+const BLACK_LINE: [u8; 3] = [40, 40, 40];
