@@ -234,6 +234,25 @@ fn sweep_runs_resumes_and_combines() {
     let oh_col = header.iter().position(|h| *h == "oh").unwrap();
     let oh: f64 = lines[2].split(',').nth(oh_col).unwrap().parse().unwrap();
     assert!((oh - 0.05).abs() < 1e-9, "{oh}");
+    // each run's plot and report, and the sweep's figures, are PNG files
+    for f in [
+        "a/plots/deformation.png",
+        "b/plots/deformation.png",
+        "plots/fig7a_cross_max.png",
+        "plots/fig7b_str_min.png",
+        "plots/fig8a_cross_tstar.png",
+        "plots/fig8b_cross_T.png",
+        "plots/fig9a_str_tstar.png",
+        "plots/fig9b_str_T.png",
+    ] {
+        let b = std::fs::read(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!(&b[1..4], b"PNG", "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("a/report.md")).unwrap();
+    assert!(
+        md.contains("Hsiang & Faeth") && md.contains("| We | 1.0000 |"),
+        "{md}"
+    );
     let stamp = std::fs::metadata(out.join("a/summary.json"))
         .unwrap()
         .modified()
