@@ -3,24 +3,7 @@
 //! tolerance, are `#[ignore]`d and run with
 //! `cargo test --release -- --ignored`; see README.md.
 
-use dropsph::verify::{Check, cases, table};
-
-fn assert_checks(checks: &[Check]) {
-    let t = table(checks);
-    println!("{t}");
-    for c in checks {
-        assert!(
-            c.pass(),
-            "{} / {}: measured {:e}, expected {:e}, error {:.3e} > tolerance {:.1e}\n{t}",
-            c.case,
-            c.quantity,
-            c.measured,
-            c.expected,
-            c.error(),
-            c.tolerance
-        );
-    }
-}
+use dropsph::verify::{assert_checks, cases};
 
 #[test]
 fn kernel_partition_of_unity_and_linear_gradient() {

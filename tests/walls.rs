@@ -1,24 +1,7 @@
 //! Wall verification (issue 3): channel flows against their analytic
 //! profiles and a hydrostatic column, with zero wall crossings asserted.
 
-use dropsph::verify::{Check, table, walls};
-
-fn assert_checks(checks: &[Check]) {
-    let t = table(checks);
-    println!("{t}");
-    for c in checks {
-        assert!(
-            c.pass(),
-            "{} / {}: measured {:e}, expected {:e}, error {:.3e} > tolerance {:.1e}\n{t}",
-            c.case,
-            c.quantity,
-            c.measured,
-            c.expected,
-            c.error(),
-            c.tolerance
-        );
-    }
-}
+use dropsph::verify::{assert_checks, walls};
 
 #[test]
 fn poiseuille_profile() {

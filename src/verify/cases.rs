@@ -162,6 +162,31 @@ pub(crate) fn setup<const D: usize>(text: &str, name: &str) -> Simulation<D> {
         .unwrap_or_else(|e| panic!("verification case invalid: {e}"))
 }
 
+/// Mean pressure of the particles deeper than `margin` inside the sphere
+/// (`center`, `r`) minus that of those farther than `margin` outside.
+pub fn pressure_jump<const D: usize>(
+    sim: &Simulation<D>,
+    center: &[f64; D],
+    r: f64,
+    margin: f64,
+) -> f64 {
+    let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
+    for i in 0..sim.p.n_owned {
+        if !sim.p.is_fluid(i) {
+            continue;
+        }
+        let dist = norm2(&sub(&sim.p.x[i], center)).sqrt();
+        if dist < r - margin {
+            pin += sim.p.p[i];
+            nin += 1;
+        } else if dist > r + margin {
+            pout += sim.p.p[i];
+            nout += 1;
+        }
+    }
+    pin / nin.max(1) as f64 - pout / nout.max(1) as f64
+}
+
 /// Static drop: pressure jump against Laplace (σ/R in 2D, 2σ/R in 3D), and
 /// the spurious velocity as a capillary number μ_l |v|max / σ.
 pub fn static_drop(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
@@ -183,20 +208,7 @@ fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     let r = 0.5;
     let h = sim.model.kernel.h;
     let center = [0.5 * box_d; D];
-    let jump = |sim: &Simulation<D>| {
-        let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
-        for i in 0..sim.p.n_owned {
-            let dist = norm2(&sub(&sim.p.x[i], &center)).sqrt();
-            if dist < r - 3.0 * h {
-                pin += sim.p.p[i];
-                nin += 1;
-            } else if dist > r + 3.0 * h {
-                pout += sim.p.p[i];
-                nout += 1;
-            }
-        }
-        pin / nin.max(1) as f64 - pout / nout.max(1) as f64
-    };
+    let jump = |sim: &Simulation<D>| pressure_jump(sim, &center, r, 3.0 * h);
     let (mut sum, mut sum2, mut tw) = (0.0, 0.0, 0.0);
     let mut drift = 0.0f64;
     let mut mom_ref = 0.0f64;

@@ -71,6 +71,25 @@ pub fn table(checks: &[Check]) -> String {
     s
 }
 
+/// Prints the table of `checks` and panics on the first that fails (for
+/// `cargo test`).
+pub fn assert_checks(checks: &[Check]) {
+    let t = table(checks);
+    println!("{t}");
+    for c in checks {
+        assert!(
+            c.pass(),
+            "{} / {}: measured {:e}, expected {:e}, error {:.3e} > tolerance {:.1e}\n{t}",
+            c.case,
+            c.quantity,
+            c.measured,
+            c.expected,
+            c.error(),
+            c.tolerance
+        );
+    }
+}
+
 /// The verification suite: acceptance sizes, or reduced ones with `quick`.
 /// `progress` is told the name of each case before it runs.
 pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {

@@ -83,16 +83,15 @@ fn crossings(case: &str, sim: &Simulation<2>) -> Check {
     }
 }
 
-/// Poiseuille flow with `n` particles across the channel; the check is the
-/// L2 error relative to the peak speed.
-pub fn poiseuille(n: usize, tol: f64) -> Vec<Check> {
+/// Runs a Poiseuille case text (g = 0.8, ν = 0.1, H = 1) to t = 7 and
+/// checks its profile against g y (H − y) / (2ν) and its wall crossings.
+fn poiseuille_checks(text: &str, case: String, note: &str, tol: f64) -> Vec<Check> {
     let (g, nu, h) = (0.8, 0.1, 1.0);
-    let mut sim = setup::<2>(&channel_text(n, g, 0.0, 7.0), "poiseuille");
+    let mut sim = setup::<2>(text, &case);
     sim.run_until(7.0)
-        .unwrap_or_else(|e| panic!("poiseuille failed: {e}"));
+        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
     let peak = g * h * h / (8.0 * nu);
     let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
-    let case = format!("poiseuille 2D, {n} across");
     vec![
         Check {
             case: case.clone(),
@@ -100,18 +99,28 @@ pub fn poiseuille(n: usize, tol: f64) -> Vec<Check> {
             measured: err,
             expected: 0.0,
             tolerance: tol,
-            note: "u = g y (H-y) / (2 nu), no-slip walls".into(),
+            note: note.into(),
         },
         crossings(&case, &sim),
     ]
+}
+
+/// Poiseuille flow with `n` particles across the channel; the check is the
+/// L2 error relative to the peak speed.
+pub fn poiseuille(n: usize, tol: f64) -> Vec<Check> {
+    poiseuille_checks(
+        &channel_text(n, 0.8, 0.0, 7.0),
+        format!("poiseuille 2D, {n} across"),
+        "u = g y (H-y) / (2 nu), no-slip walls",
+        tol,
+    )
 }
 
 /// Poiseuille flow on half the channel: the wall at y = 0 and a symmetry
 /// plane at y = H/2 (mirror particles), `n` particles across the full
 /// channel; the same analytic profile and tolerance as [`poiseuille`].
 pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
-    let (g, nu, h) = (0.8, 0.1, 1.0);
-    let text = channel_text(n, g, 0.0, 7.0)
+    let text = channel_text(n, 0.8, 0.0, 7.0)
         .replace("hi = [", "hi_full = [")
         .replace(
             "[resolution]",
@@ -129,23 +138,12 @@ pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
         .filter(|l| !l.starts_with("hi_full"))
         .map(|l| format!("{l}\n"))
         .collect();
-    let mut sim = setup::<2>(&text, "poiseuille-half");
-    sim.run_until(7.0)
-        .unwrap_or_else(|e| panic!("poiseuille (half) failed: {e}"));
-    let peak = g * h * h / (8.0 * nu);
-    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
-    let case = format!("poiseuille half + symmetry, {n}");
-    vec![
-        Check {
-            case: case.clone(),
-            quantity: "L2 error / peak".into(),
-            measured: err,
-            expected: 0.0,
-            tolerance: tol,
-            note: "symmetry plane at H/2".into(),
-        },
-        crossings(&case, &sim),
-    ]
+    poiseuille_checks(
+        &text,
+        format!("poiseuille half + symmetry, {n}"),
+        "symmetry plane at H/2",
+        tol,
+    )
 }
 
 /// Poiseuille flow between the faces of a box obstacle: the domain is
@@ -153,7 +151,7 @@ pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
 /// (its periodic image bounds the channel from below); the same profile
 /// and tolerance as [`poiseuille`].
 pub fn poiseuille_box(n: usize, tol: f64) -> Vec<Check> {
-    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let (g, nu) = (0.8, 0.1);
     let dx = 1.0 / n as f64;
     let text = format!(
         r#"[case]
@@ -189,23 +187,12 @@ hi = [{xhi:?}, 1.4]
         lx = 10.0 * dx,
         xhi = 10.0 * dx + 1.0,
     );
-    let mut sim = setup::<2>(&text, "poiseuille-box");
-    sim.run_until(7.0)
-        .unwrap_or_else(|e| panic!("poiseuille (box walls) failed: {e}"));
-    let peak = g * h * h / (8.0 * nu);
-    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
-    let case = format!("poiseuille between box walls, {n}");
-    vec![
-        Check {
-            case: case.clone(),
-            quantity: "L2 error / peak".into(),
-            measured: err,
-            expected: 0.0,
-            tolerance: tol,
-            note: "box obstacle 1 <= y < 1.4, periodic in y".into(),
-        },
-        crossings(&case, &sim),
-    ]
+    poiseuille_checks(
+        &text,
+        format!("poiseuille between box walls, {n}"),
+        "box obstacle 1 <= y < 1.4, periodic in y",
+        tol,
+    )
 }
 
 /// Couette flow with `n` particles across the channel; the top wall is at
@@ -315,7 +302,6 @@ face = "y+"
 /// of the run, must match as on the full box: the mirror copies carry the
 /// normals and the curvature across the planes.
 pub fn static_drop_quarter(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
-    use crate::vector::norm2;
     let t_end = 2.0;
     let text =
         super::cases::drop_case_text("static drop quarter", 2, ppd, ratio, 1.8, 0.1, t_end, None)
@@ -327,20 +313,7 @@ pub fn static_drop_quarter(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
             .replace("center = [0.9, 0.9]", "center = [0.0, 0.0]");
     let mut sim = setup::<2>(&text, "static drop quarter");
     let (r, h) = (0.5, sim.model.kernel.h);
-    let jump = |sim: &Simulation<2>| {
-        let (mut pin, mut nin, mut pout, mut nout) = (0.0, 0, 0.0, 0);
-        for i in 0..sim.p.n_owned {
-            let dist = norm2(&sim.p.x[i]).sqrt();
-            if dist < r - 3.0 * h {
-                pin += sim.p.p[i];
-                nin += 1;
-            } else if dist > r + 3.0 * h {
-                pout += sim.p.p[i];
-                nout += 1;
-            }
-        }
-        pin / nin.max(1) as f64 - pout / nout.max(1) as f64
-    };
+    let jump = |sim: &Simulation<2>| super::cases::pressure_jump(sim, &[0.0, 0.0], r, 3.0 * h);
     let (mut sum, mut tw) = (0.0, 0.0);
     while sim.t < t_end * (1.0 - 1e-12) {
         sim.step(Some(t_end))
