@@ -27,7 +27,8 @@ struct Cli {
 enum Cmd {
     /// Run a case file (without CASE: the built-in default, cases/default.toml: a 2D fuel
     /// droplet in a 22.5 m/s air stream, We ≈ 10, about a minute on 2 cores). Writes
-    /// case.toml, history.csv, frames/ and frames.pvd, and for a droplet case summary.json.
+    /// case.toml, history.csv, frames/ and frames.pvd, and for a droplet case summary.json,
+    /// plots/deformation.png and report.md.
     Run {
         /// The case file (TOML). Without it the built-in default case runs.
         case: Option<PathBuf>,
