@@ -67,9 +67,17 @@ pub struct PhaseDiagnostics {
 /// `velocity` (the droplet experiment sets the air in motion at once).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Load<const D: usize> {
+    /// The load time (the latest, when `below_ke` may trigger it earlier).
     pub time: f64,
     pub phase: u8,
     pub velocity: [f64; D],
+    /// Load as soon as the kinetic energy of the other fluids falls below
+    /// this [J] (the relaxed drop); walls and inlets switched with it.
+    pub below_ke: Option<f64>,
+    /// The largest kinetic energy of the other fluids seen so far: the
+    /// load comes when it has risen above `below_ke` and fallen below again
+    /// (a stamp starts at rest, its spurious currents rise, then decay).
+    pub ke_peak: f64,
     pub done: bool,
 }
 
@@ -226,8 +234,41 @@ impl<const D: usize> Simulation<D> {
         let Some(l) = self.load.as_mut() else {
             return;
         };
-        if l.done || self.t < l.time * (1.0 - 1e-12) {
+        if l.done {
             return;
+        }
+        if self.t < l.time * (1.0 - 1e-12) {
+            let Some(limit) = l.below_ke else {
+                return;
+            };
+            let p = &self.p;
+            let ke: f64 = (0..p.n_owned)
+                .filter(|&i| p.is_fluid(i) && p.phase[i] != l.phase)
+                .map(|i| 0.5 * p.m[i] * crate::vector::norm2(&p.v[i]))
+                .sum();
+            l.ke_peak = l.ke_peak.max(ke);
+            if !(l.ke_peak > limit && ke < limit) {
+                return;
+            }
+            // the drop has relaxed: load now, walls and inlets with it
+            let planned = l.time;
+            l.time = self.t;
+            let close = |a: f64| (a - planned).abs() <= 1e-12 * planned.abs().max(1e-300);
+            for w in self.walls.specs.iter_mut() {
+                if let Some((tc, _)) = w.change.as_mut()
+                    && close(*tc)
+                {
+                    *tc = self.t;
+                }
+            }
+            for o in self.open.specs.iter_mut() {
+                if let Some((tc, _)) = o.change.as_mut()
+                    && close(*tc)
+                {
+                    *tc = self.t;
+                }
+            }
+            self.model.walls = self.walls.states_at(self.t);
         }
         l.done = true;
         let p = &mut self.p;

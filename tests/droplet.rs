@@ -279,3 +279,26 @@ fn sweep_presets_are_valid() {
         assert!(jobs.len() >= 6, "{f}");
     }
 }
+
+#[test]
+fn relaxation_ends_when_the_kinetic_energy_has_decayed() {
+    // relax_ke: the load comes once the stamp's spurious kinetic energy has
+    // risen above 1e-4 of the surface energy and fallen below it again,
+    // before the longest relaxation (relax_time); the drop is round then
+    let text = fuel_drop_2d_text(2.0, 10.0, 5e-5, 0.2)
+        .replace("load_duration", "relax_ke = 1e-4\nload_duration");
+    let (s, _) = run_droplet_2d(&text, 10);
+    println!("load at {:e} s", s.load_time_s);
+    assert!(
+        s.load_time_s > 0.0 && s.load_time_s < 1.5e-4,
+        "{}",
+        s.load_time_s
+    );
+    assert!(
+        (s.aspect_ratio_at_load - 1.0).abs() < 0.02,
+        "{}",
+        s.aspect_ratio_at_load
+    );
+    // the inlet switched with the load: the drop moved downstream after it
+    assert!(s.drag_coefficient > 0.0, "{}", s.drag_coefficient);
+}

@@ -67,6 +67,12 @@ pub struct DropletSpec {
     /// load (default one t*).
     #[serde(default)]
     pub relax_time: Option<f64>,
+    /// End the relaxation early, as soon as the drop's kinetic energy,
+    /// having risen above this fraction of its surface energy σ π d0²
+    /// (2D: σ π d0), falls below it again; `relax_time` is then the longest
+    /// relaxation (default: none).
+    #[serde(default)]
+    pub relax_ke: Option<f64>,
     /// Simulated time after the load, in t* (default 3); sets
     /// `case.end_time` unless given.
     #[serde(default)]
@@ -175,6 +181,7 @@ impl DropletSpec {
             ("position", self.position),
             ("resolution", self.resolution),
             ("relax_time", self.relax_time),
+            ("relax_ke", self.relax_ke),
             ("load_duration", self.load_duration),
         ] {
             if let Some(v) = v
@@ -361,14 +368,30 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
         );
     }
     if !t.contains_key("initial") {
-        t.insert(
-            "initial".into(),
-            table(vec![
-                ("fluid", toml::Value::String(spec.gas.clone())),
-                ("load_time", toml::Value::Float(relax)),
-                ("load_velocity", arr(&vel_u0)),
-            ]),
-        );
+        let mut init = vec![
+            ("fluid", toml::Value::String(spec.gas.clone())),
+            ("load_time", toml::Value::Float(relax)),
+            ("load_velocity", arr(&vel_u0)),
+        ];
+        if let Some(k) = spec.relax_ke {
+            // the simulated part's surface energy (halved per symmetry plane)
+            let sigma = t
+                .get("surface_tension")
+                .and_then(|s| {
+                    s.get(format!("{}-{}", spec.gas, spec.liquid))
+                        .or_else(|| s.get(format!("{}-{}", spec.liquid, spec.gas)))
+                })
+                .and_then(|v| v.as_float())
+                .unwrap_or(0.0);
+            let area = if dim == 3 {
+                std::f64::consts::PI * d0 * d0
+            } else {
+                std::f64::consts::PI * d0
+            };
+            let frac = 0.5f64.powi(mirrored.len() as i32);
+            init.push(("load_below_ke", toml::Value::Float(k * sigma * area * frac)));
+        }
+        t.insert("initial".into(), table(init));
     }
     let moving = |name: &str, extra: Vec<(&str, toml::Value)>| {
         let mut p = vec![

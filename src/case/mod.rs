@@ -517,6 +517,11 @@ pub struct Initial {
     pub load_time: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_velocity: Option<Vec<f64>>,
+    /// Load earlier, as soon as the kinetic energy [J; per metre of depth
+    /// in 2D] of the fluids other than the initial one falls below this;
+    /// walls and inlets that switch at `load_time` switch with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_below_ke: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -1003,6 +1008,12 @@ impl Case {
                     "key `initial.load_time`: `load_time` and `load_velocity` go together".into(),
                 );
             }
+        }
+        if let Some(k) = self.initial.load_below_ke {
+            if self.initial.load_time.is_none() {
+                return Err("key `initial.load_below_ke`: needs `initial.load_time`".into());
+            }
+            positive("initial.load_below_ke", k)?;
         }
         if let Some(VelocityField::TaylorGreen { amplitude }) = &self.initial.field {
             if !amplitude.is_finite() {

@@ -337,6 +337,10 @@ impl DropletMonitor {
         let mut phases = vec![self.liquid];
         phases.extend(self.inclusion);
         let (e, detached) = self.measure(sim, &phases);
+        // the load may come early (initial.load_below_ke)
+        if let Some(l) = sim.load.as_ref().filter(|l| l.done) {
+            self.t_load = l.time;
+        }
         let tl = sim.t - self.t_load;
         let nan = f64::NAN;
         let d0 = self.d0;
