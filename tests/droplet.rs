@@ -290,7 +290,7 @@ fn relaxation_ends_when_the_kinetic_energy_has_decayed() {
     let (s, _) = run_droplet_2d(&text, 10);
     println!("load at {:e} s", s.load_time_s);
     assert!(
-        s.load_time_s > 0.0 && s.load_time_s < 1.5e-4,
+        s.load_time_s > 0.0 && s.load_time_s < 5e-5,
         "{}",
         s.load_time_s
     );

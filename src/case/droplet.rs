@@ -70,7 +70,8 @@ pub struct DropletSpec {
     /// End the relaxation early, as soon as the drop's kinetic energy,
     /// having risen above this fraction of its surface energy σ π d0²
     /// (2D: σ π d0), falls below it again; `relax_time` is then the longest
-    /// relaxation (default: none).
+    /// relaxation (default: none). `case.end_time` stays relax_time +
+    /// load_duration t*, so an early load is followed for longer.
     #[serde(default)]
     pub relax_ke: Option<f64>,
     /// Simulated time after the load, in t* (default 3); sets
