@@ -291,6 +291,12 @@ fn run(
                 "output: {0}/history.csv, {0}/frames.pvd, {0}/case.toml",
                 out.display()
             );
+            if out.join("summary.json").is_file() {
+                eprintln!(
+                    "droplet: {0}/summary.json, {0}/report.md, {0}/plots/deformation.png",
+                    out.display()
+                );
+            }
             if s.ending == Ending::Finished { 0 } else { 130 }
         }
         Err(e) => {
