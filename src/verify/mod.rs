@@ -90,6 +90,35 @@ pub fn assert_checks(checks: &[Check]) {
     }
 }
 
+/// The boundary cases at `n` across (channels), `ppd` per diameter and
+/// tolerance `tol_drop` (quarter static drop), `n_open` across (2D open
+/// channel), and a drop through the outlet.
+fn boundary_cases(
+    n: usize,
+    ppd: f64,
+    tol_drop: f64,
+    n_open: usize,
+    progress: &mut impl FnMut(&str),
+) -> Vec<Check> {
+    let mut out = Vec::new();
+    progress(&format!(
+        "walls: Poiseuille, Couette, hydrostatic, {n} across"
+    ));
+    out.extend(walls::poiseuille(n, 0.02));
+    out.extend(walls::couette(n, 0.01));
+    out.extend(walls::hydrostatic(n, 0.02));
+    out.extend(walls::poiseuille_box(n, 0.02));
+    progress("symmetry: half Poiseuille, quarter static drop");
+    out.extend(walls::poiseuille_half(n, 0.02));
+    out.extend(walls::static_drop_quarter(ppd, 83.0, tol_drop));
+    progress(&format!(
+        "open channel 2D, {n_open} across; a drop through the outlet"
+    ));
+    out.extend(walls::open_channel(2, n_open, 2.0, 10.0));
+    out.extend(walls::drop_through_outlet());
+    out
+}
+
 /// The verification suite: acceptance sizes, or reduced ones with `quick`.
 /// `progress` is told the name of each case before it runs.
 pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
@@ -105,17 +134,7 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::static_drop(2, 20.0, 83.0, 0.04));
         progress("oscillating drop 2D, 20 per diameter, ratio 1");
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
-        progress("walls: Poiseuille, Couette, hydrostatic, 20 across");
-        out.extend(walls::poiseuille(20, 0.02));
-        out.extend(walls::couette(20, 0.01));
-        out.extend(walls::hydrostatic(20, 0.02));
-        out.extend(walls::poiseuille_box(20, 0.02));
-        progress("symmetry: half Poiseuille, quarter static drop");
-        out.extend(walls::poiseuille_half(20, 0.02));
-        out.extend(walls::static_drop_quarter(20.0, 83.0, 0.04));
-        progress("open channel 2D, 10 across; a drop through the outlet");
-        out.extend(walls::open_channel(2, 10, 2.0, 10.0));
-        out.extend(walls::drop_through_outlet());
+        out.extend(boundary_cases(20, 20.0, 0.04, 10, &mut progress));
         progress("sessile drop 2D, 30 per diameter, 90 degrees");
         out.extend(walls::sessile_drop(30.0, 90.0, 6.0, 5.0));
     } else {
@@ -135,18 +154,9 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             ));
             out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
         }
-        progress("walls: Poiseuille, Couette, hydrostatic, 40 across");
-        out.extend(walls::poiseuille(40, 0.02));
-        out.extend(walls::couette(40, 0.01));
-        out.extend(walls::hydrostatic(40, 0.02));
-        out.extend(walls::poiseuille_box(40, 0.02));
-        progress("symmetry: half Poiseuille, quarter static drop");
-        out.extend(walls::poiseuille_half(40, 0.02));
-        out.extend(walls::static_drop_quarter(30.0, 83.0, 0.02));
-        progress("open channel 2D and 3D; a drop through the outlet");
-        out.extend(walls::open_channel(2, 20, 2.0, 10.0));
+        out.extend(boundary_cases(40, 30.0, 0.02, 20, &mut progress));
+        progress("open channel 3D, 10 across");
         out.extend(walls::open_channel(3, 10, 1.2, 10.0));
-        out.extend(walls::drop_through_outlet());
         for theta in [60.0, 90.0, 120.0] {
             progress(&format!(
                 "sessile drop 2D, 30 per diameter, {theta} degrees"

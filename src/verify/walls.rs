@@ -151,42 +151,23 @@ pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
 /// (its periodic image bounds the channel from below); the same profile
 /// and tolerance as [`poiseuille`].
 pub fn poiseuille_box(n: usize, tol: f64) -> Vec<Check> {
-    let (g, nu) = (0.8, 0.1);
-    let dx = 1.0 / n as f64;
-    let text = format!(
-        r#"[case]
-name = "channel between box walls"
-dim = 2
-end_time = 7.0
-frame_interval = 0.0
-
-[domain]
-lo = [0.0, 0.0]
-hi = [{lx:?}, 1.4]
-
-[resolution]
-dx = {dx:?}
-
-[numerics]
-velocity_scale = 1.0
-body_force = [{g:?}, 0.0]
-
-[[fluid]]
-name = "water"
-density = 1.0
-viscosity = {nu:?}
-
-[initial]
-fluid = "water"
-
-[[wall]]
-name = "slab"
-lo = [-1.0, 1.0]
-hi = [{xhi:?}, 1.4]
-"#,
-        lx = 10.0 * dx,
-        xhi = 10.0 * dx + 1.0,
-    );
+    // the channel case with its two face walls replaced by one box slab
+    let lx = 10.0 / n as f64;
+    let channel = channel_text(n, 0.8, 0.0, 7.0);
+    let walls_at = channel.find("[[wall]]").unwrap_or(channel.len());
+    let text = channel[..walls_at]
+        .replace("hi = [", "hi_channel = [")
+        .replace("[resolution]", "hi = [HI_X, 1.4]\n\n[resolution]");
+    let text: String = text
+        .lines()
+        .filter(|l| !l.starts_with("hi_channel"))
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        .replace("HI_X", &format!("{lx:?}"))
+        + &format!(
+            "[[wall]]\nname = \"slab\"\nlo = [-1.0, 1.0]\nhi = [{:?}, 1.4]\n",
+            lx + 1.0
+        );
     poiseuille_checks(
         &text,
         format!("poiseuille between box walls, {n}"),
