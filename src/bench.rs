@@ -74,7 +74,7 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         forces::force_pass(&mut sim.p, &sim.search.list, &sim.model);
         passes[2] += t.elapsed().as_secs_f64() / 3.0;
     }
-    let list_entries = sim.search.list.idx.len() as f64 / sim.p.n_owned as f64;
+    let list_entries = sim.search.list.entries() as f64 / sim.p.n_owned as f64;
     Ok(BenchResult {
         particles: sim.p.n_owned,
         steps,

@@ -170,6 +170,20 @@ impl Kernel {
         }
     }
 
+    /// F from the squared distance, without branches for Wendland C2 (zero
+    /// beyond the support through `max(1 − q/2, 0)`): the force and normal
+    /// loops then do not mispredict on the list entries in the Verlet skin.
+    #[inline(always)]
+    pub fn f_r2(&self, r2: f64) -> f64 {
+        match self.kind {
+            KernelKind::Wendland => {
+                let t = (1.0 - 0.5 * r2.sqrt() * self.inv_h).max(0.0);
+                -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
+            }
+            KernelKind::Quintic => self.f(r2.sqrt()),
+        }
+    }
+
     /// dW/dr (≤ 0).
     #[inline(always)]
     pub fn dwdr(&self, r: f64) -> f64 {

@@ -6,7 +6,8 @@
 //! copies are made of the particles within `radius` of a periodic face and
 //! mirrored copies of those within `radius` of a symmetry plane, and
 //! a CSR neighbour list of radius `support + skin` is built for every owned
-//! particle (itself excluded). The list stays valid while no particle has
+//! particle (itself excluded), scanning cells of half that radius (the 5^D
+//! block less the cells wholly out of range). The list stays valid while no particle has
 //! moved more than `skin / 2` since the rebuild; [`NeighborSearch::needs_rebuild`]
 //! checks that. The pair loops then scan ~1.3× the true neighbours instead
 //! of all 3^D cells' candidates.
@@ -67,19 +68,38 @@ impl<const D: usize> Domain<D> {
     }
 }
 
-/// Compressed neighbour list: the neighbours of owned particle `i` are
-/// `idx[offsets[i]..offsets[i+1]]`, indices into the particle arrays (owned
-/// or halo).
+/// Compressed neighbour list, in chunks of [`LIST_CHUNK`] owned particles:
+/// the neighbours of owned particle `i` are indices into the particle arrays
+/// (owned or halo), in the order the cell scan meets them (sorting them
+/// costs half a rebuild and made no pass faster). The chunks are built in parallel and
+/// keep their buffers from one rebuild to the next, so a rebuild neither
+/// allocates nor copies the (hundreds of MB) list.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
-    pub offsets: Vec<u32>,
-    pub idx: Vec<u32>,
+    chunks: Vec<ListChunk>,
 }
+
+#[derive(Clone, Debug, Default)]
+struct ListChunk {
+    /// `offsets[k]..offsets[k+1]` indexes `idx` for particle `chunk·LIST_CHUNK + k`.
+    offsets: Vec<u32>,
+    idx: Vec<u32>,
+}
+
+/// Owned particles per list chunk (a power of two).
+pub const LIST_CHUNK: usize = 2048;
 
 impl NeighborList {
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.idx[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let c = &self.chunks[i / LIST_CHUNK];
+        let k = i % LIST_CHUNK;
+        &c.idx[c.offsets[k] as usize..c.offsets[k + 1] as usize]
+    }
+
+    /// Total number of entries (pairs i → j).
+    pub fn entries(&self) -> usize {
+        self.chunks.iter().map(|c| c.idx.len()).sum()
     }
 }
 
@@ -205,7 +225,7 @@ impl<const D: usize> NeighborSearch<D> {
             }
         }
         // 4. bucket everything and build the list
-        self.list = build_list(&p.x, n, radius, &p.id)?;
+        build_list(&mut self.list, &p.x, n, radius, &p.id)?;
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x[..n]);
         self.rebuilds += 1;
@@ -305,18 +325,22 @@ fn counting_sort(keys: &[u32], nbins: usize) -> Vec<u32> {
 }
 
 fn build_list<const D: usize>(
+    list: &mut NeighborList,
     x: &[[f64; D]],
     n_owned: usize,
     radius: f64,
     ids: &[u32],
-) -> Result<NeighborList, SearchError> {
+) -> Result<(), SearchError> {
+    let nchunks = n_owned.div_ceil(LIST_CHUNK);
+    list.chunks.resize_with(nchunks, ListChunk::default);
     if n_owned == 0 {
-        return Ok(NeighborList {
-            offsets: vec![0],
-            idx: Vec::new(),
-        });
+        return Ok(());
     }
-    let grid = Grid::around(x, radius, ids)?;
+    // Cells of half the list radius: the 5^D block around a particle's cell,
+    // less the cells wholly farther than the radius, holds ~2.5x the
+    // neighbours instead of the ~6x of a 3^D block of full-radius cells.
+    let cell = 0.5 * radius;
+    let grid = Grid::around(x, cell, ids)?;
     let keys: Vec<u32> = x.iter().map(|xi| grid.cell_of(xi) as u32).collect();
     let mut cell_start = vec![0u32; grid.ncells + 1];
     for &k in &keys {
@@ -326,79 +350,62 @@ fn build_list<const D: usize>(
         cell_start[b + 1] += cell_start[b];
     }
     let items = counting_sort(&keys, grid.ncells);
+    // the particles' positions in cell order, so the scan reads memory in order
+    let xs: Vec<[f64; D]> = items.iter().map(|&j| x[j as usize]).collect();
     let r2 = radius * radius;
-    const CHUNK: usize = 2048;
-    let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n_owned.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let i0 = c * CHUNK;
-            let i1 = (i0 + CHUNK).min(n_owned);
-            let mut counts = Vec::with_capacity(i1 - i0);
-            let mut idx = Vec::with_capacity((i1 - i0) * 64);
+    let nblock = 5usize.pow(D as u32);
+    list.chunks
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, chunk)| {
+            let i0 = c * LIST_CHUNK;
+            let i1 = (i0 + LIST_CHUNK).min(n_owned);
+            let (offsets, idx) = (&mut chunk.offsets, &mut chunk.idx);
+            offsets.clear();
+            idx.clear();
+            offsets.push(0);
             for i in i0..i1 {
                 let xi = x[i];
                 let ci = grid.coords(&xi);
-                let before = idx.len();
-                // iterate the 3^D block of cells around ci
-                let mut off = [0usize; D];
-                loop {
+                'cells: for b in 0..nblock {
+                    // offset of this cell in the 5^D block, and its distance
+                    let mut rem = b;
                     let mut cc = [0usize; D];
-                    let mut ok = true;
-                    for k in 0..D {
-                        let v = ci[k] as isize + off[k] as isize - 1;
+                    let mut gap2 = 0.0;
+                    for k in (0..D).rev() {
+                        let o = (rem % 5) as isize - 2;
+                        rem /= 5;
+                        let v = ci[k] as isize + o;
                         if v < 0 || v >= grid.dims[k] as isize {
-                            ok = false;
-                            break;
+                            continue 'cells;
                         }
                         cc[k] = v as usize;
+                        let lo = grid.lo[k] + v as f64 * cell;
+                        let g = if xi[k] < lo {
+                            lo - xi[k]
+                        } else if xi[k] > lo + cell {
+                            xi[k] - lo - cell
+                        } else {
+                            0.0
+                        };
+                        gap2 += g * g;
                     }
-                    if ok {
-                        let cell = grid.linear(&cc);
-                        for &j in &items[cell_start[cell] as usize..cell_start[cell + 1] as usize] {
-                            let j = j as usize;
-                            if j == i {
-                                continue;
-                            }
-                            let d = crate::vector::sub(&xi, &x[j]);
-                            if norm2(&d) < r2 {
-                                idx.push(j as u32);
-                            }
-                        }
+                    if gap2 >= r2 {
+                        continue;
                     }
-                    // next offset
-                    let mut k = 0;
-                    loop {
-                        if k == D {
-                            break;
+                    let cl = grid.linear(&cc);
+                    let (s0, s1) = (cell_start[cl] as usize, cell_start[cl + 1] as usize);
+                    for (xj, &j) in xs[s0..s1].iter().zip(&items[s0..s1]) {
+                        let d = crate::vector::sub(&xi, xj);
+                        if norm2(&d) < r2 && j as usize != i {
+                            idx.push(j);
                         }
-                        off[k] += 1;
-                        if off[k] < 3 {
-                            break;
-                        }
-                        off[k] = 0;
-                        k += 1;
-                    }
-                    if k == D {
-                        break;
                     }
                 }
-                counts.push((idx.len() - before) as u32);
+                offsets.push(idx.len() as u32);
             }
-            (counts, idx)
-        })
-        .collect();
-    let total: usize = chunks.iter().map(|c| c.1.len()).sum();
-    let mut offsets = Vec::with_capacity(n_owned + 1);
-    let mut idx = Vec::with_capacity(total);
-    offsets.push(0u32);
-    for (counts, ids) in chunks {
-        for c in counts {
-            let last = *offsets.last().unwrap_or(&0);
-            offsets.push(last + c);
-        }
-        idx.extend_from_slice(&ids);
-    }
-    Ok(NeighborList { offsets, idx })
+        });
+    Ok(())
 }
 
 #[cfg(test)]

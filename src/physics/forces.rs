@@ -81,13 +81,8 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 let j = j as usize;
                 let d = sub(&xi, &x[j]);
                 let r2 = norm2(&d);
-                if r2 >= k.support2 {
-                    continue;
-                }
-                let fk = k.f(r2.sqrt());
-                if fk == 0.0 {
-                    continue;
-                }
+                // zero beyond the support, without a branch (see Kernel::f_r2)
+                let fk = k.f_r2(r2);
                 let volj = vol[j];
                 axpy(&mut gc, volj * fk, &d);
                 let kj = kind[j];
