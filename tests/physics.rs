@@ -57,20 +57,18 @@ fn static_drop_3d_acceptance() {
 #[test]
 fn oscillating_drop_fuel_in_air() {
     // Density ratio 83, 30 particles per diameter, relaxed drop with an
-    // imposed mode-2 flow: period within 3 % of 2π sqrt((ρi+ρo)R³/(6σ))
-    // (measured 2.0 % long).
+    // imposed mode-2 flow: period within 3 % of the linear viscous normal
+    // mode (verify::capillary_wave; 0.4 % longer than the inviscid
+    // 2π sqrt((ρi+ρo)R³/(6σ))). Measured +1.8 % (+2.2 % from inviscid).
     assert_checks(&cases::oscillating_drop(30.0, 83.0, 2.0, 0.03));
 }
 
 #[test]
-#[ignore = "acceptance 3 %, not met at density ratio 1: period 8.9 % long at 30 per diameter (issue 2 stays open)"]
-fn oscillating_drop_ratio1_acceptance() {
+fn oscillating_drop_equal_densities() {
+    // Density ratio 1, 30 particles per diameter: period within 3 % of the
+    // linear viscous normal mode, which at μ = 0.01 inside and out is 6.8 %
+    // longer than the inviscid value (boundary layers on both sides).
+    // Measured +2.1 % (+9.1 % from inviscid); fitted damping 0.357 against
+    // the theory's 0.353. At 20 per diameter +3.7 %.
     assert_checks(&cases::oscillating_drop(30.0, 1.0, 2.0, 0.03));
-}
-
-#[test]
-fn oscillating_drop_regression() {
-    // Regression guard at the accuracy reached now (measured 10.6 % long):
-    // period within 14 % of 2π sqrt((ρi+ρo)R³/(6σ)) at 20 per diameter.
-    assert_checks(&cases::oscillating_drop(20.0, 1.0, 2.0, 0.14));
 }

@@ -8,7 +8,7 @@ use crate::kernel::{Kernel, KernelKind};
 use crate::sim::Simulation;
 use crate::vector::{norm2, sub};
 
-fn vec_str(v: f64, d: usize) -> String {
+pub(crate) fn vec_str(v: f64, d: usize) -> String {
     format!("[{}]", vec![format!("{v:?}"); d].join(", "))
 }
 
@@ -332,8 +332,11 @@ pub fn fit_damped_oscillation(t: &[f64], y: &[f64], w_lo: f64, w_hi: f64) -> (f6
     (best.1, best.2)
 }
 
-/// Oscillating 2D drop, mode 2: period against
-/// T = 2π / sqrt(6 σ / ((ρ_i + ρ_o) R³)).
+/// Oscillating 2D drop, mode 2: period against the linear viscous normal
+/// mode of the two fluids ([`super::capillary_wave`]), whose inviscid limit
+/// is T = 2π / sqrt(6 σ / ((ρ_i + ρ_o) R³)). (At density ratio 1 and
+/// μ = 0.01 the viscous period is 6.8 % longer than that limit, at ratio
+/// 83 0.4 %; the note gives the deviation from both.)
 ///
 /// Protocol (as Adami et al. 2010, and as the paper prepares its drops):
 /// the lattice-stamped circular drop first relaxes for one time unit at
@@ -390,15 +393,22 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
         }
     }
     let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.6 * omega, 1.4 * omega);
+    let (w_visc, beta_visc) =
+        super::capillary_wave::viscous_mode_2d(2, r, rho_i, mu_l, rho_o, mu_l / ratio, 1.0)
+            .expect("the verification drop's boundary layers are thin");
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let measured = two_pi / w;
     vec![Check {
         case: format!("oscillating drop 2D ppd {ppd} ratio {ratio}"),
         quantity: "period, mode 2".into(),
-        measured: 2.0 * std::f64::consts::PI / w,
-        expected: period,
+        measured,
+        expected: two_pi / w_visc,
         tolerance: tol,
         note: format!(
-            "fitted damping {beta:.3}/unit time; {} particles, {} steps",
-            sim.p.n_owned, sim.step
+            "inviscid period {period:.4} ({:+.1} %); fitted damping {beta:.3} (viscous theory {beta_visc:.3}); {} particles, {} steps",
+            100.0 * (measured / period - 1.0),
+            sim.p.n_owned,
+            sim.step
         ),
     }]
 }

@@ -11,6 +11,7 @@
 //! * boundaries ([`walls`]): Poiseuille and Couette profiles, hydrostatic
 //!   column, symmetry planes, open channel, a drop through the outlet.
 
+pub mod capillary_wave;
 pub mod cases;
 pub mod droplet;
 pub mod walls;
