@@ -54,7 +54,7 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
-    /// Run many cases of one base case (a sweep file, see src/sweep.rs) in parallel
+    /// Run many cases (a sweep file, see src/sweep.rs: one base case with per-case overrides, or a base file per case) in parallel
     /// processes, resumably (a case with a summary.json is not run again), then write
     /// DIR/sweep.csv with one row per finished case.
     Sweep {
@@ -135,7 +135,9 @@ fn main() {
         }
         Cmd::Verify { quick } => verify(quick),
         Cmd::Report { dir } => {
-            let r = if dir.join("sweep.csv").is_file() {
+            // a run folder has its history.csv; a sweep folder (finished
+            // or still running) has the cases' folders
+            let r = if dir.join("sweep.csv").is_file() || !dir.join("history.csv").is_file() {
                 dropsph::report::sweep_report(&dir)
                     .map(|n| eprintln!("report: {n} cases → {}", dir.join("plots").display()))
             } else {
@@ -171,7 +173,7 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
         })
         .unwrap_or_else(|| "sweep".into());
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join("sweeps").join(&name));
-    let (base, plan) = match dropsph::sweep::plan(file, &out, set) {
+    let (_, plan) = match dropsph::sweep::plan(file, &out, set) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -186,7 +188,7 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
         plan.len(),
         out.display()
     );
-    let failed = match dropsph::sweep::run_all(&base, &plan, parallel, threads) {
+    let failed = match dropsph::sweep::run_all(&plan, parallel, threads) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -7,7 +7,10 @@
 //! * a sweep: `plots/fig7a_cross_max.png` and `plots/fig7b_str_min.png`
 //!   (d_cross,max/d0 and d0/d_str,min against We with correlation (11)),
 //!   `plots/fig8a_cross_tstar.png`, `fig8b_cross_T.png` (d_cross/d0 over
-//!   t/t* and t/T), `fig9a_str_tstar.png`, `fig9b_str_T.png` (d_str/d0).
+//!   t/t* and t/T), `fig9a_str_tstar.png`, `fig9b_str_T.png` (d_str/d0);
+//!   with two-fluid drops also `fig11a_str_u<u0>.png`, `fig11b_cross_u<u0>.png`
+//!   (d_str/d0 and d_cross,y/d0 over time, every case at the lowest inflow
+//!   velocity) and `fig12…` for the next velocity.
 
 use crate::measure::numbers;
 use crate::output::csv::read_history;
@@ -55,6 +58,24 @@ impl RunData {
         self.rows
             .iter()
             .filter(|r| r[t] >= 0.0)
+            .map(|r| (r[i], r[j]))
+            .collect()
+    }
+    /// Like [`Self::curve`], ending where the drop's largest body first
+    /// holds less than `min_volume` of the liquid (broken up or gone).
+    fn curve_while_whole(&self, x: &str, y: &str, min_volume: f64) -> Vec<(f64, f64)> {
+        let (Some(i), Some(j), Some(t), Some(v)) = (
+            self.col(x),
+            self.col(y),
+            self.col("t_over_tstar"),
+            self.col("volume_ratio"),
+        ) else {
+            return Vec::new();
+        };
+        self.rows
+            .iter()
+            .filter(|r| r[t] >= 0.0)
+            .take_while(|r| r[v] >= min_volume)
             .map(|r| (r[i], r[j]))
             .collect()
     }
@@ -298,7 +319,64 @@ pub fn sweep_report(dir: &Path) -> Result<usize> {
         }
         .save_png(&plots.join(file))?;
     }
+    two_fluid_figures(&runs, &plots)?;
     Ok(runs.len())
+}
+
+/// Figures 11 and 12: when the sweep holds drops with an inclusion, d_str
+/// and d_cross,y over the time after the load [µs] of every case, grouped
+/// by inflow velocity (ascending: fig11a/b, fig12a/b, …), pure and
+/// two-fluid drops together, each curve ending where the drop's largest
+/// body holds less than half the liquid. Physical time, not t/t*, because
+/// t* differs between fuel and water.
+fn two_fluid_figures(runs: &[RunData], plots: &Path) -> Result<()> {
+    if !runs
+        .iter()
+        .any(|r| r.col("inclusion_volume_ratio").is_some())
+    {
+        return Ok(());
+    }
+    let mut speeds: Vec<f64> = runs.iter().map(|r| r.num("u0_m_per_s")).collect();
+    speeds.retain(|u| u.is_finite());
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup_by(|a, b| (*a - *b).abs() < 1e-6 * b.abs());
+    for (k, u0) in speeds.iter().enumerate() {
+        let group: Vec<&RunData> = runs
+            .iter()
+            .filter(|r| (r.num("u0_m_per_s") - u0).abs() < 1e-6 * u0.abs())
+            .collect();
+        for (sub, y, yl, short) in [
+            ("a", "d_str_over_d0", "d_str / d0", "str"),
+            ("b", "d_cross_y_over_d0", "d_cross,y / d0", "cross"),
+        ] {
+            let series = group
+                .iter()
+                .enumerate()
+                .map(|(c, r)| {
+                    let ts = r.num("tstar_s") * 1e6;
+                    Series {
+                        label: r.name.clone(),
+                        points: r
+                            .curve_while_whole("t_over_tstar", y, 0.5)
+                            .into_iter()
+                            .map(|(t, v)| (t * ts, v))
+                            .collect(),
+                        colour: PALETTE[c % PALETTE.len()],
+                        style: Style::Line,
+                    }
+                })
+                .collect();
+            let fig = 11 + k;
+            Chart {
+                title: format!("u0 = {u0} m/s (Fig. {fig}{sub})"),
+                x_label: "time after the load [us]".into(),
+                y_label: yl.into(),
+                series,
+            }
+            .save_png(&plots.join(format!("fig{fig}{sub}_{short}_u{u0}.png")))?;
+        }
+    }
+    Ok(())
 }
 
 const BLACK_LINE: [u8; 3] = [40, 40, 40];

@@ -1,4 +1,5 @@
-//! `dropsph sweep`: many runs of one base case, in parallel processes,
+//! `dropsph sweep`: many runs of one base case (or of a base file per
+//! case), in parallel processes,
 //! resumable, with one combined CSV.
 //!
 //! ```toml
@@ -12,6 +13,7 @@
 //! we = 2.0          # sets droplet.u0 from We = ρ_g u0² d0 / σ
 //! oh = 0.1          # sets the liquid's viscosity from Oh = μ / sqrt(ρ σ d0)
 //! set = []          # more overrides for this case
+//! base = "../paper/water-u22.5.toml"  # optional: this case's own base file
 //! ```
 //!
 //! Each case runs as `dropsph run BASE --out DIR/<name> --set …` in its own
@@ -46,6 +48,10 @@ pub struct Sweep {
 #[serde(deny_unknown_fields)]
 pub struct SweepCase {
     pub name: String,
+    /// This case's base case file (relative to the sweep file), instead of
+    /// `sweep.base`.
+    #[serde(default)]
+    pub base: Option<String>,
     #[serde(default)]
     pub we: Option<f64>,
     #[serde(default)]
@@ -58,6 +64,8 @@ pub struct SweepCase {
 #[derive(Clone, Debug)]
 pub struct Job {
     pub name: String,
+    /// The case file it runs.
+    pub base: PathBuf,
     pub sets: Vec<String>,
     pub out: PathBuf,
 }
@@ -69,10 +77,8 @@ pub fn plan(path: &Path, out: &Path, extra: &[String]) -> Result<(PathBuf, Vec<J
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {file}"))?;
     let sf: SweepFile =
         toml::from_str(&text).map_err(|e| anyhow::anyhow!("{file}: {}", e.to_string().trim()))?;
-    let base = path
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join(&sf.sweep.base);
+    let dir = path.parent().unwrap_or_else(|| Path::new("."));
+    let sweep_base = dir.join(&sf.sweep.base);
     if sf.sweep.case.is_empty() {
         bail!("{file}: table `sweep.case`: at least one case is needed");
     }
@@ -90,6 +96,7 @@ pub fn plan(path: &Path, out: &Path, extra: &[String]) -> Result<(PathBuf, Vec<J
                 c.name
             );
         }
+        let base = c.base.as_ref().map_or(sweep_base.clone(), |b| dir.join(b));
         let mut sets: Vec<String> = sf.sweep.set.clone();
         sets.extend(extra.iter().cloned());
         // the base case as this case sees it, for We and Oh
@@ -97,7 +104,7 @@ pub fn plan(path: &Path, out: &Path, extra: &[String]) -> Result<(PathBuf, Vec<J
             Case::load(&base, &sets).map_err(|e| anyhow::anyhow!("{file}: the base case: {e}"))?;
         let d = probe.droplet.as_ref().ok_or_else(|| {
             anyhow::anyhow!(
-                "{file}: key `sweep.base`: {} has no [droplet] table",
+                "{file}: key `sweep.base` (or the case's `base`): {} has no [droplet] table",
                 base.display()
             )
         })?;
@@ -127,11 +134,12 @@ pub fn plan(path: &Path, out: &Path, extra: &[String]) -> Result<(PathBuf, Vec<J
         Case::load(&base, &sets).map_err(|e| anyhow::anyhow!("{file}: case {:?}: {e}", c.name))?;
         jobs.push(Job {
             name: c.name.clone(),
+            base,
             sets,
             out: out.join(&c.name),
         });
     }
-    Ok((base, jobs))
+    Ok((sweep_base, jobs))
 }
 
 /// Whether a case's folder holds a finished run.
@@ -139,9 +147,9 @@ pub fn finished(job: &Job) -> bool {
     job.out.join("summary.json").is_file()
 }
 
-/// Runs the unfinished jobs, `jobs` processes at once, each with
+/// Runs the unfinished jobs, `parallel` processes at once, each with
 /// `threads` rayon threads; returns the names of the cases that failed.
-pub fn run_all(base: &Path, jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<String>> {
+pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<String>> {
     let exe = std::env::current_exe().context("cannot find the dropsph executable")?;
     let mut pending: Vec<&Job> = jobs.iter().filter(|j| !finished(j)).collect();
     for j in jobs.iter().filter(|j| finished(j)) {
@@ -158,7 +166,7 @@ pub fn run_all(base: &Path, jobs: &[Job], parallel: usize, threads: usize) -> Re
             let log = std::fs::File::create(j.out.join("run.log"))?;
             let mut cmd = std::process::Command::new(&exe);
             cmd.arg("run")
-                .arg(base)
+                .arg(&j.base)
                 .arg("--out")
                 .arg(&j.out)
                 .arg("--quiet");

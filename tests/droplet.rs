@@ -141,7 +141,7 @@ fn bad_droplet_parameters_are_refused_with_the_key() {
     let with = |extra: &[&str]| -> Vec<String> {
         [
             "droplet.inclusion.fluid=\"water\"",
-            "droplet.resolution=16.0",
+            "droplet.resolution=18.0",
         ]
         .iter()
         .chain(extra)
@@ -273,7 +273,11 @@ fn sweep_runs_resumes_and_combines() {
 #[test]
 fn sweep_presets_are_valid() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/sweeps");
-    for f in ["hsiang-faeth.toml", "hsiang-faeth-2d.toml"] {
+    for f in [
+        "hsiang-faeth.toml",
+        "hsiang-faeth-2d.toml",
+        "water-in-fuel-2d.toml",
+    ] {
         let (_, jobs) =
             dropsph::sweep::plan(&dir.join(f), &std::env::temp_dir().join("never"), &[]).unwrap();
         assert!(jobs.len() >= 6, "{f}");

@@ -109,11 +109,56 @@ pub fn model(c: &Case) -> Model {
         wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
         wetting: wetting(c),
         wetting_band: dx,
+        contact_line: Box::new(contact_line(c, &sigma)),
+        phase_sigma: phase_sigma(c, &sigma),
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
             .pressure_form
             .unwrap_or(crate::physics::PressureForm::DensityWeighted),
     }
+}
+
+/// Per-fluid tensions σ_a = (σ_ab + σ_ac − σ_bc)/2 of three fluids with
+/// all pair tensions set (σ_ab = σ_a + σ_b); None otherwise or when
+/// `numerics.surface_form = "pairwise"`. One of them is negative when a
+/// fluid spreads (no Neumann triangle).
+fn phase_sigma(c: &Case, sigma: &[[f64; MAX_PHASES]; MAX_PHASES]) -> Option<[f64; MAX_PHASES]> {
+    let pairwise = c.numerics.surface_form == Some(crate::physics::surface::SurfaceForm::Pairwise);
+    if c.fluid.len() != 3 || pairwise {
+        return None;
+    }
+    if !(sigma[0][1] > 0.0 && sigma[0][2] > 0.0 && sigma[1][2] > 0.0) {
+        return None;
+    }
+    let mut s = [0.0; MAX_PHASES];
+    s[0] = 0.5 * (sigma[0][1] + sigma[0][2] - sigma[1][2]);
+    s[1] = 0.5 * (sigma[0][1] + sigma[1][2] - sigma[0][2]);
+    s[2] = 0.5 * (sigma[0][2] + sigma[1][2] - sigma[0][1]);
+    Some(s)
+}
+
+/// The Neumann angles of every triple of distinct fluids with all three
+/// tensions set (NaN elsewhere, or everywhere when the correction is off).
+fn contact_line(
+    c: &Case,
+    sigma: &[[f64; MAX_PHASES]; MAX_PHASES],
+) -> [[[f64; MAX_PHASES]; MAX_PHASES]; MAX_PHASES] {
+    let mut t = [[[f64::NAN; MAX_PHASES]; MAX_PHASES]; MAX_PHASES];
+    if !c.numerics.contact_line.unwrap_or(true) {
+        return t;
+    }
+    let nf = c.fluid.len();
+    for a in 0..nf {
+        for b in 0..nf {
+            for d in 0..nf {
+                let set = sigma[a][b] > 0.0 && sigma[a][d] > 0.0 && sigma[b][d] > 0.0;
+                if a != b && a != d && b != d && set {
+                    t[a][b][d] = crate::physics::neumann::angle_inside(sigma, a, b, d);
+                }
+            }
+        }
+    }
+    t
 }
 
 /// Static contact angles per wall and ordered pair of fluids [rad] (NaN:

@@ -16,7 +16,7 @@
 //!   the sphere would be 3.5 % too many for a 2D drop of 16 particles
 //!   centred on a cell corner, 4 % too few centred on a particle); an
 //!   optional inclusion of a
-//!   second liquid, volume fraction φ (diameter φ^(1/3) d0), centred or
+//!   second liquid, volume fraction φ (diameter φ^(1/3) d0; in 2D area fraction, φ^(1/2) d0), centred or
 //!   displaced downstream, upstream, +y or −y by `offset` (default: its
 //!   surface two particle spacings inside the drop's surface);
 //! * relaxation and the sudden load: air and walls at rest until
@@ -133,9 +133,12 @@ impl DropletSpec {
             _ => vec![],
         }
     }
-    /// Inclusion diameter [m].
-    pub fn inclusion_diameter(&self) -> Option<f64> {
-        self.inclusion.as_ref().map(|i| i.phi.cbrt() * self.d0)
+    /// Inclusion diameter [m]: φ^(1/dim) d0, so that φ is its volume (in
+    /// 2D area) fraction.
+    pub fn inclusion_diameter(&self, dim: usize) -> Option<f64> {
+        self.inclusion
+            .as_ref()
+            .map(|i| i.phi.powf(1.0 / dim as f64) * self.d0)
     }
     /// Centre offset of the inclusion from the drop's centre (vector in d
     /// dimensions).
@@ -145,7 +148,7 @@ impl DropletSpec {
             return off;
         };
         let r = 0.5 * self.d0;
-        let ri = 0.5 * self.inclusion_diameter().unwrap_or(0.0);
+        let ri = 0.5 * self.inclusion_diameter(dim).unwrap_or(0.0);
         let dist = inc.offset.unwrap_or((r - ri - 2.0 * self.dx()).max(0.0));
         match inc.placement.as_deref().unwrap_or("centre") {
             "downstream" => off[0] = dist,
@@ -253,7 +256,7 @@ impl DropletSpec {
             }
             let (r, ri) = (
                 0.5 * self.d0,
-                0.5 * self.inclusion_diameter().unwrap_or(0.0),
+                0.5 * self.inclusion_diameter(dim).unwrap_or(0.0),
             );
             if let Some(o) = inc.offset
                 && !(o >= 0.0 && o + ri <= r)
@@ -444,7 +447,7 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
             ("radius", toml::Value::Float(0.5 * d0)),
             ("exact_volume", toml::Value::Boolean(true)),
         ])];
-        if let (Some(inc), Some(di)) = (&spec.inclusion, spec.inclusion_diameter()) {
+        if let (Some(inc), Some(di)) = (&spec.inclusion, spec.inclusion_diameter(dim)) {
             let off = spec.inclusion_offset(dim);
             let c: Vec<f64> = centre.iter().zip(&off).map(|(a, b)| a + b).collect();
             regions.push(table(vec![

@@ -477,6 +477,15 @@ pub struct Numerics {
     /// Strength s of the wall repulsion, D = s c² (default 1; 0 = off).
     #[serde(default)]
     pub wall_repulsion_strength: Option<f64>,
+    /// The three-fluid contact-line normal correction (Neumann angles,
+    /// `physics::surface`); default true, used only where three fluids meet.
+    #[serde(default)]
+    pub contact_line: Option<bool>,
+    /// Form of the CSF force with three fluids: "per-fluid" (default; σ_ab
+    /// split into σ_a + σ_b, one colour per fluid) or "pairwise" (one
+    /// colour per pair), see `physics::surface`.
+    #[serde(default)]
+    pub surface_form: Option<crate::physics::surface::SurfaceForm>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -1181,6 +1190,9 @@ impl Case {
         n.body_force.get_or_insert(vec![0.0; d]);
         n.wall_repulsion_distance.get_or_insert(0.75);
         n.wall_repulsion_strength.get_or_insert(1.0);
+        n.contact_line.get_or_insert(true);
+        n.surface_form
+            .get_or_insert(crate::physics::surface::SurfaceForm::PerFluid);
         for f in c.fluid.iter_mut() {
             f.gamma.get_or_insert(7.0);
         }

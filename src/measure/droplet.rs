@@ -172,13 +172,40 @@ pub const COLUMNS: [&str; 9] = [
 ];
 
 /// Inclusion columns (present when the case has an inclusion).
-pub const INCLUSION_COLUMNS: [&str; 5] = [
+/// `rotation_rate_z_times_tstar` is the drop's rigid rotation rate about z,
+/// ω = Σ m (r × v)_z / Σ m |r|² in the x–y plane about its centroid, times
+/// t* (the paper's ±y placements rotate).
+pub const INCLUSION_COLUMNS: [&str; 6] = [
     "inclusion_d_str_over_d0",
     "inclusion_d_cross_y_over_d0",
     "inclusion_offset_x_over_d0",
     "inclusion_offset_y_over_d0",
     "inclusion_volume_ratio",
+    "rotation_rate_z_times_tstar",
 ];
+
+/// Rigid rotation rate about z of the selected particles about their
+/// centroid `c` moving at `u`: Σ m (r × (v − u))_z / Σ m (r_x² + r_y²).
+pub fn rotation_rate<const D: usize>(
+    x: &[[f64; D]],
+    v: &[[f64; D]],
+    m: &[f64],
+    sel: impl Fn(usize) -> bool,
+    c: &[f64; 3],
+    u: &[f64; 3],
+) -> f64 {
+    let (mut l, mut j) = (0.0, 0.0);
+    for i in 0..x.len() {
+        if !sel(i) {
+            continue;
+        }
+        let (rx, ry) = (x[i][0] - c[0], x[i][1] - c[1]);
+        let (vx, vy) = (v[i][0] - u[0], v[i][1] - u[1]);
+        l += m[i] * (rx * vy - ry * vx);
+        j += m[i] * (rx * rx + ry * ry);
+    }
+    if j > 0.0 { l / j } else { f64::NAN }
+}
 
 /// What `summary.json` holds.
 #[derive(Clone, Debug, Serialize)]
@@ -281,7 +308,7 @@ impl DropletMonitor {
             rho_g: fg.density,
             t_load,
             v0: ball(s.d0),
-            v0_inclusion: s.inclusion_diameter().map_or(0.0, ball),
+            v0_inclusion: s.inclusion_diameter(dim).map_or(0.0, ball),
             liquid: liquid as u8,
             inclusion: s
                 .inclusion
@@ -313,7 +340,7 @@ impl DropletMonitor {
         &self,
         sim: &Simulation<D>,
         phases: &[u8],
-    ) -> (Option<Extents>, usize) {
+    ) -> (Option<Extents>, usize, f64) {
         let p = &sim.p;
         let n = p.n_owned;
         let member = main_body(sim, phases, 1.5 * self.dx);
@@ -329,14 +356,24 @@ impl DropletMonitor {
             self.dx,
             &self.mirror,
         );
-        (e, detached)
+        let omega = e.as_ref().map_or(f64::NAN, |e| {
+            rotation_rate(
+                &p.x[..n],
+                &p.v[..n],
+                &p.m[..n],
+                |i| member[i],
+                &e.centroid,
+                &e.velocity,
+            )
+        });
+        (e, detached, omega)
     }
 
     /// The row values after `t`, updating the extrema.
     pub fn row<const D: usize>(&mut self, sim: &Simulation<D>) -> Vec<f64> {
         let mut phases = vec![self.liquid];
         phases.extend(self.inclusion);
-        let (e, detached) = self.measure(sim, &phases);
+        let (e, detached, omega) = self.measure(sim, &phases);
         // the load may come early (initial.load_below_ke)
         if let Some(l) = sim.load.as_ref().filter(|l| l.done) {
             self.t_load = l.time;
@@ -378,7 +415,7 @@ impl DropletMonitor {
         self.last_t = tl;
         r.push(detached as f64);
         if let Some(inc) = self.inclusion {
-            let (ei, _) = self.measure(sim, &[inc]);
+            let (ei, _, _) = self.measure(sim, &[inc]);
             match (ei, e) {
                 (Some(ei), Some(e)) => r.extend([
                     ei.d_str / d0,
@@ -386,8 +423,9 @@ impl DropletMonitor {
                     (ei.centroid[0] - e.centroid[0]) / d0,
                     (ei.centroid[1] - e.centroid[1]) / d0,
                     ei.volume / self.v0_inclusion,
+                    omega * self.numbers.tstar,
                 ]),
-                _ => r.extend([nan; 5]),
+                _ => r.extend([nan; 6]),
             }
         }
         r
@@ -530,5 +568,23 @@ mod tests {
         assert!((m.volume - 3.75).abs() < 1e-12);
         assert_eq!(m.centroid[2], 0.0);
         assert_eq!(m.velocity[2], 0.0);
+    }
+
+    #[test]
+    fn rigid_rotation_rate_is_recovered() {
+        // a translating disc of points rotating rigidly at ω = 3 about (1, 2)
+        let (c, u, w) = ([1.0, 2.0, 0.0], [0.5, -0.2, 0.0], 3.0);
+        let mut x = Vec::new();
+        let mut v = Vec::new();
+        for i in -5..=5 {
+            for j in -5..=5 {
+                let (rx, ry) = (0.1 * i as f64, 0.1 * j as f64);
+                x.push([c[0] + rx, c[1] + ry]);
+                v.push([u[0] - w * ry, u[1] + w * rx]);
+            }
+        }
+        let m = vec![1.0; x.len()];
+        let got = rotation_rate(&x, &v, &m, |_| true, &c, &u);
+        assert!((got - w).abs() < 1e-12, "{got}");
     }
 }

@@ -18,6 +18,7 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
     let eta2 = model.eta2;
     let dim = D as f64;
     let surface = model.surface_tension;
+    let per_fluid = model.phase_sigma.is_some();
     let (x, v, vol, pr, phase, m) = (&p.x, &p.v, &p.vol, &p.p, &p.phase, &p.m);
     let rho = &p.rho;
     let kind = &p.kind;
@@ -126,8 +127,9 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                     if nmag[i * np + q] == 0.0 {
                         continue;
                     }
-                    // oriented neighbour normal of the (phi | q) interface
-                    let (sign, idx) = if phj == phi {
+                    // oriented neighbour normal of the (phi | q) interface;
+                    // in the per-fluid form the gradient of colour q itself
+                    let (sign, idx) = if per_fluid || phj == phi {
                         (1.0, j * np + q)
                     } else if phj == q {
                         (-1.0, j * np + phi)
@@ -160,15 +162,27 @@ pub fn force_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model
                 let mut kappa = -(dim - 1.0) * num[q] / den[q];
                 if !model.plane_table.is_empty() {
                     // curvature of the interface, not of the level set
-                    // through particle i (see surface.rs)
-                    let dist = crate::kernel::distance_from_fraction(
-                        &model.plane_table,
-                        k.support,
-                        cfrac[i * np + q],
-                    );
-                    kappa /= (1.0 + dist * kappa / (dim - 1.0)).max(0.25);
+                    // through particle i (see surface.rs); the own colour's
+                    // normal points the other way (into phase phi)
+                    let (frac, side) = if q == phi {
+                        (
+                            (0..np)
+                                .filter(|&m| m != phi)
+                                .map(|m| cfrac[i * np + m])
+                                .sum(),
+                            -1.0,
+                        )
+                    } else {
+                        (cfrac[i * np + q], 1.0)
+                    };
+                    let dist =
+                        crate::kernel::distance_from_fraction(&model.plane_table, k.support, frac);
+                    kappa /= (1.0 + side * dist * kappa / (dim - 1.0)).max(0.25);
                 }
-                let sigma = model.sigma[phi][q];
+                let sigma = match &model.phase_sigma {
+                    Some(ps) => ps[q],
+                    None => model.sigma[phi][q],
+                };
                 axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
                 if mag > best {
                     best = mag;

@@ -1,10 +1,12 @@
 //! The physics of weakly compressible multiphase SPH, one module per term:
 //! [`eos`] (7), [`density`] (4), [`pressure`] (5), [`viscosity`] (6),
-//! [`surface`] (8)–(10); [`forces`] runs (5), (6) and (10) in one gather pass.
+//! [`surface`] (8)–(10) with the three-fluid contact line of [`neumann`];
+//! [`forces`] runs (5), (6) and (10) in one gather pass.
 
 pub mod density;
 pub mod eos;
 pub mod forces;
+pub mod neumann;
 pub mod pressure;
 pub mod shifting;
 pub mod surface;
@@ -54,6 +56,14 @@ pub struct Model {
     pub wetting: Vec<[[f64; MAX_PHASES]; MAX_PHASES]>,
     /// Particles closer to a wall than this get the contact-angle normal.
     pub wetting_band: f64,
+    /// Neumann angle inside fluid a where it meets b and c,
+    /// `contact_line[a][b][c]` [rad] (NaN: no correction for that triple),
+    /// for the contact-line normal correction of [`surface`].
+    pub contact_line: Box<[[[f64; MAX_PHASES]; MAX_PHASES]; MAX_PHASES]>,
+    /// Per-fluid tensions σ_a with σ_ab = σ_a + σ_b, when exactly three
+    /// fluids with all three pair tensions use the per-fluid colour form of
+    /// the CSF force (see [`surface`]); None: the pairwise form.
+    pub phase_sigma: Option<[f64; MAX_PHASES]>,
 }
 
 impl Model {

@@ -71,6 +71,45 @@
 //! interface until it meets the wall at θ. The wall with the nearest
 //! particle decides which angle applies.
 //!
+//! **Three-fluid contact line** (the paper's normal correction, Figure 3).
+//! A particle of fluid a with reliable normals towards two other fluids b
+//! and c sits within one support of a line where a, b and c meet. Its two
+//! normals should span π − θ_a, θ_a the Neumann angle inside a
+//! ([`super::neumann`]): the outward normals of a wedge of opening θ_a.
+//! The normal with the weaker support (smaller Σ_{j∈q} V_j W_ij, "the
+//! strength of the kernel support") is rotated in the plane of the two
+//! (the plane normal to the contact line) to that angle; the better
+//! supported one is kept. Curvature and force then follow as everywhere
+//! else, so the corrected normals bend the interfaces near the line until
+//! they meet at the Neumann angles. Where no triangle exists the limiting
+//! angles (0 inside the spreading fluid, π in the others) are imposed:
+//! they pull the spreading fluid's two interfaces parallel, i.e. drive the
+//! film over the third fluid instead of holding a contact line.
+//!
+//! **Per-fluid form with three fluids** (default; `numerics.surface_form =
+//! "pairwise"` for the form above). The three pair tensions are split
+//! into per-fluid tensions, σ_a = (σ_ab + σ_ac − σ_bc)/2, so that
+//! σ_ab = σ_a + σ_b, and every fluid's own colour C_a gets a normal,
+//! curvature and force: its gradient at a particle of fluid a is
+//! −Σ_{q≠a} n^q (stored in the particle's own slot), at any other
+//! particle it is the normal n^a above; κ_a is the reproducing divergence
+//! of n̂_a over all neighbours with a reliable n̂_a, whatever their fluid
+//! (C_a is one field); the force is `−Σ_a σ_a κ_a |∇C_a| n̂_a V_i`. Away
+//! from a contact line this is exactly the pairwise force (for two fluids
+//! the two forms are identical, term by term). At a contact line the
+//! energy Σ_a σ_a A_a is the pairwise Σ σ_ab A_ab, so the line force of
+//! each fluid's kinked surface comes out consistently; when no Neumann
+//! triangle exists the spreading fluid's σ_a is negative and its kink pulls
+//! the film forward. Measured (2D, 30 per diameter, the paper's tensions,
+//! water drop 0.6 touching a fuel drop 1): pairwise with the normal
+//! correction stalls with 40 % of the water–air contact left (31 % at 45
+//! per diameter), pairwise without it at 60 %; the per-fluid form engulfs
+//! the water completely (0 % from t ≈ 3), with or without the correction.
+//! On the 2D lens (24 per diameter) both forms with the correction are
+//! within 3 % of the Neumann angles (pairwise 0.2–0.6 %, per-fluid
+//! 0.7–2.9 %); without it pairwise misses by up to 6.5 % on equal
+//! tensions and loses the lens's top arc on unequal ones.
+//!
 //! **Force (10).** `F_i = −σ_ak κ_i n_i^k V_i` (force density −σκ∇C times
 //! the particle volume). Both sides of an interface are pushed towards its
 //! centre of curvature; integrated across the interface this gives the
@@ -80,8 +119,16 @@
 use super::Model;
 use crate::neighbors::NeighborList;
 use crate::particles::Particles;
-use crate::vector::{axpy, norm2, scale, sub};
+use crate::vector::{axpy, dot, norm2, scale, sub};
 use rayon::prelude::*;
+
+/// Form of the CSF force with three fluids (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SurfaceForm {
+    PerFluid,
+    Pairwise,
+}
 
 /// Reliability threshold ε of a normal, in units of 1/h.
 pub const NORMAL_EPS: f64 = 0.01;
@@ -214,5 +261,78 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                     nrm[q] = std::array::from_fn(|m| s * t[m] / tn + c * e[m]);
                 }
             }
+            if np >= 3 && any {
+                contact_line_correction(model, ai as usize, &col[..np], &mag[..], nrm);
+            }
+            // per-fluid form: the gradient of the own colour, −Σ_q n^q
+            let own = ai as usize;
+            if model.phase_sigma.is_some() && fluid_i {
+                let mut g = [0.0; D];
+                for q in 0..np {
+                    if q != own && mag[q] > 0.0 {
+                        axpy(&mut g, -mag[q], &nrm[q]);
+                    }
+                }
+                let gm = norm2(&g).sqrt();
+                if gm > eps {
+                    nrm[own] = scale(&g, 1.0 / gm);
+                    mag[own] = gm;
+                } else {
+                    nrm[own] = [0.0; D];
+                    mag[own] = 0.0;
+                }
+            }
         });
+}
+
+/// The three-fluid contact-line correction (see the module docs): when
+/// particle i of fluid a has reliable normals towards two other fluids b
+/// and c, the one with the weaker support (smaller Σ V_j W_ij) is rotated
+/// in the plane of the two so that they span π − θ_a, θ_a the Neumann
+/// angle inside a. With more than three fluids the two best supported
+/// others are used.
+fn contact_line_correction<const D: usize>(
+    model: &Model,
+    a: usize,
+    col: &[f64],
+    mag: &[f64],
+    nrm: &mut [[f64; D]],
+) {
+    // the two best supported other fluids with a reliable normal
+    let (mut b, mut c) = (usize::MAX, usize::MAX);
+    for q in 0..col.len() {
+        if q == a || mag[q] == 0.0 {
+            continue;
+        }
+        if b == usize::MAX || col[q] > col[b] {
+            c = b;
+            b = q;
+        } else if c == usize::MAX || col[q] > col[c] {
+            c = q;
+        }
+    }
+    if c == usize::MAX {
+        return;
+    }
+    let theta = model.contact_line[a][b][c];
+    if theta.is_nan() {
+        return;
+    }
+    // b is the trusted normal; rotate c's to the angle γ = π − θ_a from it
+    let gamma = std::f64::consts::PI - theta;
+    let nt = nrm[b];
+    let no = nrm[c];
+    let cos_a = dot(&no, &nt);
+    let mut u = no;
+    axpy(&mut u, -cos_a, &nt);
+    let un = norm2(&u).sqrt();
+    let (sg, cg) = gamma.sin_cos();
+    if un < 1e-9 {
+        // parallel or antiparallel: the plane is undefined unless γ is 0 or π
+        if sg.abs() < 1e-12 {
+            nrm[c] = scale(&nt, cg.signum());
+        }
+        return;
+    }
+    nrm[c] = std::array::from_fn(|m| cg * nt[m] + sg * u[m] / un);
 }

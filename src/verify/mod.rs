@@ -13,7 +13,9 @@
 
 pub mod capillary_wave;
 pub mod cases;
+pub mod contact;
 pub mod droplet;
+pub mod geometry;
 pub mod walls;
 
 use serde::Serialize;
@@ -138,6 +140,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(boundary_cases(20, 20.0, 0.04, 10, &mut progress));
         progress("sessile drop 2D, 30 per diameter, 90 degrees");
         out.extend(walls::sessile_drop(30.0, 90.0, 6.0, 5.0));
+        progress("liquid lens 2D, 24 per diameter, equal tensions");
+        out.extend(contact::lens(2, 24.0, [1.0, 1.0, 1.0], 4.0, 0.05, true));
+        progress("engulfing 2D, 30 per diameter");
+        out.extend(contact::engulf(2, 30.0, 0.6, 6.0, 0.05, true));
     } else {
         progress("Taylor-Green 2D, 100x100");
         out.extend(cases::taylor_green(100, 0.5, 0.02));
@@ -163,6 +169,21 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
                 "sessile drop 2D, 30 per diameter, {theta} degrees"
             ));
             out.extend(walls::sessile_drop(30.0, theta, 6.0, 5.0));
+        }
+        for s in [[1.0, 1.0, 1.0], [1.0, 0.8, 1.2]] {
+            progress(&format!("liquid lens 2D, 32 per diameter, sigma {s:?}"));
+            out.extend(contact::lens(2, 32.0, s, 6.0, 0.05, true));
+        }
+        progress("liquid lens 3D, 16 per diameter");
+        out.extend(contact::lens(3, 16.0, [1.0, 1.0, 1.0], 4.0, 0.08, true));
+        for dim in [2, 3] {
+            progress(&format!("engulfing {dim}D"));
+            let n = if dim == 2 { 30.0 } else { 20.0 };
+            out.extend(contact::engulf(dim, n, 0.6, 6.0, 0.05, true));
+        }
+        for off in [None, Some(2.0)] {
+            progress("water-in-fuel drop at rest 2D");
+            out.extend(contact::wif_at_rest(2, 30.0, off, 3.0, 0));
         }
     }
     out

@@ -664,67 +664,12 @@ pub fn sessile_drop(ppd: f64, theta: f64, end_time: f64, tol_deg: f64) -> Vec<Ch
 /// smoothed colour). Checked on the mirror-symmetric half drop (a symmetry
 /// plane instead of the wall): 90° within a fraction of a degree.
 pub fn contact_angle_fit(sim: &Simulation<2>, a: u8, b: u8) -> (f64, f64) {
-    let p = &sim.p;
-    let np = p.nphase;
     let ymin = sim.model.kernel.support;
-    // weighted Kåsa fit: x² + y² + D x + E y + F = 0
-    let mut m = [[0.0f64; 3]; 3];
-    let mut rhs = [0.0f64; 3];
-    for i in 0..p.n_owned {
-        if !p.is_fluid(i) || p.x[i][1] < ymin {
-            continue;
-        }
-        let q = match p.phase[i] {
-            ph if ph == a => b as usize,
-            ph if ph == b => a as usize,
-            _ => continue,
-        };
-        if p.nmag[i * np + q] == 0.0 {
-            continue;
-        }
-        // the interface point: the particle moved along its normal by its
-        // distance to the interface (from the smoothed colour, as the
-        // curvature's distance correction does)
-        let dist = crate::kernel::distance_from_fraction(
-            &sim.model.plane_table,
-            sim.model.kernel.support,
-            p.cfrac[i * np + q],
-        );
-        if !(dist < 0.5 * sim.model.kernel.support) {
-            continue;
-        }
-        let nn = p.normal[i * np + q];
-        let (x, y) = (p.x[i][0] + dist * nn[0], p.x[i][1] + dist * nn[1]);
-        let w = 1.0;
-        let row = [x, y, 1.0];
-        let z = -(x * x + y * y);
-        for r in 0..3 {
-            for c in 0..3 {
-                m[r][c] += w * row[r] * row[c];
-            }
-            rhs[r] += w * row[r] * z;
-        }
-    }
-    let sol = solve3(m, rhs);
-    let (cx, cy) = (-0.5 * sol[0], -0.5 * sol[1]);
-    let r = (cx * cx + cy * cy - sol[2]).max(0.0).sqrt();
+    let pts: Vec<[f64; 2]> = super::geometry::interface_points(sim, a, b, |_| true)
+        .into_iter()
+        .filter(|x| x[1] >= ymin)
+        .collect();
+    let (_, cy, r) = super::geometry::fit_circle(&pts);
     let c = (-cy / r).clamp(-1.0, 1.0);
     (c.acos().to_degrees(), r)
-}
-
-/// Solves a 3×3 linear system (Cramer's rule).
-fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
-    let det = |a: &[[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
-    };
-    let d = det(&m);
-    std::array::from_fn(|k| {
-        let mut a = m;
-        for r in 0..3 {
-            a[r][k] = b[r];
-        }
-        det(&a) / d
-    })
 }

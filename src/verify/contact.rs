@@ -1,0 +1,526 @@
+//! Three-fluid verification cases (issue 5): the liquid lens against its
+//! Neumann angles, and the engulfing of water by fuel in air.
+//!
+//! All in nondimensional units, equal densities ρ = 1 and viscosities
+//! μ = 0.1 unless stated, diameter-1 drops, periodic boxes (no walls).
+//!
+//! * **Lens.** A disc (sphere) of fluid `lens` of diameter 1 centred on the
+//!   flat interface between `top` (above) and `bottom` (below). At rest the
+//!   top|bottom interface is flat (equal pressures far away), the lens is
+//!   bounded by two circular arcs and the three interfaces meet at the
+//!   Neumann angles. Measured: a circle fitted through each arc and a line
+//!   through the flat interface ([`super::geometry`]); the angle φ between
+//!   an arc and the line at the triple point follows from the circle alone,
+//!   `cos φ_top = (y_0 − y_c)/R`, and θ_lens = φ_top + φ_bottom,
+//!   θ_top = π − φ_top, θ_bottom = π − φ_bottom. The disc starts with
+//!   φ = 90°, so the angles must move to be right.
+//! * **Engulfing.** A water drop touching a fuel drop in air, the paper's
+//!   tensions (air–fuel 0.028, air–water 0.07, fuel–water 0.0263, scaled
+//!   by 1/0.07): no Neumann triangle, the fuel must spread over the water.
+//!   Measured: the water–air contact, the number of water particles with an
+//!   air particle closer than 1.5 dx, times dx^(D−1) (length in 2D, area
+//!   in 3D), relative to its initial value.
+
+use super::Check;
+use super::cases::{setup, vec_str};
+use super::geometry::{fit_circle, interface_points, mean};
+use crate::physics::neumann::neumann_angles;
+use crate::sim::Simulation;
+
+/// Case text of the lens: box `3 × 2 (× 3)` periodic, `n` particles per
+/// lens diameter, tensions lens–top `s12`, lens–bottom `s13`, top–bottom
+/// `s23`.
+pub fn lens_text(dim: usize, n: f64, s: [f64; 3], end_time: f64, correction: bool) -> String {
+    let (lx, ly) = (3.0, 2.0);
+    let hi = if dim == 2 {
+        format!("[{lx:?}, {ly:?}]")
+    } else {
+        format!("[{lx:?}, {ly:?}, {lx:?}]")
+    };
+    let blo = vec_str(-1.0, dim);
+    let bhi = if dim == 2 {
+        format!("[{:?}, {:?}]", lx + 1.0, 0.5 * ly)
+    } else {
+        format!("[{:?}, {:?}, {:?}]", lx + 1.0, 0.5 * ly, lx + 1.0)
+    };
+    let center = if dim == 2 {
+        format!("[{:?}, {:?}]", 0.5 * lx, 0.5 * ly)
+    } else {
+        format!("[{:?}, {:?}, {:?}]", 0.5 * lx, 0.5 * ly, 0.5 * lx)
+    };
+    format!(
+        r#"[case]
+name = "lens"
+dim = {dim}
+end_time = {end_time:?}
+frame_interval = 0.0
+
+[domain]
+lo = {lo}
+hi = {hi}
+periodic = {periodic}
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+contact_line = {correction}
+
+[[fluid]]
+name = "top"
+density = 1.0
+viscosity = 0.1
+
+[[fluid]]
+name = "lens"
+density = 1.0
+viscosity = 0.1
+
+[[fluid]]
+name = "bottom"
+density = 1.0
+viscosity = 0.1
+
+[surface_tension]
+"lens-top" = {s12:?}
+"lens-bottom" = {s13:?}
+"top-bottom" = {s23:?}
+
+[initial]
+fluid = "top"
+
+[[region]]
+fluid = "bottom"
+shape = "box"
+lo = {blo}
+hi = {bhi}
+
+[[region]]
+fluid = "lens"
+shape = "sphere"
+center = {center}
+radius = 0.5
+"#,
+        lo = vec_str(0.0, dim),
+        periodic = if dim == 2 {
+            "[true, true]"
+        } else {
+            "[true, true, true]"
+        },
+        dx = 1.0 / n,
+        s12 = s[0],
+        s13 = s[1],
+        s23 = s[2],
+    )
+}
+
+/// The three angles (degrees) inside lens, top and bottom of a relaxed
+/// lens simulation; fluids 0 top, 1 lens, 2 bottom.
+pub fn lens_angles<const D: usize>(sim: &Simulation<D>) -> [f64; 3] {
+    let support = sim.model.kernel.support;
+    let y0_guess = 1.0;
+    let xc = 1.5;
+    // the flat interface, far from the lens (more than 1.2 from its axis)
+    let flat = interface_points(sim, 0, 2, |x: &[f64; D]| {
+        let r = radial(x, xc);
+        r > 1.2 && (x[1] - y0_guess).abs() < 0.5
+    });
+    let y0 = mean(flat.iter().map(|p| p[1]));
+    // the arcs, more than half a support from the flat interface's level
+    let upper = interface_points(sim, 1, 0, |x: &[f64; D]| {
+        x[1] > y0 + 0.5 * support && (x[1] - y0_guess).abs() < 0.9
+    });
+    let lower = interface_points(sim, 1, 2, |x: &[f64; D]| {
+        x[1] < y0 - 0.5 * support && (x[1] - y0_guess).abs() < 0.9
+    });
+    // in 3D the arcs are spherical caps: fit in the (radial, y) plane
+    let to_plane = |v: &Vec<[f64; D]>| -> Vec<[f64; 2]> {
+        v.iter()
+            .flat_map(|x| {
+                let r = radial(x, xc);
+                [[r, x[1]], [-r, x[1]]]
+            })
+            .collect()
+    };
+    let (_, yu, ru) = fit_circle(&to_plane(&upper));
+    let (_, yl, rl) = fit_circle(&to_plane(&lower));
+    let phi_u = ((y0 - yu) / ru).clamp(-1.0, 1.0).acos();
+    let phi_l = ((yl - y0) / rl).clamp(-1.0, 1.0).acos();
+    let pi = std::f64::consts::PI;
+    [
+        (phi_u + phi_l).to_degrees(),
+        (pi - phi_u).to_degrees(),
+        (pi - phi_l).to_degrees(),
+    ]
+}
+
+/// Distance from the lens axis (the line x = z = xc, along y).
+fn radial<const D: usize>(x: &[f64; D], xc: f64) -> f64 {
+    let mut r2 = (x[0] - xc) * (x[0] - xc);
+    if D == 3 {
+        r2 += (x[2] - xc) * (x[2] - xc);
+    }
+    r2.sqrt()
+}
+
+/// Runs the lens and checks its three angles against the Neumann angles
+/// within `tol` (relative); `correction` false runs it without the
+/// contact-line normal correction (for comparison).
+pub fn lens(
+    dim: usize,
+    n: f64,
+    s: [f64; 3],
+    end_time: f64,
+    tol: f64,
+    correction: bool,
+) -> Vec<Check> {
+    match dim {
+        2 => lens_d::<2>(n, s, end_time, tol, correction),
+        _ => lens_d::<3>(n, s, end_time, tol, correction),
+    }
+}
+
+fn lens_d<const D: usize>(
+    n: f64,
+    s: [f64; 3],
+    end_time: f64,
+    tol: f64,
+    correction: bool,
+) -> Vec<Check> {
+    let mut sim = setup::<D>(&lens_text(D, n, s, end_time, correction), "lens");
+    sim.run_until(end_time)
+        .unwrap_or_else(|e| panic!("lens failed: {e}"));
+    let measured = lens_angles(&sim);
+    // Neumann angles inside lens (1), top (2), bottom (3)
+    let want = neumann_angles(s[0], s[1], s[2]).theta.map(f64::to_degrees);
+    let vmax = sim.diagnostics().max_speed;
+    let case = format!(
+        "lens {D}D, {n} per diameter, sigma {s:?}{}",
+        if correction { "" } else { ", no correction" }
+    );
+    ["lens", "top", "bottom"]
+        .iter()
+        .enumerate()
+        .map(|(k, name)| Check {
+            case: case.clone(),
+            quantity: format!("angle inside {name} [deg]"),
+            measured: measured[k],
+            expected: want[k],
+            tolerance: tol,
+            note: format!("|v|max {vmax:.2e}; {} steps", sim.step),
+        })
+        .collect()
+}
+
+/// Case text of the engulfing test: a water drop (diameter `dw`) touching
+/// a fuel drop (diameter 1) along x, in air, periodic box 3 × 2 (× 2).
+pub fn engulf_text(dim: usize, n: f64, dw: f64, end_time: f64, correction: bool) -> String {
+    let (lx, ly) = (3.0, 2.0);
+    let hi = if dim == 2 {
+        format!("[{lx:?}, {ly:?}]")
+    } else {
+        format!("[{lx:?}, {ly:?}, {ly:?}]")
+    };
+    // centres 1.1 and 1.1 + (1 + dw)/2 − dx: the drops touch
+    let (xf, xw) = (1.1, 1.1 + 0.5 * (1.0 + dw) - 1.0 / n);
+    let c = |x: f64| {
+        if dim == 2 {
+            format!("[{x:?}, {:?}]", 0.5 * ly)
+        } else {
+            format!("[{x:?}, {:?}, {:?}]", 0.5 * ly, 0.5 * ly)
+        }
+    };
+    let s = 1.0 / 0.07;
+    format!(
+        r#"[case]
+name = "engulf"
+dim = {dim}
+end_time = {end_time:?}
+frame_interval = 0.0
+
+[domain]
+lo = {lo}
+hi = {hi}
+periodic = {periodic}
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+contact_line = {correction}
+
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.1
+
+[[fluid]]
+name = "fuel"
+density = 1.0
+viscosity = 0.1
+
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = 0.1
+
+[surface_tension]
+"air-fuel" = {saf:?}
+"air-water" = {saw:?}
+"fuel-water" = {sfw:?}
+
+[initial]
+fluid = "air"
+
+[[region]]
+fluid = "fuel"
+shape = "sphere"
+center = {cf}
+radius = 0.5
+
+[[region]]
+fluid = "water"
+shape = "sphere"
+center = {cw}
+radius = {rw:?}
+"#,
+        lo = vec_str(0.0, dim),
+        periodic = if dim == 2 {
+            "[true, true]"
+        } else {
+            "[true, true, true]"
+        },
+        dx = 1.0 / n,
+        saf = 0.028 * s,
+        saw = 0.07 * s,
+        sfw = 0.0263 * s,
+        cf = c(xf),
+        cw = c(xw),
+        rw = 0.5 * dw,
+    )
+}
+
+/// Number of particles of fluid `a` with a particle of fluid `b` closer
+/// than `r` (from the neighbour list, halo copies included).
+pub fn contact_count<const D: usize>(sim: &Simulation<D>, a: u8, b: u8, r: f64) -> usize {
+    let p = &sim.p;
+    let r2 = r * r;
+    (0..p.n_owned)
+        .filter(|&i| p.is_fluid(i) && p.phase[i] == a)
+        .filter(|&i| {
+            sim.search.list.of(i).iter().any(|&j| {
+                let j = j as usize;
+                p.is_fluid(j)
+                    && p.phase[j] == b
+                    && crate::vector::norm2(&crate::vector::sub(&p.x[i], &p.x[j])) < r2
+            })
+        })
+        .count()
+}
+
+/// Runs the engulfing case and checks that the water–air contact falls
+/// below `frac` of its initial value and stays there over the last third.
+pub fn engulf(
+    dim: usize,
+    n: f64,
+    dw: f64,
+    end_time: f64,
+    frac: f64,
+    correction: bool,
+) -> Vec<Check> {
+    match dim {
+        2 => engulf_d::<2>(n, dw, end_time, frac, correction),
+        _ => engulf_d::<3>(n, dw, end_time, frac, correction),
+    }
+}
+
+fn engulf_d<const D: usize>(
+    n: f64,
+    dw: f64,
+    end_time: f64,
+    frac: f64,
+    correction: bool,
+) -> Vec<Check> {
+    let mut sim = setup::<D>(&engulf_text(D, n, dw, end_time, correction), "engulf");
+    let dx = 1.0 / n;
+    let contact = |sim: &Simulation<D>| contact_count(sim, 2, 0, 1.5 * dx) as f64;
+    let c0 = contact(&sim);
+    let mut worst_late: f64 = 0.0;
+    let samples = 30;
+    let mut trace = Vec::new();
+    for k in 1..=samples {
+        let t = end_time * k as f64 / samples as f64;
+        sim.run_until(t)
+            .unwrap_or_else(|e| panic!("engulfing failed: {e}"));
+        let c = contact(&sim) / c0;
+        trace.push(c);
+        if 3 * k > 2 * samples {
+            worst_late = worst_late.max(c);
+        }
+    }
+    let case = format!(
+        "engulfing {D}D, {n} per diameter, water diameter {dw}{}",
+        if correction { "" } else { ", no correction" }
+    );
+    vec![Check {
+        case,
+        quantity: "water-air contact / initial (last third, max)".into(),
+        measured: worst_late,
+        expected: 0.0,
+        tolerance: frac,
+        note: format!(
+            "initial {c0} particles in contact; trace {}",
+            trace
+                .iter()
+                .step_by(5)
+                .map(|c| format!("{c:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ),
+    }]
+}
+
+/// Case text of a water-in-fuel drop at rest in air (periodic box 2.5 on a
+/// side): a fuel drop of diameter 1 holding water at volume fraction `phi`
+/// (diameter φ^(1/D)), shifted along +x by `offset` from the centre; the
+/// paper's density ratios (air 9.95, fuel 825, water 1000 kg/m³ scaled by
+/// the fuel's), tensions (scaled by air–fuel's) and viscosity ratios, with
+/// the fuel's Ohnesorge number 0.081 of the paper's drop.
+pub fn wif_text(dim: usize, n: f64, phi: f64, offset: f64, end_time: f64) -> String {
+    let l = 2.5;
+    let c = |dx: f64| {
+        if dim == 2 {
+            format!("[{:?}, {:?}]", 0.5 * l + dx, 0.5 * l)
+        } else {
+            format!("[{:?}, {:?}, {:?}]", 0.5 * l + dx, 0.5 * l, 0.5 * l)
+        }
+    };
+    let (mu_f, s) = (0.081, 1.0 / 0.028);
+    format!(
+        r#"[case]
+name = "water-in-fuel at rest"
+dim = {dim}
+end_time = {end_time:?}
+frame_interval = 0.0
+
+[domain]
+lo = {lo}
+hi = {hi}
+periodic = {periodic}
+
+[resolution]
+dx = {dx:?}
+
+[[fluid]]
+name = "air"
+density = {ra:?}
+viscosity = {ma:?}
+
+[[fluid]]
+name = "fuel"
+density = 1.0
+viscosity = {mu_f:?}
+
+[[fluid]]
+name = "water"
+density = {rw:?}
+viscosity = {mw:?}
+
+[surface_tension]
+"air-fuel" = {saf:?}
+"air-water" = {saw:?}
+"fuel-water" = {sfw:?}
+
+[initial]
+fluid = "air"
+
+[[region]]
+fluid = "fuel"
+shape = "sphere"
+center = {cf}
+radius = 0.5
+
+[[region]]
+fluid = "water"
+shape = "sphere"
+center = {cw}
+radius = {rad_w:?}
+"#,
+        lo = vec_str(0.0, dim),
+        hi = vec_str(l, dim),
+        periodic = if dim == 2 {
+            "[true, true]"
+        } else {
+            "[true, true, true]"
+        },
+        dx = 1.0 / n,
+        ra = 9.95 / 825.0,
+        ma = mu_f * 3.4e-5 / 2.93e-3,
+        rw = 1000.0 / 825.0,
+        mw = mu_f * 1.0e-3 / 2.93e-3,
+        saf = 0.028 * s,
+        saw = 0.07 * s,
+        sfw = 0.0263 * s,
+        cf = c(0.0),
+        cw = c(offset),
+        rad_w = 0.5 * phi.powf(1.0 / dim as f64),
+    )
+}
+
+/// Water-in-fuel drop at rest: the number of water particles with an air
+/// particle closer than 1.5 dx (in contact with air beyond the one-particle
+/// interface layer) after relaxing for `end_time`, checked against `max`.
+/// `offset_layers` places the water's surface that many particle spacings
+/// inside the fuel's along +x (None: centred).
+pub fn wif_at_rest(
+    dim: usize,
+    n: f64,
+    offset_layers: Option<f64>,
+    end_time: f64,
+    max: usize,
+) -> Vec<Check> {
+    let phi: f64 = 0.23;
+    let dx = 1.0 / n;
+    let rw = 0.5 * phi.powf(1.0 / dim as f64);
+    let offset = offset_layers.map_or(0.0, |k| 0.5 - rw - k * dx);
+    let text = wif_text(dim, n, phi, offset, end_time);
+    match dim {
+        2 => wif_d::<2>(&text, n, offset_layers, end_time, max),
+        _ => wif_d::<3>(&text, n, offset_layers, end_time, max),
+    }
+}
+
+fn wif_d<const D: usize>(
+    text: &str,
+    n: f64,
+    offset_layers: Option<f64>,
+    end_time: f64,
+    max: usize,
+) -> Vec<Check> {
+    let mut sim = setup::<D>(text, "water-in-fuel at rest");
+    let dx = 1.0 / n;
+    let mut peak = 0usize;
+    let samples = 20;
+    for k in 1..=samples {
+        sim.run_until(end_time * k as f64 / samples as f64)
+            .unwrap_or_else(|e| panic!("water-in-fuel at rest failed: {e}"));
+        peak = peak.max(contact_count(&sim, 2, 0, 1.5 * dx));
+    }
+    let last = contact_count(&sim, 2, 0, 1.5 * dx);
+    let place = match offset_layers {
+        None => "centred".to_string(),
+        Some(k) => format!("off-centre, {k} spacings of fuel"),
+    };
+    vec![Check {
+        case: format!("water-in-fuel at rest {D}D, {n} per diameter, {place}"),
+        quantity: "water particles touching air".into(),
+        measured: last as f64,
+        expected: 0.0,
+        tolerance: max as f64,
+        note: format!(
+            "largest count during relaxation {peak}; |v|max {:.2e}; {} steps",
+            sim.diagnostics().max_speed,
+            sim.step
+        ),
+    }]
+}

@@ -1,0 +1,50 @@
+//! Three fluids (issue 5): the liquid lens at its Neumann angles, fuel
+//! engulfing water in air (no Neumann triangle), and a water-in-fuel drop
+//! at rest keeping its water away from the air. Nondimensional cases of
+//! `dropsph::verify::contact`; the Neumann function itself is unit-tested in
+//! `physics::neumann`.
+
+use dropsph::verify::{assert_checks, contact};
+
+#[test]
+fn lens_equal_tensions_meets_at_120_degrees() {
+    // 2D, 24 per lens diameter, from a disc (90° at the start): the three
+    // angles within 5 % of 120°
+    assert_checks(&contact::lens(2, 24.0, [1.0, 1.0, 1.0], 4.0, 0.05, true));
+}
+
+#[test]
+fn lens_unequal_tensions_meets_at_its_neumann_angles() {
+    // σ lens-top 1, lens-bottom 0.8, top-bottom 1.2: Neumann angles 97.2°
+    // (lens), 138.6° (top), 124.2° (bottom), each within 5 %
+    assert_checks(&contact::lens(2, 24.0, [1.0, 0.8, 1.2], 4.0, 0.05, true));
+}
+
+#[test]
+#[ignore = "3D lens, 16 per diameter, 74k particles: 25 min on 2 shared cores; measured 118.5/120.8/120.7 deg"]
+fn lens_3d_equal_tensions() {
+    // within 8 % of 120° each
+    assert_checks(&contact::lens(3, 16.0, [1.0, 1.0, 1.0], 4.0, 0.08, true));
+}
+
+#[test]
+fn fuel_engulfs_water_in_air_2d() {
+    // the paper's tensions: the water-air contact falls below 5 % of its
+    // initial length and stays there (last third of the run)
+    assert_checks(&contact::engulf(2, 30.0, 0.6, 6.0, 0.05, true));
+}
+
+#[test]
+#[ignore = "3D engulfing, 20 per diameter, ~100k particles: ~10 minutes on 2 cores"]
+fn fuel_engulfs_water_in_air_3d() {
+    assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
+}
+
+#[test]
+fn water_in_fuel_at_rest_keeps_its_water_inside() {
+    // the paper's density, viscosity and tension ratios, φ = 0.23, 20 per
+    // diameter, 5.7 capillary times: no water particle touches air,
+    // centred and with only two particle spacings of fuel on one side
+    assert_checks(&contact::wif_at_rest(2, 20.0, None, 2.0, 0));
+    assert_checks(&contact::wif_at_rest(2, 20.0, Some(2.0), 2.0, 0));
+}
