@@ -34,14 +34,7 @@ use num_complex::Complex64 as C;
 /// large-|z| values finite.
 fn bessel_i(n: u32, z: C) -> C {
     if z.norm() >= 20.0 {
-        let mu = 4.0 * (n * n) as f64;
-        let mut term = C::new(1.0, 0.0);
-        let mut sum = term;
-        for k in 1..30 {
-            term = -term * (mu - ((2 * k - 1) * (2 * k - 1)) as f64) / (8.0 * k as f64 * z);
-            sum += term;
-        }
-        return sum / (2.0 * std::f64::consts::PI * z).sqrt();
+        return large_z_series(n, z, -1.0) / (2.0 * std::f64::consts::PI * z).sqrt();
     }
     let h = z * 0.5;
     let h2 = h * h;
@@ -61,15 +54,22 @@ fn bessel_i(n: u32, z: C) -> C {
     sum * (-z).exp()
 }
 
-/// e^{z} K_n(z), large-|z| asymptotic expansion summed to its smallest
-/// term (accurate to ~e^{−2|z|}; used for |z| ≥ 8).
+/// e^{z} K_n(z), large-|z| asymptotic expansion (accurate to ~e^{−2|z|};
+/// used for |z| ≥ 8).
 fn bessel_k(n: u32, z: C) -> C {
+    (std::f64::consts::PI / (2.0 * z)).sqrt() * large_z_series(n, z, 1.0)
+}
+
+/// `Σ_k sign^k a_k(n) / z^k` with `a_k = Π_{j≤k} (4n² − (2j−1)²) / (k! 8^k)`,
+/// the common series of the large-argument expansions of I_n (sign −1) and
+/// K_n (sign +1), summed to its smallest term.
+fn large_z_series(n: u32, z: C, sign: f64) -> C {
     let mu = 4.0 * (n * n) as f64;
     let mut term = C::new(1.0, 0.0);
     let mut sum = term;
     let mut last = f64::INFINITY;
     for k in 1..60 {
-        let next = term * (mu - ((2 * k - 1) * (2 * k - 1)) as f64) / (8.0 * k as f64 * z);
+        let next = term * (sign * (mu - ((2 * k - 1) * (2 * k - 1)) as f64)) / (8.0 * k as f64 * z);
         if next.norm() >= last {
             break;
         }
@@ -77,7 +77,7 @@ fn bessel_k(n: u32, z: C) -> C {
         term = next;
         sum += term;
     }
-    (std::f64::consts::PI / (2.0 * z)).sqrt() * sum
+    sum
 }
 
 /// The determinant of the interface conditions at growth rate s.

@@ -27,30 +27,30 @@ use super::geometry::{fit_circle, interface_points, mean};
 use crate::physics::neumann::neumann_angles;
 use crate::sim::Simulation;
 
-/// Case text of the lens: box `3 × 2 (× 3)` periodic, `n` particles per
-/// lens diameter, tensions lens–top `s12`, lens–bottom `s13`, top–bottom
-/// `s23`.
-pub fn lens_text(dim: usize, n: f64, s: [f64; 3], end_time: f64, correction: bool) -> String {
-    let (lx, ly) = (3.0, 2.0);
-    let hi = if dim == 2 {
-        format!("[{lx:?}, {ly:?}]")
+/// A point of a `dim`-dimensional case as TOML (the first `dim` entries).
+fn point(dim: usize, p: [f64; 3]) -> String {
+    let v: Vec<String> = p[..dim].iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", v.join(", "))
+}
+
+/// The `[case]`, `[domain]` (periodic box from the origin to `hi`),
+/// `[resolution]` and, when `numerics` is not empty, `[numerics]` tables.
+fn periodic_header(
+    name: &str,
+    dim: usize,
+    hi: [f64; 3],
+    dx: f64,
+    end_time: f64,
+    numerics: &str,
+) -> String {
+    let numerics = if numerics.is_empty() {
+        String::new()
     } else {
-        format!("[{lx:?}, {ly:?}, {lx:?}]")
-    };
-    let blo = vec_str(-1.0, dim);
-    let bhi = if dim == 2 {
-        format!("[{:?}, {:?}]", lx + 1.0, 0.5 * ly)
-    } else {
-        format!("[{:?}, {:?}, {:?}]", lx + 1.0, 0.5 * ly, lx + 1.0)
-    };
-    let center = if dim == 2 {
-        format!("[{:?}, {:?}]", 0.5 * lx, 0.5 * ly)
-    } else {
-        format!("[{:?}, {:?}, {:?}]", 0.5 * lx, 0.5 * ly, 0.5 * lx)
+        format!("\n[numerics]\n{numerics}\n")
     };
     format!(
         r#"[case]
-name = "lens"
+name = "{name}"
 dim = {dim}
 end_time = {end_time:?}
 frame_interval = 0.0
@@ -62,10 +62,32 @@ periodic = {periodic}
 
 [resolution]
 dx = {dx:?}
+{numerics}"#,
+        lo = vec_str(0.0, dim),
+        hi = point(dim, hi),
+        periodic = point_bool(dim),
+    )
+}
 
-[numerics]
-contact_line = {correction}
+fn point_bool(dim: usize) -> String {
+    format!("[{}]", vec!["true"; dim].join(", "))
+}
 
+/// Case text of the lens: box `3 × 2 (× 3)` periodic, `n` particles per
+/// lens diameter, tensions lens–top `s12`, lens–bottom `s13`, top–bottom
+/// `s23`.
+pub fn lens_text(dim: usize, n: f64, s: [f64; 3], end_time: f64, correction: bool) -> String {
+    let (lx, ly) = (3.0, 2.0);
+    let header = periodic_header(
+        "lens",
+        dim,
+        [lx, ly, lx],
+        1.0 / n,
+        end_time,
+        &format!("contact_line = {correction}"),
+    );
+    format!(
+        r#"{header}
 [[fluid]]
 name = "top"
 density = 1.0
@@ -101,13 +123,9 @@ shape = "sphere"
 center = {center}
 radius = 0.5
 "#,
-        lo = vec_str(0.0, dim),
-        periodic = if dim == 2 {
-            "[true, true]"
-        } else {
-            "[true, true, true]"
-        },
-        dx = 1.0 / n,
+        blo = vec_str(-1.0, dim),
+        bhi = point(dim, [lx + 1.0, 0.5 * ly, lx + 1.0]),
+        center = point(dim, [0.5 * lx, 0.5 * ly, 0.5 * lx]),
         s12 = s[0],
         s13 = s[1],
         s23 = s[2],
@@ -216,39 +234,20 @@ fn lens_d<const D: usize>(
 /// a fuel drop (diameter 1) along x, in air, periodic box 3 × 2 (× 2).
 pub fn engulf_text(dim: usize, n: f64, dw: f64, end_time: f64, correction: bool) -> String {
     let (lx, ly) = (3.0, 2.0);
-    let hi = if dim == 2 {
-        format!("[{lx:?}, {ly:?}]")
-    } else {
-        format!("[{lx:?}, {ly:?}, {ly:?}]")
-    };
     // centres 1.1 and 1.1 + (1 + dw)/2 − dx: the drops touch
     let (xf, xw) = (1.1, 1.1 + 0.5 * (1.0 + dw) - 1.0 / n);
-    let c = |x: f64| {
-        if dim == 2 {
-            format!("[{x:?}, {:?}]", 0.5 * ly)
-        } else {
-            format!("[{x:?}, {:?}, {:?}]", 0.5 * ly, 0.5 * ly)
-        }
-    };
+    let c = |x: f64| point(dim, [x, 0.5 * ly, 0.5 * ly]);
     let s = 1.0 / 0.07;
+    let header = periodic_header(
+        "engulf",
+        dim,
+        [lx, ly, ly],
+        1.0 / n,
+        end_time,
+        &format!("contact_line = {correction}"),
+    );
     format!(
-        r#"[case]
-name = "engulf"
-dim = {dim}
-end_time = {end_time:?}
-frame_interval = 0.0
-
-[domain]
-lo = {lo}
-hi = {hi}
-periodic = {periodic}
-
-[resolution]
-dx = {dx:?}
-
-[numerics]
-contact_line = {correction}
-
+        r#"{header}
 [[fluid]]
 name = "air"
 density = 1.0
@@ -284,13 +283,6 @@ shape = "sphere"
 center = {cw}
 radius = {rw:?}
 "#,
-        lo = vec_str(0.0, dim),
-        periodic = if dim == 2 {
-            "[true, true]"
-        } else {
-            "[true, true, true]"
-        },
-        dx = 1.0 / n,
         saf = 0.028 * s,
         saw = 0.07 * s,
         sfw = 0.0263 * s,
@@ -388,29 +380,11 @@ fn engulf_d<const D: usize>(
 /// the fuel's Ohnesorge number 0.081 of the paper's drop.
 pub fn wif_text(dim: usize, n: f64, phi: f64, offset: f64, end_time: f64) -> String {
     let l = 2.5;
-    let c = |dx: f64| {
-        if dim == 2 {
-            format!("[{:?}, {:?}]", 0.5 * l + dx, 0.5 * l)
-        } else {
-            format!("[{:?}, {:?}, {:?}]", 0.5 * l + dx, 0.5 * l, 0.5 * l)
-        }
-    };
+    let c = |dx: f64| point(dim, [0.5 * l + dx, 0.5 * l, 0.5 * l]);
     let (mu_f, s) = (0.081, 1.0 / 0.028);
+    let header = periodic_header("water-in-fuel at rest", dim, [l; 3], 1.0 / n, end_time, "");
     format!(
-        r#"[case]
-name = "water-in-fuel at rest"
-dim = {dim}
-end_time = {end_time:?}
-frame_interval = 0.0
-
-[domain]
-lo = {lo}
-hi = {hi}
-periodic = {periodic}
-
-[resolution]
-dx = {dx:?}
-
+        r#"{header}
 [[fluid]]
 name = "air"
 density = {ra:?}
@@ -446,14 +420,6 @@ shape = "sphere"
 center = {cw}
 radius = {rad_w:?}
 "#,
-        lo = vec_str(0.0, dim),
-        hi = vec_str(l, dim),
-        periodic = if dim == 2 {
-            "[true, true]"
-        } else {
-            "[true, true, true]"
-        },
-        dx = 1.0 / n,
         ra = 9.95 / 825.0,
         ma = mu_f * 3.4e-5 / 2.93e-3,
         rw = 1000.0 / 825.0,
