@@ -230,6 +230,38 @@ fn lens_d<const D: usize>(
         .collect()
 }
 
+/// The tension table (the paper's air–fuel 0.028, air–water 0.07,
+/// fuel–water 0.0263, times `scale`), air as the initial fluid, and a fuel
+/// drop of radius 0.5 at `cf` holding (or touching) a water drop of radius
+/// `rw` at `cw`.
+fn fuel_water_in_air(scale: f64, cf: &str, cw: &str, rw: f64) -> String {
+    format!(
+        r#"[surface_tension]
+"air-fuel" = {saf:?}
+"air-water" = {saw:?}
+"fuel-water" = {sfw:?}
+
+[initial]
+fluid = "air"
+
+[[region]]
+fluid = "fuel"
+shape = "sphere"
+center = {cf}
+radius = 0.5
+
+[[region]]
+fluid = "water"
+shape = "sphere"
+center = {cw}
+radius = {rw:?}
+"#,
+        saf = 0.028 * scale,
+        saw = 0.07 * scale,
+        sfw = 0.0263 * scale,
+    )
+}
+
 /// Case text of the engulfing test: a water drop (diameter `dw`) touching
 /// a fuel drop (diameter 1) along x, in air, periodic box 3 × 2 (× 2).
 pub fn engulf_text(dim: usize, n: f64, dw: f64, end_time: f64, correction: bool) -> String {
@@ -263,32 +295,8 @@ name = "water"
 density = 1.0
 viscosity = 0.1
 
-[surface_tension]
-"air-fuel" = {saf:?}
-"air-water" = {saw:?}
-"fuel-water" = {sfw:?}
-
-[initial]
-fluid = "air"
-
-[[region]]
-fluid = "fuel"
-shape = "sphere"
-center = {cf}
-radius = 0.5
-
-[[region]]
-fluid = "water"
-shape = "sphere"
-center = {cw}
-radius = {rw:?}
-"#,
-        saf = 0.028 * s,
-        saw = 0.07 * s,
-        sfw = 0.0263 * s,
-        cf = c(xf),
-        cw = c(xw),
-        rw = 0.5 * dw,
+{drops}"#,
+        drops = fuel_water_in_air(s, &c(xf), &c(xw), 0.5 * dw),
     )
 }
 
@@ -400,36 +408,12 @@ name = "water"
 density = {rw:?}
 viscosity = {mw:?}
 
-[surface_tension]
-"air-fuel" = {saf:?}
-"air-water" = {saw:?}
-"fuel-water" = {sfw:?}
-
-[initial]
-fluid = "air"
-
-[[region]]
-fluid = "fuel"
-shape = "sphere"
-center = {cf}
-radius = 0.5
-
-[[region]]
-fluid = "water"
-shape = "sphere"
-center = {cw}
-radius = {rad_w:?}
-"#,
+{drops}"#,
         ra = 9.95 / 825.0,
         ma = mu_f * 3.4e-5 / 2.93e-3,
         rw = 1000.0 / 825.0,
         mw = mu_f * 1.0e-3 / 2.93e-3,
-        saf = 0.028 * s,
-        saw = 0.07 * s,
-        sfw = 0.0263 * s,
-        cf = c(0.0),
-        cw = c(offset),
-        rad_w = 0.5 * phi.powf(1.0 / dim as f64),
+        drops = fuel_water_in_air(s, &c(0.0), &c(offset), 0.5 * phi.powf(1.0 / dim as f64)),
     )
 }
 
