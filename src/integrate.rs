@@ -36,6 +36,8 @@ pub enum DtLimit {
 pub struct DtControl {
     pub cfl: f64,
     pub max_dt: f64,
+    /// A constant step instead of the stability limits (`numerics.fixed_dt`).
+    pub fixed_dt: Option<f64>,
 }
 
 /// The stable time step for the current state.
@@ -44,6 +46,9 @@ pub fn stable_dt<const D: usize>(
     model: &Model,
     ctl: &DtControl,
 ) -> (f64, DtLimit) {
+    if let Some(dt) = ctl.fixed_dt {
+        return (dt, DtLimit::User);
+    }
     let n = p.n_owned;
     let h = model.kernel.h;
     let (v2, a2) = p.v[..n]
@@ -58,6 +63,10 @@ pub fn stable_dt<const D: usize>(
             }
         })
         .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1.max(y.1)));
+    // the largest over all ranks: every rank takes the same step
+    let mut m = [v2, a2];
+    crate::parallel::world().max_f64(&mut m);
+    let [v2, a2] = m;
     let c_max = model.eos.iter().map(|e| e.c).fold(0.0, f64::max);
     let mut best = (ctl.cfl * h / (c_max + v2.sqrt()), DtLimit::Acoustic);
     let mut consider = |dt: f64, lim: DtLimit| {

@@ -15,11 +15,13 @@
 pub mod bench;
 pub mod boundary;
 pub mod case;
+pub mod checkpoint;
 pub mod integrate;
 pub mod kernel;
 pub mod measure;
 pub mod neighbors;
 pub mod output;
+pub mod parallel;
 pub mod particles;
 pub mod physics;
 pub mod report;

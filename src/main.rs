@@ -1,13 +1,15 @@
 //! The `dropsph` command line: parses arguments, calls the library, maps
-//! errors to exit codes (0 success, 1 error, 2 usage, 3 verification
-//! failed, 130 interrupted).
+//! errors to exit codes: 0 success, 1 error, 2 usage, 3 verification
+//! failed, 4 the run became unstable, 5 the output folder is in use or
+//! holds another run, 130 stopped by SIGINT, 143 stopped by SIGTERM (after
+//! writing a checkpoint and the current frame; a second signal exits at
+//! once with the same status).
 
 use clap::{Parser, Subcommand};
 use dropsph::case::Case;
-use dropsph::run::{Ending, RunOptions};
+use dropsph::run::{Ending, RunError, RunOptions, Start};
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 
 /// The built-in default case (cases/default.toml).
 const DEFAULT_CASE: &str = include_str!("../cases/default.toml");
@@ -27,14 +29,28 @@ struct Cli {
 enum Cmd {
     /// Run a case file (without CASE: the built-in default, cases/default.toml: a 2D fuel
     /// droplet in a 22.5 m/s air stream, We ≈ 10, about a minute on 2 cores). Writes
-    /// case.toml, history.csv, frames/ and frames.pvd, and for a droplet case summary.json,
-    /// plots/deformation.png and report.md.
+    /// case.toml, history.csv, frames/ and frames.pvd, checkpoints/, and for a droplet
+    /// case summary.json, plots/deformation.png and report.md. Ctrl-C (SIGINT) or
+    /// SIGTERM writes a checkpoint and the current frame, then exits (130 / 143);
+    /// `--resume DIR` continues the run exactly.
     Run {
         /// The case file (TOML). Without it the built-in default case runs.
+        #[arg(conflicts_with = "resume")]
         case: Option<PathBuf>,
-        /// Output folder [default: runs/<case name>].
-        #[arg(long)]
+        /// Output folder [default: runs/<case name>]. A folder that holds another run
+        /// is refused unless --overwrite is given.
+        #[arg(long, conflicts_with = "resume")]
         out: Option<PathBuf>,
+        /// Continue the run in DIR from its newest valid checkpoint (a corrupt one is
+        /// skipped with a warning), with the case in DIR/case.toml. `--set` may change
+        /// `case.*` and `numerics.*` keys (e.g. a later end time or a smaller CFL); the
+        /// continuation is then no longer the original run.
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["dim", "resolution", "overwrite"])]
+        resume: Option<PathBuf>,
+        /// Replace the run the output folder holds (its case, history, frames,
+        /// checkpoints and report are removed first).
+        #[arg(long)]
+        overwrite: bool,
         /// Override a case key before validation, e.g. `--set case.end_time=1e-4`
         /// or `--set fluid.1.density=800` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -101,6 +117,12 @@ enum Cmd {
 
 fn main() {
     let cli = Cli::parse();
+    // with the mpi feature under mpirun: one process per rank
+    let comm = dropsph::parallel::init();
+    if !comm.is_root() {
+        // only rank 0 talks (errors of any rank still reach stderr)
+        QUIET_RANK.store(true, Ordering::SeqCst);
+    }
     let code = match cli.cmd {
         Cmd::Run {
             case,
@@ -110,7 +132,14 @@ fn main() {
             resolution,
             dry_run,
             quiet,
+            resume,
+            overwrite,
         } => {
+            if let Some(dir) = resume {
+                let code = resume_run(&dir, &set, dry_run, quiet);
+                dropsph::parallel::finalize();
+                std::process::exit(code);
+            }
             // --dim and --resolution are overrides applied before --set
             let text = match &case {
                 Some(p) => std::fs::read_to_string(p).unwrap_or_default(),
@@ -131,7 +160,12 @@ fn main() {
                 });
             }
             pre.append(&mut set);
-            run(case, out, pre, dry_run, quiet)
+            let start = if overwrite {
+                Start::Overwrite
+            } else {
+                Start::Fresh
+            };
+            run(case, out, pre, dry_run, quiet, start)
         }
         Cmd::Verify { quick } => verify(quick),
         Cmd::Report { dir } => {
@@ -160,7 +194,20 @@ fn main() {
         } => sweep(&file, out, jobs, &set),
         Cmd::Bench { n, steps, set } => bench(n, steps, &set),
     };
+    dropsph::parallel::finalize();
     std::process::exit(code);
+}
+
+/// Set on MPI ranks other than 0: they print errors only.
+static QUIET_RANK: AtomicBool = AtomicBool::new(false);
+
+/// eprintln! on rank 0 only.
+macro_rules! say {
+    ($($t:tt)*) => {
+        if !QUIET_RANK.load(Ordering::SeqCst) {
+            eprintln!($($t)*);
+        }
+    };
 }
 
 fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set: &[String]) -> i32 {
@@ -224,12 +271,104 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
     }
 }
 
+/// The signal that asked the run to stop (0: none).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+/// Set on the first SIGINT or SIGTERM; the run stops after its step.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_signal(sig: libc::c_int) {
+    if STOP.swap(true, Ordering::SeqCst) {
+        let msg = b"\nsecond signal: exiting at once\n";
+        // SAFETY: write(2) and _exit(2) are async-signal-safe.
+        unsafe {
+            libc::write(2, msg.as_ptr().cast(), msg.len());
+            libc::_exit(128 + sig);
+        }
+    }
+    SIGNAL.store(sig, Ordering::SeqCst);
+    let msg = b"\nsignal: stopping after this step, writing a checkpoint and the current frame (again: exit at once)\n";
+    // SAFETY: write(2) is async-signal-safe.
+    unsafe {
+        libc::write(2, msg.as_ptr().cast(), msg.len());
+    }
+}
+
+/// SIGINT and SIGTERM stop the run cleanly; SIGXFSZ is ignored, so that a
+/// file-size limit is an error on the write (reported, the checkpoints
+/// kept) instead of a kill.
+fn install_signal_handlers() {
+    // SAFETY: the handler only touches atomics and async-signal-safe calls;
+    // sigaction is given a zeroed, then filled, struct.
+    unsafe {
+        let mut sa: libc::sigaction = std::mem::zeroed();
+        sa.sa_sigaction = on_signal as *const () as libc::sighandler_t;
+        libc::sigemptyset(&mut sa.sa_mask);
+        sa.sa_flags = libc::SA_RESTART;
+        libc::sigaction(libc::SIGINT, &sa, std::ptr::null_mut());
+        libc::sigaction(libc::SIGTERM, &sa, std::ptr::null_mut());
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
+/// `run --resume DIR`: the case of DIR (with `--set` limited to `case.*`
+/// and `numerics.*`), continued from its newest valid checkpoint.
+fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, quiet: bool) -> i32 {
+    let case_file = dir.join("case.toml");
+    if !case_file.is_file() {
+        eprintln!(
+            "error: --resume {}: no case.toml there (not a dropsph run folder)",
+            dir.display()
+        );
+        return 1;
+    }
+    for s in set {
+        let key = s.split('=').next().unwrap_or("").trim();
+        let ok = (key.starts_with("case.") || key.starts_with("numerics."))
+            && key != "case.dim"
+            && key != "case.name";
+        if !ok {
+            eprintln!(
+                "error: --resume with --set {s}: only `case.*` (not dim or name) and `numerics.*` keys may change on resume; the particles come from the checkpoint"
+            );
+            return 1;
+        }
+    }
+    let case = match Case::load(&case_file, set) {
+        Ok(c) => c.resolve(),
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 1;
+        }
+    };
+    if dry_run {
+        print!("{}", case.to_toml());
+        return 0;
+    }
+    if !set.is_empty() {
+        eprintln!(
+            "warning: the case changes on resume ({}): the continuation is not the original run",
+            set.join(", ")
+        );
+    }
+    let start = Start::Resume {
+        case_changed: !set.is_empty(),
+    };
+    execute(
+        &case,
+        &case_file.display().to_string(),
+        dir.to_path_buf(),
+        quiet,
+        start,
+    )
+}
+
 fn run(
     case: Option<PathBuf>,
     out: Option<PathBuf>,
     set: Vec<String>,
     dry_run: bool,
     quiet: bool,
+    start: Start,
 ) -> i32 {
     let (parsed, file) = match &case {
         Some(p) => (Case::load(p, &set), p.display().to_string()),
@@ -249,31 +388,32 @@ fn run(
             return 1;
         }
     };
+    for w in case.warnings() {
+        say!("warning: {file}: {w}");
+    }
     if dry_run {
         print!("{}", case.to_toml());
         return 0;
     }
     let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&case.case.name));
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                eprintln!("\nsecond interrupt: exiting at once");
-                std::process::exit(130);
-            }
-            eprintln!("\ninterrupt: stopping after this step and writing the current frame");
-        });
-    }
-    eprintln!("dropsph: {file} → {}", out.display());
+    execute(&case, &file, out, quiet, start)
+}
+
+fn execute(case: &Case, file: &str, out: PathBuf, quiet: bool, start: Start) -> i32 {
+    install_signal_handlers();
+    say!("dropsph: {file} → {}", out.display());
     let opts = RunOptions {
         out: out.clone(),
         progress: !quiet,
-        stop,
+        stop: &STOP,
+        start,
     };
-    match dropsph::run::run_case(&case, &file, &opts) {
+    match dropsph::run::run_case(case, file, &opts) {
         Ok(s) => {
-            eprintln!(
+            if let Some(p) = &s.resumed_from {
+                say!("resumed from {}", p.display());
+            }
+            say!(
                 "{} at t = {:.4e} s after {} steps: {} particles ({} fluid, {} wall), {} frames, {:.1} s wall ({:.3e} particle-steps/s)",
                 if s.ending == Ending::Finished {
                     "finished"
@@ -289,21 +429,36 @@ fn run(
                 s.wall_s,
                 s.particles as f64 * s.steps as f64 / s.wall_s
             );
-            eprintln!(
+            say!(
                 "output: {0}/history.csv, {0}/frames.pvd, {0}/case.toml",
                 out.display()
             );
             if out.join("summary.json").is_file() {
-                eprintln!(
+                say!(
                     "droplet: {0}/summary.json, {0}/report.md, {0}/plots/deformation.png",
                     out.display()
                 );
             }
-            if s.ending == Ending::Finished { 0 } else { 130 }
+            if s.ending == Ending::Finished {
+                0
+            } else {
+                if let Some(p) = &s.last_checkpoint {
+                    say!(
+                        "checkpoint: {} (continue with: dropsph run --resume {})",
+                        p.display(),
+                        out.display()
+                    );
+                }
+                128 + SIGNAL.load(Ordering::SeqCst).max(2)
+            }
         }
         Err(e) => {
             eprintln!("error: {e:#}");
-            1
+            match e.downcast_ref::<RunError>() {
+                Some(RunError::Unstable(_)) => 4,
+                Some(RunError::Folder(_)) => 5,
+                None => 1,
+            }
         }
     }
 }

@@ -15,7 +15,7 @@
 //! Everything is deterministic: the order of neighbours depends only on the
 //! particle positions, never on the thread count.
 
-use crate::particles::Particles;
+use crate::particles::{HaloFields, Particles};
 use crate::vector::norm2;
 use rayon::prelude::*;
 
@@ -113,6 +113,8 @@ pub enum SearchError {
         "the particle cloud spans {cells} cells (more than the limit {limit}): a particle has flown far outside the domain"
     )]
     TooManyCells { cells: usize, limit: usize },
+    #[error("a checkpoint's particles are not in the order of their last rebuild")]
+    Inconsistent,
 }
 
 /// Neighbour search state.
@@ -144,21 +146,76 @@ impl<const D: usize> NeighborSearch<D> {
     /// True when some particle moved more than skin/2 since the last rebuild
     /// (or the particle count changed).
     pub fn needs_rebuild(&self, p: &Particles<D>) -> bool {
-        if self.x_ref.len() != p.n_owned {
-            return true;
-        }
         let lim = 0.25 * self.skin * self.skin;
-        p.x[..p.n_owned]
-            .par_iter()
-            .zip(self.x_ref.par_iter())
-            .any(|(x, x0)| norm2(&crate::vector::sub(x, x0)) > lim)
+        let local = self.x_ref.len() != p.n_owned
+            || p.x[..p.n_owned]
+                .par_iter()
+                .zip(self.x_ref.par_iter())
+                .any(|(x, x0)| norm2(&crate::vector::sub(x, x0)) > lim);
+        // every rank rebuilds when one must
+        crate::parallel::world().any(local)
     }
 
-    /// Wraps, sorts, makes periodic halos and builds the neighbour list.
+    /// The owned positions at the last rebuild (the list was built from
+    /// them).
+    pub fn reference_positions(&self) -> &[[f64; D]] {
+        &self.x_ref
+    }
+
+    /// Rebuilds the list a checkpoint's run had: `p` holds the owned
+    /// particles in the order of their last rebuild, `x_ref` their
+    /// positions then. The rebuild from `x_ref` keeps that order (the
+    /// positions are wrapped already and sorted by cell, and the sort is
+    /// stable), so halos and list come out as they were; the current
+    /// positions are then put back and the halo moved to them.
+    pub fn rebuild_as_at(
+        &mut self,
+        p: &mut Particles<D>,
+        dom: &Domain<D>,
+        x_ref: Vec<[f64; D]>,
+    ) -> Result<(), SearchError> {
+        let n = p.n_owned;
+        assert_eq!(
+            x_ref.len(),
+            n,
+            "reference positions for every owned particle"
+        );
+        let x_now = std::mem::replace(&mut p.x, x_ref);
+        let ids: Vec<u32> = p.id[..n].to_vec();
+        self.rebuild(p, dom)?;
+        if p.id[..n] != ids[..] {
+            return Err(SearchError::Inconsistent);
+        }
+        p.x[..n].copy_from_slice(&x_now[..n]);
+        p.refresh_halo(HaloFields::Kinematics);
+        Ok(())
+    }
+
+    /// Wraps, sorts, makes periodic halos and builds the neighbour list;
+    /// with several MPI ranks also rebalances the slabs, migrates particles
+    /// and exchanges ghosts (a collective call).
     pub fn rebuild(&mut self, p: &mut Particles<D>, dom: &Domain<D>) -> Result<(), SearchError> {
+        self.rebuild_with(p, dom, crate::parallel::world().is_parallel())
+    }
+
+    /// [`rebuild`](Self::rebuild) of this rank's particles alone, as in a
+    /// serial run (for set-up passes over a whole particle set).
+    pub fn rebuild_local(
+        &mut self,
+        p: &mut Particles<D>,
+        dom: &Domain<D>,
+    ) -> Result<(), SearchError> {
+        self.rebuild_with(p, dom, false)
+    }
+
+    fn rebuild_with(
+        &mut self,
+        p: &mut Particles<D>,
+        dom: &Domain<D>,
+        parallel: bool,
+    ) -> Result<(), SearchError> {
         let radius = self.radius();
         p.clear_halo();
-        let n = p.n_owned;
         // 1. wrap periodic axes
         for x in p.x.iter_mut() {
             for k in 0..D {
@@ -173,36 +230,58 @@ impl<const D: usize> NeighborSearch<D> {
                 }
             }
         }
-        // 2. sort owned particles by cell
+        // 2. with several ranks: balanced slabs along x, particles moved
+        //    to the rank of their slab
+        let comm = crate::parallel::world();
+        let slabs = if parallel {
+            let x0: Vec<f64> = p.x.iter().map(|x| x[0]).collect();
+            let s =
+                crate::parallel::decomp::Slabs::balance(comm, &x0, dom.lo[0], dom.hi[0], radius);
+            crate::parallel::ghosts::migrate(comm, p, &s);
+            Some(s)
+        } else {
+            None
+        };
+        let n = p.n_owned;
+        // 3. sort owned particles by cell
         if n > 0 {
             let grid = Grid::around(&p.x[..n], radius, &p.id)?;
             let keys: Vec<u32> = p.x[..n].iter().map(|x| grid.cell_of(x) as u32).collect();
             let order = counting_sort(&keys, grid.ncells);
             p.permute_owned(&order);
         }
-        // 3. periodic and mirror halo copies, axis by axis (so corners get
-        //    their copies); a copy of a copy composes the transforms
+        // 4. with several ranks: ghosts from the other slabs (and this
+        //    slab's own periodic images along x)
+        if let Some(s) = &slabs {
+            let l = dom.periodic[0].then(|| dom.length(0));
+            crate::parallel::ghosts::build(comm, p, s, radius, l);
+        }
+        // 5. periodic and mirror halo copies, axis by axis (so corners get
+        //    their copies); a copy of a copy composes the transforms (a
+        //    ghost from another rank is a source of its own)
         for k in 0..D {
             let mirror = dom.mirror[k];
-            if !dom.periodic[k] && !mirror[0] && !mirror[1] {
+            let periodic = dom.periodic[k] && !(parallel && k == 0);
+            if !periodic && !mirror[0] && !mirror[1] {
                 continue;
             }
             let l = dom.length(k);
             let cur = p.len();
             for i in 0..cur {
                 let xi = p.x[i][k];
-                let (src, base, mask) = if i < n {
-                    (i, [0.0; D], 0u8)
-                } else {
-                    (
-                        p.halo_src[i - n] as usize,
-                        p.halo_shift[i - n],
-                        p.halo_flip[i - n],
-                    )
-                };
+                let (src, base, mask) =
+                    if i < n || p.halo_src[i - n] == crate::parallel::ghosts::REMOTE {
+                        (i, [0.0; D], 0u8)
+                    } else {
+                        (
+                            p.halo_src[i - n] as usize,
+                            p.halo_shift[i - n],
+                            p.halo_flip[i - n],
+                        )
+                    };
                 let near_lo = xi < dom.lo[k] + radius;
                 let near_hi = xi >= dom.hi[k] - radius;
-                if dom.periodic[k] {
+                if periodic {
                     if near_lo {
                         let mut s = base;
                         s[k] += l;
@@ -224,7 +303,7 @@ impl<const D: usize> NeighborSearch<D> {
                 }
             }
         }
-        // 4. bucket everything and build the list
+        // 6. bucket everything and build the list
         build_list(&mut self.list, &p.x, n, radius, &p.id)?;
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x[..n]);

@@ -99,6 +99,10 @@ pub struct Particles<const D: usize> {
     /// `x_g[k] = −x_s[k] + shift[k]`, and its velocity and normals have
     /// component k reversed.
     pub halo_flip: Vec<u8>,
+    /// Ghosts exchanged with other ranks (empty in a serial run), see
+    /// [`crate::parallel::ghosts`]; their `halo_src` is
+    /// [`crate::parallel::ghosts::REMOTE`].
+    pub ghosts: crate::parallel::ghosts::GhostPlan<D>,
 }
 
 /// Applies a halo transform to a vector (positions also get the shift).
@@ -145,6 +149,7 @@ impl<const D: usize> Particles<D> {
             halo_src: Vec::new(),
             halo_shift: Vec::new(),
             halo_flip: Vec::new(),
+            ghosts: Default::default(),
         }
     }
 
@@ -240,6 +245,110 @@ impl<const D: usize> Particles<D> {
         self.halo_src.clear();
         self.halo_shift.clear();
         self.halo_flip.clear();
+        self.ghosts = Default::default();
+    }
+
+    /// Appends a ghost received from another rank (see
+    /// [`crate::parallel::ghosts`]): `s` = [m, rho, vol, p], `pk` = [phase,
+    /// kind], `per` per fluid (normal, nmag, cfrac, pwall).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_ghost(
+        &mut self,
+        x: [f64; D],
+        v: [f64; D],
+        a: [f64; D],
+        s: [f64; 4],
+        pk: [u8; 2],
+        id: u32,
+        per: &[([f64; D], f64, f64, f64)],
+        curv: f64,
+        dominant: u8,
+    ) {
+        self.x.push(x);
+        self.v.push(v);
+        self.a.push(a);
+        self.m.push(s[0]);
+        self.rho.push(s[1]);
+        self.vol.push(s[2]);
+        self.p.push(s[3]);
+        self.phase.push(pk[0]);
+        self.kind.push(pk[1]);
+        self.id.push(id);
+        for &(n, nm, cf, pw) in per {
+            self.normal.push(n);
+            self.nmag.push(nm);
+            self.cfrac.push(cf);
+            self.pwall.push(pw);
+        }
+        self.curv.push(curv);
+        self.dominant.push(dominant);
+        self.halo_src.push(crate::parallel::ghosts::REMOTE);
+        self.halo_shift.push([0.0; D]);
+        self.halo_flip.push(0);
+    }
+
+    /// The owned particles `idx`, as an owned-only set.
+    pub fn subset(&self, idx: &[u32]) -> Particles<D> {
+        fn pick<T: Copy>(v: &[T], idx: &[u32]) -> Vec<T> {
+            idx.iter().map(|&i| v[i as usize]).collect()
+        }
+        let np = self.nphase;
+        let flat: Vec<u32> = idx
+            .iter()
+            .flat_map(|&i| (0..np as u32).map(move |k| i * np as u32 + k))
+            .collect();
+        Particles {
+            n_owned: idx.len(),
+            x: pick(&self.x, idx),
+            v: pick(&self.v, idx),
+            a: pick(&self.a, idx),
+            m: pick(&self.m, idx),
+            rho: pick(&self.rho, idx),
+            vol: pick(&self.vol, idx),
+            p: pick(&self.p, idx),
+            phase: pick(&self.phase, idx),
+            kind: pick(&self.kind, idx),
+            id: pick(&self.id, idx),
+            nphase: np,
+            normal: pick(&self.normal, &flat),
+            nmag: pick(&self.nmag, &flat),
+            cfrac: pick(&self.cfrac, &flat),
+            pwall: pick(&self.pwall, &flat),
+            curv: pick(&self.curv, idx),
+            dominant: pick(&self.dominant, idx),
+            grad_c: pick(&self.grad_c, idx),
+            iface_dir: pick(&self.iface_dir, idx),
+            halo_src: Vec::new(),
+            halo_shift: Vec::new(),
+            halo_flip: Vec::new(),
+            ghosts: Default::default(),
+        }
+    }
+
+    /// Appends the owned particles of `o` (halo entries of both cleared).
+    pub fn append_owned(&mut self, o: Particles<D>) {
+        debug_assert!(self.halo_src.is_empty() && o.nphase == self.nphase);
+        let n = o.n_owned;
+        self.x.extend(&o.x[..n]);
+        self.v.extend(&o.v[..n]);
+        self.a.extend(&o.a[..n]);
+        self.m.extend(&o.m[..n]);
+        self.rho.extend(&o.rho[..n]);
+        self.vol.extend(&o.vol[..n]);
+        self.p.extend(&o.p[..n]);
+        self.phase.extend(&o.phase[..n]);
+        self.kind.extend(&o.kind[..n]);
+        self.id.extend(&o.id[..n]);
+        let f = n * self.nphase;
+        self.normal.extend(&o.normal[..f]);
+        self.nmag.extend(&o.nmag[..f]);
+        self.cfrac.extend(&o.cfrac[..f]);
+        self.pwall.extend(&o.pwall[..f]);
+        self.curv.extend(&o.curv[..n]);
+        self.dominant.extend(&o.dominant[..n]);
+        self.grad_c.extend(&o.grad_c[..n]);
+        self.iface_dir.extend(&o.iface_dir[..n]);
+        self.n_owned += n;
     }
 
     /// Appends a halo copy of owned particle `src` shifted by `shift`.
@@ -277,8 +386,14 @@ impl<const D: usize> Particles<D> {
 
     /// Copies the given fields from the owned originals to their halo copies.
     pub fn refresh_halo(&mut self, fields: HaloFields) {
+        if self.ghosts.is_active() {
+            crate::parallel::ghosts::exchange(self, fields);
+        }
         let n = self.n_owned;
         for (k, &s) in self.halo_src.iter().enumerate() {
+            if s == crate::parallel::ghosts::REMOTE {
+                continue;
+            }
             let s = s as usize;
             let g = n + k;
             match fields {
@@ -346,5 +461,92 @@ impl<const D: usize> Particles<D> {
         perm(&mut self.dominant, order);
         perm(&mut self.grad_c, order);
         perm(&mut self.iface_dir, order);
+    }
+}
+
+impl<const D: usize> Particles<D> {
+    /// Writes every owned field (halo entries are rebuilt on reading).
+    pub fn save_owned(&self, e: &mut crate::checkpoint::Encoder) {
+        let n = self.n_owned;
+        let np = self.nphase;
+        e.tag("particles");
+        e.u64(n as u64);
+        e.u64(np as u64);
+        e.vecs(&self.x[..n]);
+        e.vecs(&self.v[..n]);
+        e.vecs(&self.a[..n]);
+        e.f64s(&self.m[..n]);
+        e.f64s(&self.rho[..n]);
+        e.f64s(&self.vol[..n]);
+        e.f64s(&self.p[..n]);
+        e.bytes(&self.phase[..n]);
+        e.bytes(&self.kind[..n]);
+        e.u32s(&self.id[..n]);
+        e.vecs(&self.normal[..n * np]);
+        e.f64s(&self.nmag[..n * np]);
+        e.f64s(&self.cfrac[..n * np]);
+        e.f64s(&self.pwall[..n * np]);
+        e.f64s(&self.curv[..n]);
+        e.bytes(&self.dominant[..n]);
+        e.vecs(&self.grad_c[..n]);
+        e.vecs(&self.iface_dir[..n]);
+    }
+
+    /// Reads what [`save_owned`](Self::save_owned) wrote: an owned-only set.
+    pub fn load_owned(
+        d: &mut crate::checkpoint::Decoder,
+    ) -> Result<Self, crate::checkpoint::CheckpointError> {
+        use crate::checkpoint::CheckpointError;
+        d.tag("particles")?;
+        let n = d.u64()? as usize;
+        let np = d.u64()? as usize;
+        if !(1..=MAX_PHASES).contains(&np) {
+            return Err(CheckpointError::Payload(format!("{np} fluids")));
+        }
+        let p = Particles {
+            n_owned: n,
+            x: d.vecs()?,
+            v: d.vecs()?,
+            a: d.vecs()?,
+            m: d.f64s()?,
+            rho: d.f64s()?,
+            vol: d.f64s()?,
+            p: d.f64s()?,
+            phase: d.bytes()?,
+            kind: d.bytes()?,
+            id: d.u32s()?,
+            nphase: np,
+            normal: d.vecs()?,
+            nmag: d.f64s()?,
+            cfrac: d.f64s()?,
+            pwall: d.f64s()?,
+            curv: d.f64s()?,
+            dominant: d.bytes()?,
+            grad_c: d.vecs()?,
+            iface_dir: d.vecs()?,
+            halo_src: Vec::new(),
+            halo_shift: Vec::new(),
+            halo_flip: Vec::new(),
+            ghosts: Default::default(),
+        };
+        let per = [p.x.len(), p.v.len(), p.a.len(), p.m.len(), p.rho.len()];
+        let per2 = [p.vol.len(), p.p.len(), p.phase.len(), p.kind.len()];
+        let per3 = [p.id.len(), p.curv.len(), p.dominant.len()];
+        let per4 = [p.grad_c.len(), p.iface_dir.len()];
+        let flat = [p.normal.len(), p.nmag.len(), p.cfrac.len(), p.pwall.len()];
+        if per
+            .iter()
+            .chain(&per2)
+            .chain(&per3)
+            .chain(&per4)
+            .any(|&l| l != n)
+            || flat.iter().any(|&l| l != n * np)
+            || p.phase.iter().any(|&q| q as usize >= np)
+        {
+            return Err(CheckpointError::Payload(
+                "the particle arrays disagree in length".into(),
+            ));
+        }
+        Ok(p)
     }
 }

@@ -1,34 +1,93 @@
-//! Drives a case: output folder, time loop with samplers, progress bar,
-//! clean stop on Ctrl-C.
+//! Drives a case: output folder, time loop with samplers, checkpoints,
+//! progress bar, clean stop on a signal, diagnosis of an unstable run.
 //!
 //! The output folder holds `case.toml` (the resolved case), `history.csv`
-//! (one row per `history_interval`), `frames/frame_NNNNN.vtu` and
-//! `frames.pvd` (ParaView opens the series), written atomically.
+//! (one row per `history_interval`, appended a whole row at a time),
+//! `frames/frame_NNNNN.vtu` and `frames.pvd` (ParaView opens the series,
+//! written atomically), `checkpoints/` (see [`crate::checkpoint`]) and, for
+//! a finished droplet case, `summary.json`, `report.md` and `plots/`.
+//!
+//! **Folder safety.** A run takes the lock `.dropsph.lock` in its folder
+//! for as long as it writes there (an OS file lock: a killed run releases
+//! it), so two runs into one folder are refused. A fresh run refuses a
+//! folder that holds another run unless told to overwrite it or resume it.
+//!
+//! **Resume.** [`Start::Resume`] rebuilds the case from the folder's
+//! `case.toml`, takes the newest checkpoint that passes its checks
+//! (skipping, with a warning, a truncated or corrupt one), cuts
+//! history.csv back to the checkpoint's length and continues: the files it
+//! writes are byte-identical to those of the run that was never stopped.
+//!
+//! **Instability.** When the simulation stops as unstable (a non-finite
+//! value, a density out of bounds, a time step below its floor, a particle
+//! far outside the domain) the state is written to `diverged.vtu`, the
+//! checkpoints are left as they are, and [`RunError::Unstable`] says what,
+//! where and when.
 
 use crate::case::{Case, build};
+use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::measure::droplet::DropletMonitor;
 use crate::output::{csv::HistoryWriter, pvd::PvdWriter, vtu};
 use crate::sim::Simulation;
 use crate::vector::to3;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Ending {
     Finished,
-    /// Stopped by a signal after writing the current frame.
+    /// Stopped by a signal after writing the current frame and a
+    /// checkpoint.
     Interrupted,
+}
+
+/// What to do with the output folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// A new run; refused if the folder holds another run.
+    Fresh,
+    /// A new run, removing the files of the run the folder holds.
+    Overwrite,
+    /// Continue the run in the folder from its newest valid checkpoint
+    /// (from the beginning if it has none). `case_changed`: the case was
+    /// changed on purpose (`--set` on resume), so its hash is not checked.
+    Resume { case_changed: bool },
 }
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out: PathBuf,
     pub progress: bool,
-    /// Set by a signal handler; the run stops at the next step.
-    pub stop: Arc<AtomicBool>,
+    /// Set by a signal handler; the run stops after the current step.
+    pub stop: &'static AtomicBool,
+    pub start: Start,
+}
+
+impl RunOptions {
+    /// A fresh run into `out` without a progress bar and never stopped.
+    pub fn quiet(out: &Path) -> Self {
+        static NEVER: AtomicBool = AtomicBool::new(false);
+        RunOptions {
+            out: out.to_path_buf(),
+            progress: false,
+            stop: &NEVER,
+            start: Start::Fresh,
+        }
+    }
+}
+
+/// Errors with their own exit status.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The simulation became unstable (message: what, where, when, and
+    /// where the diagnostic frame and the last checkpoint are).
+    #[error("{0}")]
+    Unstable(String),
+    /// The output folder is in use or holds another run.
+    #[error("{0}")]
+    Folder(String),
 }
 
 #[derive(Clone, Debug)]
@@ -41,15 +100,94 @@ pub struct RunSummary {
     pub wall_particles: usize,
     pub frames: usize,
     pub wall_s: f64,
+    /// The checkpoint the run resumed from, if any.
+    pub resumed_from: Option<PathBuf>,
+    /// The newest checkpoint written.
+    pub last_checkpoint: Option<PathBuf>,
+}
+
+/// The files a run writes into its folder (what `--overwrite` removes).
+pub const RUN_FILES: [&str; 9] = [
+    "case.toml",
+    "history.csv",
+    "frames.pvd",
+    "frames",
+    "checkpoints",
+    "summary.json",
+    "report.md",
+    "plots",
+    "diverged.vtu",
+];
+
+/// Whether a folder holds (part of) a run.
+pub fn holds_run(dir: &Path) -> bool {
+    ["case.toml", "history.csv", "checkpoints"]
+        .iter()
+        .any(|f| dir.join(f).exists())
+}
+
+/// The name of the lock file in a run folder.
+pub const LOCK_FILE: &str = ".dropsph.lock";
+
+/// Creates the folder and takes its lock (held until the file is dropped).
+fn lock_folder(out: &Path) -> Result<std::fs::File> {
+    std::fs::create_dir_all(out.join("frames"))
+        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    let path = out.join(LOCK_FILE);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot create the lock file {}", path.display()))?;
+    match f.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            return Err(RunError::Folder(format!(
+                "another dropsph run is writing into {} (it holds {}); wait for it or choose another --out",
+                out.display(),
+                path.display()
+            ))
+            .into());
+        }
+        Err(std::fs::TryLockError::Error(e)) => {
+            return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+        }
+    }
+    let _ = f.set_len(0);
+    let _ = std::io::Write::write_all(&mut &f, format!("{}\n", std::process::id()).as_bytes());
+    Ok(f)
 }
 
 /// Runs a resolved case into `opts.out`.
 pub fn run_case(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
-    match case.case.dim {
+    let r = match case.case.dim {
         2 => run_d::<2>(case, file, opts),
         3 => run_d::<3>(case, file, opts),
         d => anyhow::bail!("{file}: key `case.dim`: must be 2 or 3 (got {d})"),
-    }
+    };
+    r.map_err(|e| {
+        // a full disk: say so, and what is left to continue from
+        let full = e.chain().any(|c| {
+            c.downcast_ref::<std::io::Error>().is_some_and(|io| {
+                io.kind() == std::io::ErrorKind::StorageFull
+                    || io.kind() == std::io::ErrorKind::FileTooLarge
+                    || matches!(io.raw_os_error(), Some(27 | 28))
+            })
+        });
+        if full {
+            let last = checkpoint::list(&opts.out)
+                .first()
+                .map_or("none".into(), |(_, p)| p.display().to_string());
+            e.context(format!(
+                "the disk is full (or a file-size limit was reached) while writing into {}; the last checkpoint is intact ({last}): make room, then continue with `dropsph run --resume {}`",
+                opts.out.display(),
+                opts.out.display()
+            ))
+        } else {
+            e
+        }
+    })
 }
 
 /// Column names of history.csv after `t` and `step`.
@@ -138,7 +276,11 @@ fn history_row<const D: usize>(sim: &Simulation<D>, prev: &mut FluxMeter) -> Vec
         d.momentum[2],
         d.max_speed,
         d.per_phase.iter().map(|p| p.count).sum::<usize>() as f64,
-        sim.wall_crossings as f64,
+        {
+            let mut wc = [sim.wall_crossings as f64];
+            crate::parallel::world().sum_f64(&mut wc);
+            wc[0]
+        },
         st.mass_in,
         st.mass_out,
         flux_in,
@@ -157,6 +299,38 @@ fn history_row<const D: usize>(sim: &Simulation<D>, prev: &mut FluxMeter) -> Vec
         r.extend_from_slice(&[ph.kinetic_energy, ph.mean_pressure]);
     }
     r
+}
+
+/// The point fields of a frame: (name, VTK type, components), as
+/// [`write_frame`] writes them.
+const FRAME_FIELDS: [(&str, &str, usize); 8] = [
+    ("velocity", "Float64", 3),
+    ("density", "Float64", 1),
+    ("pressure", "Float64", 1),
+    ("fluid", "Int32", 1),
+    ("kind", "Int32", 1),
+    ("normal", "Float64", 3),
+    ("curvature", "Float64", 1),
+    ("id", "Int32", 1),
+];
+
+/// The `.pvtu` index of a frame written as one piece per rank (ParaView
+/// opens it as one dataset).
+fn pvtu_text(pieces: &[String]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n    <PPointData>\n",
+    );
+    for (name, ty, nc) in FRAME_FIELDS {
+        s.push_str(&format!(
+            "      <PDataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{nc}\"/>\n"
+        ));
+    }
+    s.push_str("    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n");
+    for p in pieces {
+        s.push_str(&format!("    <Piece Source=\"{p}\"/>\n"));
+    }
+    s.push_str("  </PUnstructuredGrid>\n</VTKFile>\n");
+    s
 }
 
 /// Writes the owned particles of `sim` as a VTU file.
@@ -238,48 +412,336 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
     )
 }
 
-fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
-    let wall = std::time::Instant::now();
-    let out = &opts.out;
-    std::fs::create_dir_all(out.join("frames"))
-        .with_context(|| format!("cannot create the output folder {}", out.display()))?;
-    crate::output::atomic::write_atomic(&out.join("case.toml"), case.to_toml().as_bytes())?;
-    let mut sim = build::simulation::<D>(case, file)?;
-    // a droplet case's columns come first (fixed names, see measure::droplet)
-    let mut monitor = DropletMonitor::new(case);
-    let mut columns = monitor.as_ref().map(|m| m.columns()).unwrap_or_default();
-    columns.extend(history_columns(case));
-    let mut hist = HistoryWriter::create(&out.join("history.csv"), &columns)?;
-    let mut row = |sim: &Simulation<D>, meter: &mut FluxMeter| -> Vec<f64> {
+/// The driver's schedule: what a checkpoint needs beyond the simulation.
+#[derive(Clone, Debug)]
+struct Schedule {
+    next_hist: f64,
+    next_frame: f64,
+    next_checkpoint: f64,
+    frames: usize,
+    meter: FluxMeter,
+}
+
+impl Schedule {
+    fn save(&self, e: &mut Encoder, hist: &HistoryWriter, pvd: &PvdWriter) {
+        e.tag("driver");
+        e.f64(self.next_hist);
+        e.f64(self.next_frame);
+        e.f64(self.next_checkpoint);
+        e.u64(self.frames as u64);
+        e.f64(self.meter.t);
+        e.f64(self.meter.mass_in);
+        e.f64(self.meter.mass_out);
+        e.u64(hist.bytes());
+        e.u64(pvd.entries().len() as u64);
+        for (t, name) in pvd.entries() {
+            e.f64(*t);
+            e.str(name);
+        }
+    }
+
+    /// The schedule, the history length and the `.pvd` entries.
+    #[allow(clippy::type_complexity)]
+    fn load(d: &mut Decoder) -> Result<(Self, u64, Vec<(f64, String)>), CheckpointError> {
+        d.tag("driver")?;
+        let s = Schedule {
+            next_hist: d.f64()?,
+            next_frame: d.f64()?,
+            next_checkpoint: d.f64()?,
+            frames: d.u64()? as usize,
+            meter: FluxMeter {
+                t: d.f64()?,
+                mass_in: d.f64()?,
+                mass_out: d.f64()?,
+            },
+        };
+        let hist_len = d.u64()?;
+        let n = d.len(16)?;
+        let mut entries = Vec::with_capacity(n);
+        for _ in 0..n {
+            entries.push((d.f64()?, d.str()?));
+        }
+        Ok((s, hist_len, entries))
+    }
+}
+
+/// One run's output files and samplers.
+struct Outputs {
+    out: PathBuf,
+    /// history.csv and frames.pvd: written by rank 0 alone.
+    hist: Option<HistoryWriter>,
+    pvd: Option<PvdWriter>,
+    /// Time of the last frame written.
+    last_frame: f64,
+    monitor: Option<DropletMonitor>,
+    case_hash: u64,
+    keep: usize,
+}
+
+impl Outputs {
+    fn row<const D: usize>(&mut self, sim: &Simulation<D>, meter: &mut FluxMeter) -> Result<()> {
         let mut r = vec![sim.t];
-        if let Some(m) = monitor.as_mut() {
+        if let Some(m) = self.monitor.as_mut() {
             r.extend(m.row(sim));
         }
         r.extend(&history_row(sim, meter)[1..]);
+        if let Some(h) = self.hist.as_mut() {
+            h.append(&r)?;
+        }
+        Ok(())
+    }
+
+    /// A frame: one `.vtu`, or with several ranks one piece per rank and
+    /// a `.pvtu` index (rank 0).
+    fn frame<const D: usize>(&mut self, sim: &Simulation<D>, frames: &mut usize) -> Result<()> {
+        let comm = crate::parallel::world();
+        let stem = format!("frame_{:05}", *frames);
+        let file = if comm.is_parallel() {
+            let piece = |r: usize| format!("{stem}_r{r:04}.vtu");
+            let w = write_frame(sim, &self.out.join("frames").join(piece(comm.rank())));
+            agree(comm, w.map_err(anyhow::Error::from))?;
+            if comm.is_root() {
+                let pieces: Vec<String> = (0..comm.size()).map(piece).collect();
+                crate::output::atomic::write_atomic(
+                    &self.out.join("frames").join(format!("{stem}.pvtu")),
+                    pvtu_text(&pieces).as_bytes(),
+                )?;
+            }
+            format!("frames/{stem}.pvtu")
+        } else {
+            write_frame(sim, &self.out.join("frames").join(format!("{stem}.vtu")))?;
+            format!("frames/{stem}.vtu")
+        };
+        if let Some(pvd) = self.pvd.as_mut() {
+            pvd.add(sim.t, &file)?;
+        }
+        self.last_frame = sim.t;
+        *frames += 1;
+        Ok(())
+    }
+
+    fn checkpoint<const D: usize>(&self, sim: &Simulation<D>, sched: &Schedule) -> Result<PathBuf> {
+        let (Some(hist), Some(pvd)) = (&self.hist, &self.pvd) else {
+            anyhow::bail!("checkpoints are not yet written by runs on several MPI ranks");
+        };
+        hist.sync()?;
+        let mut e = Encoder::default();
+        sched.save(&mut e, hist, pvd);
+        sim.save_state(&mut e);
+        e.bool(self.monitor.is_some());
+        if let Some(m) = &self.monitor {
+            m.save_state(&mut e);
+        }
+        let h = checkpoint::Header {
+            dim: D as u32,
+            case_hash: self.case_hash,
+            step: sim.step,
+            t: sim.t,
+        };
+        checkpoint::write(&self.out, &h, &e.buf, self.keep)
+            .with_context(|| format!("cannot write the checkpoint at step {}", sim.step))
+    }
+}
+
+/// Builds the simulation from the checkpoint at `path` and reopens the
+/// outputs where it left them.
+fn resume_from<const D: usize>(
+    case: &Case,
+    file: &str,
+    path: &Path,
+    columns: &[String],
+    outs: (&Path, u64, usize, bool),
+) -> Result<(Simulation<D>, Schedule, Outputs)> {
+    let (out, case_hash, keep, check_hash) = outs;
+    let bytes = std::fs::read(path)?;
+    let (h, payload) = checkpoint::decode_file(&bytes)?;
+    if h.dim != D as u32 {
+        return Err(CheckpointError::Dim(h.dim, D as u32).into());
+    }
+    if check_hash && h.case_hash != case_hash {
+        return Err(CheckpointError::Case(h.case_hash, case_hash).into());
+    }
+    let mut sim = build::simulation::<D>(case, file)?;
+    let mut d = Decoder::new(payload);
+    let (sched, hist_len, entries) = Schedule::load(&mut d)?;
+    sim.restore_state(&mut d)?;
+    let mut monitor = DropletMonitor::new(case);
+    if d.bool()? != monitor.is_some() {
+        return Err(CheckpointError::Payload("the droplet monitor".into()).into());
+    }
+    if let Some(m) = monitor.as_mut() {
+        m.load_state(&mut d)?;
+    }
+    d.finish()?;
+    let hist = HistoryWriter::resume(&out.join("history.csv"), columns, hist_len)?;
+    let pvd = PvdWriter::with_entries(&out.join("frames.pvd"), entries)?;
+    Ok((
+        sim,
+        sched,
+        Outputs {
+            out: out.to_path_buf(),
+            hist: Some(hist),
+            last_frame: pvd.entries().last().map_or(f64::NEG_INFINITY, |e| e.0),
+            pvd: Some(pvd),
+            monitor,
+            case_hash,
+            keep,
+        },
+    ))
+}
+
+/// Stops every rank when one failed (a collective call): the failing rank
+/// returns its own error, the others say where to look.
+fn agree<T>(comm: &crate::parallel::Comm, r: Result<T>) -> Result<T> {
+    if comm.any(r.is_err()) {
+        r.and_then(|_| {
+            Err(anyhow::anyhow!(
+                "stopped: another MPI rank failed (see its message)"
+            ))
+        })
+    } else {
         r
+    }
+}
+
+/// Takes the folder's lock and applies `start` to what it holds.
+fn prepare_folder(out: &Path, start: Start) -> Result<std::fs::File> {
+    let lock = lock_folder(out)?;
+    match start {
+        Start::Fresh if holds_run(out) => {
+            return Err(RunError::Folder(format!(
+                "{0} holds another run (case.toml, history.csv or checkpoints/): `dropsph run --resume {0}` continues it, `--overwrite` replaces it, or choose another --out",
+                out.display()
+            ))
+            .into());
+        }
+        Start::Overwrite => {
+            for f in RUN_FILES {
+                let p = out.join(f);
+                if p.is_dir() {
+                    std::fs::remove_dir_all(&p)
+                } else if p.exists() {
+                    std::fs::remove_file(&p)
+                } else {
+                    Ok(())
+                }
+                .with_context(|| format!("cannot remove {} (--overwrite)", p.display()))?;
+            }
+            std::fs::create_dir_all(out.join("frames"))?;
+        }
+        _ => {}
+    }
+    Ok(lock)
+}
+
+fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
+    let wall = std::time::Instant::now();
+    let out = &opts.out;
+    let comm = crate::parallel::world();
+    let root = comm.is_root();
+    if comm.is_parallel() {
+        if !case.open.is_empty() || case.droplet.is_some() {
+            anyhow::bail!(
+                "{file}: inlets and outlets ([[open]]) and the droplet measurement ([droplet]) do not run on several MPI ranks yet (issue 7); run this case on one rank"
+            );
+        }
+        if matches!(opts.start, Start::Resume { .. }) {
+            anyhow::bail!("--resume: runs on several MPI ranks write no checkpoints yet (issue 7)");
+        }
+    }
+    let lock = if root {
+        prepare_folder(out, opts.start).map(Some)
+    } else {
+        Ok(None)
     };
-    let mut pvd = PvdWriter::new(&out.join("frames.pvd"));
+    let _lock = agree(comm, lock)?;
+    let case_text = case.to_toml();
+    let case_hash = checkpoint::fnv1a(case_text.as_bytes());
+    if root {
+        crate::output::atomic::write_atomic(&out.join("case.toml"), case_text.as_bytes())?;
+    }
+    // a droplet case's columns come first (fixed names, see measure::droplet)
+    let mut columns = DropletMonitor::new(case)
+        .map(|m| m.columns())
+        .unwrap_or_default();
+    columns.extend(history_columns(case));
     let t_end = case.case.end_time;
     let dt_hist = case.case.history_interval.unwrap_or(t_end / 200.0);
     let dt_frame = case.case.frame_interval.unwrap_or(t_end / 20.0);
-    let mut frames = 0usize;
-    let write = |sim: &Simulation<D>, pvd: &mut PvdWriter, frames: &mut usize| -> Result<()> {
-        let name = format!("frame_{:05}.vtu", *frames);
-        write_frame(sim, &out.join("frames").join(&name))?;
-        pvd.add(sim.t, &format!("frames/{name}"))?;
-        *frames += 1;
-        Ok(())
+    let dt_ckpt = case.case.checkpoint_interval.unwrap_or(t_end / 10.0);
+    let wall_ckpt = case.case.checkpoint_wall_interval.unwrap_or(600.0);
+    let keep = case.case.checkpoints_kept.unwrap_or(3) as usize;
+    let infinite_if_zero = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+
+    let mut resumed_from = None;
+    let mut state = None;
+    if let Start::Resume { case_changed } = opts.start {
+        for (_, path) in checkpoint::list(out) {
+            match resume_from::<D>(
+                case,
+                file,
+                &path,
+                &columns,
+                (out, case_hash, keep, !case_changed),
+            ) {
+                Ok(s) => {
+                    resumed_from = Some(path);
+                    state = Some(s);
+                    break;
+                }
+                Err(e) => eprintln!(
+                    "warning: checkpoint {} cannot be used ({e:#}); trying the one before",
+                    path.display()
+                ),
+            }
+        }
+        if state.is_none() {
+            eprintln!(
+                "warning: no usable checkpoint in {}; the run starts from the beginning",
+                checkpoint::folder(out).display()
+            );
+        }
+    }
+    let mut last_checkpoint = resumed_from.clone();
+    let (mut sim, mut sched, mut o) = match state {
+        Some(s) => s,
+        None => {
+            let sim = build::simulation::<D>(case, file)?;
+            let mut sched = Schedule {
+                next_hist: dt_hist,
+                next_frame: infinite_if_zero(dt_frame),
+                next_checkpoint: infinite_if_zero(dt_ckpt),
+                frames: 0,
+                meter: FluxMeter::default(),
+            };
+            let hist = if root {
+                Some(HistoryWriter::create(&out.join("history.csv"), &columns)?)
+            } else {
+                None
+            };
+            let mut o = Outputs {
+                out: out.clone(),
+                hist,
+                pvd: root.then(|| PvdWriter::new(&out.join("frames.pvd"))),
+                last_frame: f64::NEG_INFINITY,
+                monitor: DropletMonitor::new(case),
+                case_hash,
+                keep,
+            };
+            o.row(&sim, &mut sched.meter)?;
+            o.frame(&sim, &mut sched.frames)?;
+            if !comm.is_parallel() {
+                last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
+            } else if root {
+                eprintln!("warning: runs on several MPI ranks write no checkpoints yet (issue 7)");
+            }
+            (sim, sched, o)
+        }
     };
-    let mut meter = FluxMeter::default();
-    hist.append(&row(&sim, &mut meter))?;
-    write(&sim, &mut pvd, &mut frames)?;
-    let mut next_hist = dt_hist;
-    let mut next_frame = if dt_frame > 0.0 {
-        dt_frame
-    } else {
-        f64::INFINITY
-    };
-    let bar = if opts.progress {
+    if root {
+        let _ = std::fs::remove_file(out.join("diverged.vtu"));
+    }
+    let bar = if opts.progress && root {
         let b = indicatif::ProgressBar::new(1000);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -291,25 +753,66 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     } else {
         None
     };
-    let mut last_steps = (std::time::Instant::now(), 0u64);
+    let mut last_steps = (std::time::Instant::now(), sim.step);
+    let mut last_wall_ckpt = std::time::Instant::now();
     let mut rate = 0.0;
     let mut ending = Ending::Finished;
+    let mut saved_at = sim.step;
     while sim.t < t_end * (1.0 - 1e-12) {
-        let target = next_hist.min(next_frame).min(t_end);
-        sim.step(Some(target))
-            .map_err(|e| anyhow::anyhow!("{file}: {e}"))?;
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
-        if sim.t >= next_hist || close(sim.t, next_hist) || close(sim.t, t_end) {
-            hist.append(&row(&sim, &mut meter))?;
-            while next_hist <= sim.t * (1.0 + 1e-9) {
-                next_hist += dt_hist;
+        let target = sched.next_hist.min(sched.next_frame).min(t_end);
+        if let Err(e) = sim.step(Some(target)) {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            let diag = if comm.is_parallel() {
+                out.join(format!("diverged_r{:04}.vtu", comm.rank()))
+            } else {
+                out.join("diverged.vtu")
+            };
+            let frame = match write_frame(&sim, &diag) {
+                Ok(()) => format!("the state as it diverged: {}", diag.display()),
+                Err(w) => format!("the diagnostic frame could not be written: {w}"),
+            };
+            let names: Vec<String> = case
+                .fluid
+                .iter()
+                .enumerate()
+                .map(|(i, f)| format!("{i} = {}", f.name))
+                .collect();
+            return Err(RunError::Unstable(format!(
+                "{file}: {e}\n  fluids: {}\n  {frame}\n  last good checkpoint: {}\n  to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",
+                names.join(", "),
+                last_checkpoint
+                    .as_ref()
+                    .map_or("none".into(), |p| p.display().to_string()),
+                out.display()
+            ))
+            .into());
+        }
+        let close = |a: f64, b: f64| b.is_finite() && (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
+        if sim.t >= sched.next_hist || close(sim.t, sched.next_hist) || close(sim.t, t_end) {
+            o.row(&sim, &mut sched.meter)?;
+            while sched.next_hist <= sim.t * (1.0 + 1e-9) {
+                sched.next_hist += dt_hist;
             }
         }
-        if sim.t >= next_frame || close(sim.t, next_frame) {
-            write(&sim, &mut pvd, &mut frames)?;
-            while next_frame <= sim.t * (1.0 + 1e-9) {
-                next_frame += dt_frame;
+        if sim.t >= sched.next_frame || close(sim.t, sched.next_frame) {
+            o.frame(&sim, &mut sched.frames)?;
+            while sched.next_frame <= sim.t * (1.0 + 1e-9) {
+                sched.next_frame += dt_frame;
             }
+        }
+        let by_time = sim.t >= sched.next_checkpoint;
+        if by_time {
+            while sched.next_checkpoint <= sim.t {
+                sched.next_checkpoint += dt_ckpt;
+            }
+        }
+        let by_wall = wall_ckpt > 0.0 && last_wall_ckpt.elapsed().as_secs_f64() >= wall_ckpt;
+        if (by_time || by_wall) && !comm.is_parallel() {
+            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
+            last_wall_ckpt = std::time::Instant::now();
+            saved_at = sim.step;
         }
         if let Some(b) = &bar {
             let el = last_steps.0.elapsed().as_secs_f64();
@@ -323,30 +826,49 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
                 sim.t, t_end, sim.step, rate
             ));
         }
-        if opts.stop.load(Ordering::SeqCst) {
+        if comm.any(opts.stop.load(Ordering::SeqCst)) {
             ending = Ending::Interrupted;
             break;
         }
     }
-    // the final state is always a frame
-    if pvd.entries().last().is_none_or(|(t, _)| *t < sim.t) {
-        write(&sim, &mut pvd, &mut frames)?;
-    }
-    if let Some(m) = &monitor {
-        let json = serde_json::to_string_pretty(&m.summary())?;
-        crate::output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
-        crate::report::run_report(out)?;
+    if ending == Ending::Interrupted {
+        // the checkpoint first (it does not list the frame below, so a
+        // resumed run writes the frames the uninterrupted one would)
+        if saved_at != sim.step && !comm.is_parallel() {
+            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
+        }
+        let mut n = sched.frames;
+        if o.last_frame < sim.t {
+            o.frame(&sim, &mut n)?;
+        }
+    } else {
+        // the final state is always a frame
+        if o.last_frame < sim.t {
+            o.frame(&sim, &mut sched.frames)?;
+        }
+        if let Some(m) = &o.monitor {
+            let json = serde_json::to_string_pretty(&m.summary())?;
+            crate::output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
+            crate::report::run_report(out)?;
+        }
     }
     if let Some(b) = bar {
         b.finish();
     }
+    let mut counts = [
+        sim.p.n_owned as i64,
+        (sim.p.n_owned - sim.p.n_fluid()) as i64,
+    ];
+    comm.sum_i64(&mut counts);
     Ok(RunSummary {
         ending,
         steps: sim.step,
         t: sim.t,
-        particles: sim.p.n_owned,
-        wall_particles: sim.p.n_owned - sim.p.n_fluid(),
-        frames,
+        particles: counts[0] as usize,
+        wall_particles: counts[1] as usize,
+        frames: sched.frames,
         wall_s: wall.elapsed().as_secs_f64(),
+        resumed_from,
+        last_checkpoint,
     })
 }

@@ -4,7 +4,7 @@
 use crate::boundary::{OpenBoundaries, Walls};
 use crate::integrate::{self, DtControl, DtLimit};
 use crate::neighbors::{Domain, NeighborSearch, SearchError};
-use crate::particles::{HaloFields, Particles};
+use crate::particles::{HaloFields, Particles, is_wall};
 use crate::physics::{self, Model};
 use crate::vector::norm2;
 use rayon::prelude::*;
@@ -30,13 +30,18 @@ pub enum SimError {
         what: String,
     },
     #[error(
-        "the time step collapsed to {dt:e} s at t = {t:e} (step {step}), below the floor {floor:e} s"
+        "the time step collapsed to {dt:e} s at t = {t:e} (step {step}), below the floor {floor:e} s (`numerics.dt_floor` × the first step), limited by {limit:?}; the largest acceleration, {accel:e} m/s², is particle {id} (fluid {phase}) at {pos:?}"
     )]
     DtCollapse {
         t: f64,
         step: u64,
         dt: f64,
         floor: f64,
+        limit: DtLimit,
+        id: u32,
+        phase: u8,
+        pos: Vec<f64>,
+        accel: f64,
     },
 }
 
@@ -93,6 +98,8 @@ pub struct Simulation<const D: usize> {
     pub dt_limit: DtLimit,
     /// A time step below this stops the run.
     pub dt_floor: f64,
+    /// A fluid density with |ρ/ρ0 − 1| above this stops the run.
+    pub density_bound: f64,
     /// Wall geometry and velocity schedule.
     pub walls: Walls<D>,
     /// Fluid particles found inside a wall (and put back) so far.
@@ -139,6 +146,7 @@ impl<const D: usize> Simulation<D> {
             dt: 0.0,
             dt_limit: DtLimit::Acoustic,
             dt_floor: 0.0,
+            density_bound: 0.5,
         };
         s.search
             .rebuild(&mut s.p, &s.domain)
@@ -208,11 +216,21 @@ impl<const D: usize> Simulation<D> {
             self.dt_limit = lim;
         }
         if self.dt < self.dt_floor {
+            let p = &self.p;
+            let worst = (0..p.n_owned)
+                .filter(|&i| p.is_fluid(i))
+                .max_by(|&i, &j| norm2(&p.a[i]).total_cmp(&norm2(&p.a[j])))
+                .unwrap_or(0);
             return Err(SimError::DtCollapse {
                 t: self.t,
                 step: self.step,
                 dt: self.dt,
                 floor: self.dt_floor,
+                limit: self.dt_limit,
+                id: p.id.get(worst).copied().unwrap_or(0),
+                phase: p.phase.get(worst).copied().unwrap_or(0),
+                pos: p.x.get(worst).map(|x| x.to_vec()).unwrap_or_default(),
+                accel: p.a.get(worst).map(|a| norm2(a).sqrt()).unwrap_or(0.0),
             });
         }
         Ok(())
@@ -242,10 +260,12 @@ impl<const D: usize> Simulation<D> {
                 return;
             };
             let p = &self.p;
-            let ke: f64 = (0..p.n_owned)
+            let mut ke = [(0..p.n_owned)
                 .filter(|&i| p.is_fluid(i) && p.phase[i] != l.phase)
                 .map(|i| 0.5 * p.m[i] * crate::vector::norm2(&p.v[i]))
-                .sum();
+                .sum::<f64>()];
+            crate::parallel::world().sum_f64(&mut ke);
+            let ke = ke[0];
             l.ke_peak = l.ke_peak.max(ke);
             if !(l.ke_peak > limit && ke < limit) {
                 return;
@@ -279,6 +299,110 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// Writes the whole dynamic state (see [`crate::checkpoint`]); what the
+    /// case fixes (model, domain, wall geometry) is rebuilt from the case.
+    pub fn save_state(&self, e: &mut crate::checkpoint::Encoder) {
+        e.tag("simulation");
+        e.f64(self.t);
+        e.u64(self.step);
+        e.f64(self.dt);
+        e.u8(self.dt_limit as u8);
+        e.f64(self.dt_floor);
+        e.u64(self.wall_crossings);
+        e.f64(self.t_eval);
+        e.f64(self.dt_taken);
+        e.bool(self.load.is_some());
+        if let Some(l) = &self.load {
+            e.f64(l.time);
+            e.f64(l.ke_peak);
+            e.bool(l.done);
+        }
+        e.u64(self.walls.specs.len() as u64);
+        for w in &self.walls.specs {
+            e.opt_f64(w.change.map(|c| c.0));
+        }
+        self.open.save_state(e);
+        self.p.save_owned(e);
+        e.vecs(self.search.reference_positions());
+    }
+
+    /// Puts the state [`save_state`](Self::save_state) wrote into a
+    /// simulation freshly built from the same case: the particles, and the
+    /// neighbour list rebuilt as it was (so the run continues bit for bit).
+    pub fn restore_state(
+        &mut self,
+        d: &mut crate::checkpoint::Decoder,
+    ) -> Result<(), crate::checkpoint::CheckpointError> {
+        use crate::checkpoint::CheckpointError;
+        d.tag("simulation")?;
+        self.t = d.f64()?;
+        self.step = d.u64()?;
+        self.dt = d.f64()?;
+        self.dt_limit = match d.u8()? {
+            0 => DtLimit::Acoustic,
+            1 => DtLimit::Viscous,
+            2 => DtLimit::Capillary,
+            3 => DtLimit::Acceleration,
+            4 => DtLimit::Growth,
+            5 => DtLimit::User,
+            k => return Err(CheckpointError::Payload(format!("time-step limit {k}"))),
+        };
+        self.dt_floor = d.f64()?;
+        self.wall_crossings = d.u64()?;
+        self.t_eval = d.f64()?;
+        self.dt_taken = d.f64()?;
+        let has_load = d.bool()?;
+        if has_load != self.load.is_some() {
+            return Err(CheckpointError::Payload(
+                "the case's load differs from the checkpoint's".into(),
+            ));
+        }
+        if let Some(l) = self.load.as_mut() {
+            l.time = d.f64()?;
+            l.ke_peak = d.f64()?;
+            l.done = d.bool()?;
+        }
+        if d.u64()? != self.walls.specs.len() as u64 {
+            return Err(CheckpointError::Payload(
+                "the number of walls differs from the case".into(),
+            ));
+        }
+        for w in self.walls.specs.iter_mut() {
+            let tc = d.opt_f64()?;
+            if let (Some(c), Some(t)) = (w.change.as_mut(), tc) {
+                c.0 = t;
+            }
+        }
+        self.open.load_state(d)?;
+        let p = Particles::<D>::load_owned(d)?;
+        if p.nphase != self.p.nphase {
+            return Err(CheckpointError::Payload(format!(
+                "{} fluids, the case has {}",
+                p.nphase, self.p.nphase
+            )));
+        }
+        if p.kind
+            .iter()
+            .any(|&k| is_wall(k) && k as usize > self.walls.specs.len())
+        {
+            return Err(CheckpointError::Payload(
+                "a wall particle of a wall the case does not have".into(),
+            ));
+        }
+        let x_ref = d.vecs::<D>()?;
+        if x_ref.len() != p.n_owned {
+            return Err(CheckpointError::Payload(
+                "reference positions for every particle".into(),
+            ));
+        }
+        self.p = p;
+        self.model.walls = self.walls.states_at(self.t);
+        self.search
+            .rebuild_as_at(&mut self.p, &self.domain, x_ref)
+            .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+        Ok(())
+    }
+
     /// The size of the step just taken.
     pub fn dt_last(&self) -> f64 {
         self.dt_taken
@@ -292,27 +416,72 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// Stops an unstable run: a non-finite value, a density outside the
+    /// bound, or a particle far outside the domain (beyond two kernel
+    /// supports of a face that is neither periodic nor a symmetry plane).
+    /// The first offending particle (in storage order, so deterministic)
+    /// is reported.
     fn check(&self) -> Result<(), SimError> {
-        let n = self.p.n_owned;
-        let bad = (0..n).into_par_iter().find_first(|&i| {
-            if !self.p.is_fluid(i) {
-                return false;
+        let p = &self.p;
+        let n = p.n_owned;
+        let dom = &self.domain;
+        let margin = 2.0 * self.model.kernel.support;
+        let bound = self.density_bound;
+        let what = |i: usize| -> Option<String> {
+            if !p.is_fluid(i) {
+                return None;
             }
-            let a = norm2(&self.p.a[i]);
-            let v = norm2(&self.p.v[i]);
-            !(a.is_finite() && v.is_finite() && self.p.rho[i].is_finite())
-        });
+            let (a, v, rho) = (norm2(&p.a[i]), norm2(&p.v[i]), p.rho[i]);
+            if !(a.is_finite() && v.is_finite() && rho.is_finite()) {
+                return Some(format!(
+                    "a non-finite value (v = {:?}, a = {:?}, rho = {})",
+                    p.v[i], p.a[i], rho
+                ));
+            }
+            let rho0 = self.model.eos[p.phase[i] as usize].rho0;
+            if (rho / rho0 - 1.0).abs() > bound {
+                return Some(format!(
+                    "density {rho:.6e} kg/m³, outside [{:.6e}, {:.6e}] (ρ0 = {rho0:e} ± {:.0} %, `numerics.density_bound`)",
+                    rho0 * (1.0 - bound),
+                    rho0 * (1.0 + bound),
+                    100.0 * bound
+                ));
+            }
+            for k in 0..D {
+                if dom.periodic[k] || dom.mirror[k][0] || dom.mirror[k][1] {
+                    continue;
+                }
+                let x = p.x[i][k];
+                if x < dom.lo[k] - margin || x > dom.hi[k] + margin {
+                    return Some(format!(
+                        "left the domain along axis {k} (x = {x:e}, domain {:e} … {:e})",
+                        dom.lo[k], dom.hi[k]
+                    ));
+                }
+            }
+            None
+        };
+        let bad = (0..n).into_par_iter().find_first(|&i| what(i).is_some());
+        // every rank stops when one finds a bad particle
+        let comm = crate::parallel::world();
+        if comm.any(bad.is_some()) && bad.is_none() {
+            return Err(SimError::Unstable {
+                t: self.t,
+                step: self.step,
+                id: u32::MAX,
+                phase: 0,
+                pos: Vec::new(),
+                what: "a bad value on another MPI rank (its message names the particle)".into(),
+            });
+        }
         if let Some(i) = bad {
             return Err(SimError::Unstable {
                 t: self.t,
                 step: self.step,
-                id: self.p.id[i],
-                phase: self.p.phase[i],
-                pos: self.p.x[i].to_vec(),
-                what: format!(
-                    "a non-finite value (v = {:?}, a = {:?}, rho = {})",
-                    self.p.v[i], self.p.a[i], self.p.rho[i]
-                ),
+                id: p.id[i],
+                phase: p.phase[i],
+                pos: p.x[i].to_vec(),
+                what: what(i).unwrap_or_default(),
             });
         }
         Ok(())
@@ -346,6 +515,43 @@ impl<const D: usize> Simulation<D> {
                 d.momentum[k] += m * p.v[i][k];
                 ph.velocity[k] += m * p.v[i][k];
                 ph.centroid[k] += m * p.x[i][k];
+            }
+        }
+        // sums over all ranks
+        let comm = crate::parallel::world();
+        if comm.is_parallel() {
+            let mut v = vec![d.kinetic_energy, d.mass, d.abs_momentum];
+            v.extend(d.momentum);
+            for ph in &d.per_phase {
+                v.extend([ph.count as f64, ph.volume, ph.mass, ph.kinetic_energy]);
+                v.push(ph.mean_pressure);
+                v.extend(ph.centroid);
+                v.extend(ph.velocity);
+            }
+            comm.sum_f64(&mut v);
+            let mut mx = [d.max_speed];
+            comm.max_f64(&mut mx);
+            d.max_speed = mx[0];
+            let mut it = v.into_iter();
+            let mut next = || it.next().unwrap_or(0.0);
+            d.kinetic_energy = next();
+            d.mass = next();
+            d.abs_momentum = next();
+            for m in d.momentum.iter_mut() {
+                *m = next();
+            }
+            for ph in d.per_phase.iter_mut() {
+                ph.count = next() as usize;
+                ph.volume = next();
+                ph.mass = next();
+                ph.kinetic_energy = next();
+                ph.mean_pressure = next();
+                for c in ph.centroid.iter_mut() {
+                    *c = next();
+                }
+                for c in ph.velocity.iter_mut() {
+                    *c = next();
+                }
             }
         }
         for ph in d.per_phase.iter_mut() {

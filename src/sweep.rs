@@ -163,15 +163,25 @@ pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<Stri
             && let Some(j) = pending.pop()
         {
             std::fs::create_dir_all(&j.out)?;
-            let log = std::fs::File::create(j.out.join("run.log"))?;
+            let log = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(j.out.join("run.log"))?;
             let mut cmd = std::process::Command::new(&exe);
-            cmd.arg("run")
-                .arg(&j.base)
-                .arg("--out")
-                .arg(&j.out)
-                .arg("--quiet");
-            for s in &j.sets {
-                cmd.arg("--set").arg(s);
+            if crate::checkpoint::list(&j.out).is_empty() {
+                // nothing to continue: a new run (replacing a partial one)
+                cmd.arg("run")
+                    .arg(&j.base)
+                    .arg("--out")
+                    .arg(&j.out)
+                    .arg("--overwrite")
+                    .arg("--quiet");
+                for s in &j.sets {
+                    cmd.arg("--set").arg(s);
+                }
+            } else {
+                // a case stopped earlier continues from its checkpoint
+                cmd.arg("run").arg("--resume").arg(&j.out).arg("--quiet");
             }
             cmd.env("RAYON_NUM_THREADS", threads.max(1).to_string())
                 .stdout(log.try_clone()?)

@@ -3,8 +3,6 @@
 use dropsph::case::{Case, build};
 use dropsph::run::{RunOptions, run_case};
 use dropsph::verify::cases;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
 
 fn drop_case(end: f64) -> Case {
     let text = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, end, None);
@@ -18,11 +16,7 @@ fn tmp(name: &str) -> std::path::PathBuf {
 }
 
 fn opts(out: &std::path::Path) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        progress: false,
-        stop: Arc::new(AtomicBool::new(false)),
-    }
+    RunOptions::quiet(out)
 }
 
 #[test]
@@ -89,11 +83,32 @@ fn refusal(text: &str, sets: &[&str]) -> String {
 fn bad_cases_are_refused_with_file_and_key() {
     let good = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, 0.1, None);
     Case::parse(&good, "t.toml", &[]).unwrap();
-    let e = refusal(&good.replace("[initial]", "[initial]\ncolour = 3"), &[]);
-    assert!(e.starts_with("t.toml:") && e.contains("colour"), "{e}");
+    let text = good.replace("[initial]", "[initial]\ncolour = 3");
+    let line = text.lines().position(|l| l == "colour = 3").unwrap() + 1;
+    let e = refusal(&text, &[]);
+    assert!(
+        e.starts_with(&format!("t.toml:{line}: key `initial.colour`: unknown key")),
+        "{e}"
+    );
+    // a misspelt key: its line and the key meant
+    let text = good.replace("viscosity =", "viscosty =");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("viscosty"))
+        .unwrap()
+        + 1;
+    let e = refusal(&text, &[]);
+    assert!(
+        e.starts_with(&format!("t.toml:{line}: key `fluid[0].viscosty`"))
+            && e.contains("did you mean `viscosity`?"),
+        "{e}"
+    );
+    // a key set by --set has no line; the message says so
     let e = refusal(&good, &["fluid.1.density=-3"]);
     assert!(
-        e.contains("fluid[1].density") && e.contains("positive"),
+        e.starts_with("t.toml: key `fluid[1].density`")
+            && e.contains("allowed 1e-6")
+            && e.contains("set by --set"),
         "{e}"
     );
     let e = refusal(&good, &["resolution.particles_per_diameter=4"]);

@@ -396,3 +396,97 @@ impl<const D: usize> OpenBoundaries<D> {
         true
     }
 }
+
+impl<const D: usize> OpenBoundaries<D> {
+    /// Writes the dynamic state: switch times (an early load moves them),
+    /// the creation queue, the counters, the next id and the markers.
+    pub fn save_state(&self, e: &mut crate::checkpoint::Encoder) {
+        e.tag("open");
+        e.u64(self.specs.len() as u64);
+        for s in &self.specs {
+            e.opt_f64(s.change.map(|c| c.0));
+        }
+        e.u64(self.pending.len() as u64);
+        for (b, x) in &self.pending {
+            e.u64(*b as u64);
+            e.vecs(std::slice::from_ref(x));
+        }
+        let st = &self.stats;
+        e.f64(st.mass_in);
+        e.f64(st.mass_out);
+        e.u64(st.created);
+        e.u64(st.removed);
+        for r in st.removed_per_fluid {
+            e.u64(r);
+        }
+        e.u64(st.inlet_backflow);
+        e.u32(self.next_id);
+        for mk in &self.markers {
+            e.u64(mk.len() as u64);
+            for (sw, sp, sv) in mk {
+                e.f64(*sw);
+                e.f64(*sp);
+                e.vecs(std::slice::from_ref(sv));
+            }
+        }
+    }
+
+    /// Reads what [`save_state`](Self::save_state) wrote into boundaries
+    /// built from the same case.
+    pub fn load_state(
+        &mut self,
+        d: &mut crate::checkpoint::Decoder,
+    ) -> Result<(), crate::checkpoint::CheckpointError> {
+        use crate::checkpoint::CheckpointError;
+        let one = |d: &mut crate::checkpoint::Decoder| -> Result<[f64; D], CheckpointError> {
+            d.vecs::<D>()?
+                .first()
+                .copied()
+                .ok_or_else(|| CheckpointError::Payload("an empty vector".into()))
+        };
+        d.tag("open")?;
+        if d.u64()? != self.specs.len() as u64 {
+            return Err(CheckpointError::Payload(
+                "the number of open boundaries differs from the case".into(),
+            ));
+        }
+        for s in self.specs.iter_mut() {
+            let tc = d.opt_f64()?;
+            if let (Some(c), Some(t)) = (s.change.as_mut(), tc) {
+                c.0 = t;
+            }
+        }
+        let np = d.len(8)?;
+        self.pending.clear();
+        for _ in 0..np {
+            let b = d.u64()? as usize;
+            if b >= self.specs.len() {
+                return Err(CheckpointError::Payload(
+                    "a queued particle's boundary".into(),
+                ));
+            }
+            self.pending.push((b, one(d)?));
+        }
+        let st = &mut self.stats;
+        st.mass_in = d.f64()?;
+        st.mass_out = d.f64()?;
+        st.created = d.u64()?;
+        st.removed = d.u64()?;
+        for r in st.removed_per_fluid.iter_mut() {
+            *r = d.u64()?;
+        }
+        st.inlet_backflow = d.u64()?;
+        self.next_id = d.u32()?;
+        for mk in self.markers.iter_mut() {
+            if d.u64()? != mk.len() as u64 {
+                return Err(CheckpointError::Payload(
+                    "the marker lattice differs from the case".into(),
+                ));
+            }
+            for m in mk.iter_mut() {
+                *m = (d.f64()?, d.f64()?, one(d)?);
+            }
+        }
+        Ok(())
+    }
+}

@@ -581,6 +581,7 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
 /// fluids touch without a σ for their pair. `file` names the case in errors.
 pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>, CaseError> {
     let err = |msg: String| CaseError {
+        line: None,
         file: file.to_string(),
         msg,
     };
@@ -588,7 +589,8 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     let (mut p, dom) = particles::<D>(c, &model);
     // which pairs of fluids touch (within the kernel support)?
     let mut ns = NeighborSearch::<D>::new(model.kernel.support, 0.0);
-    ns.rebuild(&mut p, &dom).map_err(|e| err(format!("{e}")))?;
+    ns.rebuild_local(&mut p, &dom)
+        .map_err(|e| err(format!("{e}")))?;
     let nf = c.fluid.len();
     let mut touch = [[false; MAX_PHASES]; MAX_PHASES];
     for i in 0..p.n_owned {
@@ -634,12 +636,22 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         p.m[i] = p.rho[i] / s;
     }
     p.clear_halo();
+    // every rank made the whole set; with several ranks each keeps every
+    // size-th particle, and the first rebuild moves them to their slabs
+    let next_id = p.n_owned as u32;
+    let comm = crate::parallel::world();
+    if comm.is_parallel() {
+        let keep: Vec<bool> = (0..p.n_owned)
+            .map(|i| i % comm.size() == comm.rank())
+            .collect();
+        p.retain_owned(&keep);
+    }
     let ctl = DtControl {
         cfl: c.numerics.cfl.unwrap_or(0.25),
         max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY),
+        fixed_dt: c.numerics.fixed_dt,
     };
     let skin = c.numerics.skin.unwrap_or(0.15) * model.kernel.support;
-    let next_id = p.n_owned as u32;
     let open = open_boundaries::<D>(c, &model);
     let load = match (c.initial.load_time, &c.initial.load_velocity) {
         (Some(time), Some(v)) => Some(crate::sim::Load {
@@ -663,5 +675,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     )
     .map_err(|e| err(format!("the initial state is invalid: {e}")))?;
     sim.load = load;
+    sim.density_bound = c.numerics.density_bound.unwrap_or(0.5);
+    sim.dt_floor = sim.dt * c.numerics.dt_floor.unwrap_or(1e-4);
     Ok(sim)
 }

@@ -47,6 +47,7 @@
 
 pub mod build;
 pub mod droplet;
+pub mod locate;
 pub mod sound;
 
 use crate::kernel::KernelKind;
@@ -55,12 +56,107 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// An error in a case file, naming the file and the key.
-#[derive(Debug, thiserror::Error)]
-#[error("{file}: {msg}")]
+/// An error in a case file, naming the file, the line (where the key is
+/// in the text) and the key.
+#[derive(Debug)]
 pub struct CaseError {
     pub file: String,
     pub msg: String,
+    /// The line of the key in the file, when it is there (a key set by
+    /// `--set` or expanded from `[droplet]` has none).
+    pub line: Option<usize>,
+}
+
+impl std::fmt::Display for CaseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "{}:{l}: {}", self.file, self.msg),
+            None => write!(f, "{}: {}", self.file, self.msg),
+        }
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+/// Rewrites a schema (serde) or validation message so that it names the
+/// key with its full path, suggests the nearest valid key or value for a
+/// misspelt one, and finds the key's line in the text.
+fn locate_error(msg: &str, lines: &locate::KeyLines) -> (String, Option<usize>) {
+    let msg = msg.trim_end();
+    // validation messages: "key `a[1].b`: ..." or "table `a`: ..."
+    if let Some(rest) = msg
+        .strip_prefix("key `")
+        .or_else(|| msg.strip_prefix("table `"))
+        && let Some(end) = rest.find('`')
+    {
+        let key = &rest[..end];
+        return (msg.to_string(), lines.line_of(key));
+    }
+    // schema messages: "<what>\nin `table.key`"
+    let (what, table) = match msg.rfind("\nin `") {
+        Some(i) => (
+            msg[..i].trim(),
+            msg[i + 5..].trim().trim_matches('`').to_string(),
+        ),
+        None => (msg, String::new()),
+    };
+    let join = |t: &str, k: &str| {
+        if t.is_empty() {
+            k.to_string()
+        } else {
+            format!("{t}.{k}")
+        }
+    };
+    let quoted = |prefix: &str| {
+        what.strip_prefix(prefix)
+            .and_then(|r| r.split('`').next())
+            .map(str::to_string)
+    };
+    let allowed = locate::expected_names(what);
+    if let Some(field) = quoted("unknown field `") {
+        let path = join(&table, &field);
+        let (full, line) = lines
+            .find(&path)
+            .filter(|(p, _)| p.ends_with(&field))
+            .map_or((path.clone(), None), |(p, l)| (p, Some(l)));
+        let hint = match locate::nearest(&field, &allowed) {
+            Some(n) => format!("; did you mean `{n}`?"),
+            None => String::new(),
+        };
+        return (
+            format!(
+                "key `{full}`: unknown key{hint} (allowed here: {})",
+                allowed.join(", ")
+            ),
+            line,
+        );
+    }
+    if let Some(field) = quoted("missing field `") {
+        let path = join(&table, &field);
+        return (
+            format!("key `{path}`: missing (it is required)"),
+            lines.line_of(&table),
+        );
+    }
+    if table.is_empty() {
+        return (what.to_string(), None);
+    }
+    let (full, line) = lines
+        .find(&table)
+        .map_or((table.clone(), None), |(p, l)| (p, Some(l)));
+    let full = if full.ends_with(table.rsplit('.').next().unwrap_or("")) {
+        full
+    } else {
+        table.clone()
+    };
+    let hint = match quoted("unknown variant `") {
+        Some(v) => match locate::nearest(&v, &allowed) {
+            Some(n) => format!("; did you mean `{n}`?"),
+            None => String::new(),
+        },
+        None => String::new(),
+    };
+    (format!("key `{full}`: {what}{hint}"), line)
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -403,6 +499,17 @@ pub struct Meta {
     /// Simulated time between rows of history.csv (default end_time/200).
     #[serde(default)]
     pub history_interval: Option<f64>,
+    /// Simulated time between checkpoints (default end_time/10; 0 = only
+    /// by wall time), see `checkpoint`.
+    #[serde(default)]
+    pub checkpoint_interval: Option<f64>,
+    /// Wall-clock seconds between checkpoints (default 600; 0 = only by
+    /// simulated time).
+    #[serde(default)]
+    pub checkpoint_wall_interval: Option<f64>,
+    /// How many checkpoints to keep (default 3, at least 1).
+    #[serde(default)]
+    pub checkpoints_kept: Option<u32>,
 }
 
 fn default_name() -> String {
@@ -463,6 +570,11 @@ pub struct Numerics {
     /// Largest time step [s] (default: none).
     #[serde(default)]
     pub max_dt: Option<f64>,
+    /// A constant time step [s] instead of the stability limits (default:
+    /// none; for time-step studies: too large a step makes the run stop as
+    /// unstable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fixed_dt: Option<f64>,
     /// Particle-shifting coefficient A (0 = off; default 2), see
     /// `physics::shifting`.
     #[serde(default)]
@@ -481,6 +593,14 @@ pub struct Numerics {
     /// `physics::surface`); default true, used only where three fluids meet.
     #[serde(default)]
     pub contact_line: Option<bool>,
+    /// The run stops as unstable when a fluid density leaves
+    /// ρ0 (1 ± bound) (default 0.5).
+    #[serde(default)]
+    pub density_bound: Option<f64>,
+    /// The run stops when the time step falls below this fraction of the
+    /// first step (default 1e-4).
+    #[serde(default)]
+    pub dt_floor: Option<f64>,
     /// Form of the CSF force with three fluids: "per-fluid" (default; σ_ab
     /// split into σ_a + σ_b, one colour per fluid) or "pairwise" (one
     /// colour per pair), see `physics::surface`.
@@ -713,19 +833,66 @@ impl Case {
     /// Parses a case from TOML text; `file` names the source in errors.
     /// `overrides` are `key.path=value` strings applied before parsing.
     pub fn parse(text: &str, file: &str, overrides: &[String]) -> Result<Case, CaseError> {
-        let err = |msg: String| CaseError {
+        let plain = |msg: String| CaseError {
             file: file.to_string(),
             msg,
+            line: None,
         };
-        let mut table: toml::Table =
-            toml::from_str(text).map_err(|e| err(format!("not valid TOML: {e}")))?;
+        let lines = locate::KeyLines::scan(text);
+        // keys given by --set have no line in the file
+        let overridden: Vec<String> = overrides
+            .iter()
+            .filter_map(|o| o.split_once('=').map(|(k, _)| k.trim()))
+            .map(|k| {
+                k.split('.')
+                    .map(|seg| match seg.parse::<usize>() {
+                        Ok(i) => format!("[{i}]"),
+                        Err(_) => format!(".{seg}"),
+                    })
+                    .collect::<String>()
+                    .trim_start_matches('.')
+                    .replace(".[", "[")
+            })
+            .collect();
+        let located = |msg: String| {
+            let (mut msg, mut line) = locate_error(&msg, &lines);
+            if let Some(k) = overridden
+                .iter()
+                .find(|k| msg.starts_with(&format!("key `{k}`")))
+            {
+                line = None;
+                msg.push_str(&format!(" (set by --set {k}=…)"));
+            }
+            CaseError {
+                file: file.to_string(),
+                msg,
+                line,
+            }
+        };
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            CaseError {
+                file: file.to_string(),
+                msg: format!("not valid TOML: {}", e.message().trim_end()),
+                line,
+            }
+        })?;
         for o in overrides {
-            apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
+            apply_override(&mut table, o).map_err(|m| plain(format!("--set {o}: {m}")))?;
         }
-        droplet::expand(&mut table).map_err(err)?;
-        let case: Case = Case::deserialize(toml::Value::Table(table))
-            .map_err(|e| err(format!("{}", e).trim_end().to_string()))?;
-        case.validate().map_err(err)?;
+        droplet::expand(&mut table).map_err(located)?;
+        let case: Case =
+            Case::deserialize(toml::Value::Table(table)).map_err(|e| located(e.to_string()))?;
+        case.validate().map_err(located)?;
+        // the defaults it derives (sound speeds, pressure scale) must be
+        // valid too
+        let resolved = case.resolve();
+        resolved
+            .validate()
+            .and_then(|()| resolved.check_derived())
+            .map_err(|m| located(format!("{m} (after the defaults are derived)")))?;
         Ok(case)
     }
 
@@ -735,6 +902,7 @@ impl Case {
         let text = std::fs::read_to_string(path).map_err(|e| CaseError {
             file: file.clone(),
             msg: format!("cannot read: {e}"),
+            line: None,
         })?;
         Case::parse(&text, &file, overrides)
     }
@@ -766,6 +934,45 @@ impl Case {
         }
         if let Some(v) = self.case.history_interval {
             positive("case.history_interval", v)?;
+        }
+        for (key, v) in [
+            ("case.checkpoint_interval", self.case.checkpoint_interval),
+            (
+                "case.checkpoint_wall_interval",
+                self.case.checkpoint_wall_interval,
+            ),
+        ] {
+            if let Some(v) = v
+                && !(v >= 0.0 && v.is_finite())
+            {
+                return Err(format!("key `{key}`: must be ≥ 0 and finite (got {v})"));
+            }
+        }
+        if self.case.checkpoints_kept == Some(0) {
+            return Err("key `case.checkpoints_kept`: must be at least 1 (got 0)".into());
+        }
+        if let Some(v) = self.numerics.fixed_dt {
+            positive("numerics.fixed_dt", v)?;
+            if v > self.case.end_time {
+                return Err(format!(
+                    "key `numerics.fixed_dt`: {v:e} s is longer than `case.end_time` ({:e} s)",
+                    self.case.end_time
+                ));
+            }
+        }
+        if let Some(b) = self.numerics.density_bound
+            && !(b > 0.0 && b < 1.0)
+        {
+            return Err(format!(
+                "key `numerics.density_bound`: must lie in (0, 1) (a relative deviation of the density; got {b})"
+            ));
+        }
+        if let Some(f) = self.numerics.dt_floor
+            && !(f > 0.0 && f < 1.0)
+        {
+            return Err(format!(
+                "key `numerics.dt_floor`: must lie in (0, 1) (a fraction of the first time step; got {f})"
+            ));
         }
         vec_len("domain.lo", &self.domain.lo, d)?;
         vec_len("domain.hi", &self.domain.hi, d)?;
@@ -896,6 +1103,30 @@ impl Case {
                 }
             }
         }
+        {
+            let dx = self.dx();
+            let cells: f64 = (0..d)
+                .map(|k| (self.domain.hi[k] - self.domain.lo[k]) / dx)
+                .product();
+            let key = if self.resolution.dx.is_some() {
+                "resolution.dx"
+            } else {
+                "resolution.particles_per_diameter"
+            };
+            if !(cells <= 2e9) {
+                return Err(format!(
+                    "key `{key}`: the domain would hold about {cells:.2e} particles (dx = {dx:e} m), more than the 2e9 a run can index"
+                ));
+            }
+            if let Some(dd) = self.smallest_diameter()
+                && dd / dx < 2.0
+            {
+                return Err(format!(
+                    "key `{key}`: the smallest drop (diameter {dd:e} m) would be {:.2} particles across; at least 2 are needed (10 or more to resolve its surface tension)",
+                    dd / dx
+                ));
+            }
+        }
         let nu = &self.numerics;
         if let Some(v) = nu.h_over_dx
             && !(0.8..=3.0).contains(&v)
@@ -960,10 +1191,15 @@ impl Case {
                     f.name
                 ));
             }
-            positive(&format!("fluid[{i}].density"), f.density)?;
-            if !(f.viscosity >= 0.0 && f.viscosity.is_finite()) {
+            if !(1e-6..=1e6).contains(&f.density) {
                 return Err(format!(
-                    "key `fluid[{i}].viscosity`: must be ≥ 0 Pa s (got {})",
+                    "key `fluid[{i}].density`: allowed 1e-6 … 1e6 kg/m³ (got {})",
+                    f.density
+                ));
+            }
+            if !(0.0..=1e6).contains(&f.viscosity) {
+                return Err(format!(
+                    "key `fluid[{i}].viscosity`: allowed 0 … 1e6 Pa s (got {})",
                     f.viscosity
                 ));
             }
@@ -972,8 +1208,12 @@ impl Case {
             {
                 return Err(format!("key `fluid[{i}].gamma`: allowed 1 … 10 (got {g})"));
             }
-            if let Some(c) = f.sound_speed {
-                positive(&format!("fluid[{i}].sound_speed"), c)?;
+            if let Some(c) = f.sound_speed
+                && !(c > 0.0 && c <= 1e8)
+            {
+                return Err(format!(
+                    "key `fluid[{i}].sound_speed`: allowed (0, 1e8] m/s (got {c})"
+                ));
             }
         }
         for (key, &s) in &self.surface_tension {
@@ -988,9 +1228,9 @@ impl Case {
                     names.join(", ")
                 ));
             }
-            if !(s >= 0.0 && s.is_finite()) {
+            if !(0.0..=1e3).contains(&s) {
                 return Err(format!(
-                    "key `surface_tension.{key}`: must be ≥ 0 N/m (got {s})"
+                    "key `surface_tension.{key}`: allowed 0 … 1e3 N/m (got {s})"
                 ));
             }
         }
@@ -1123,6 +1363,101 @@ impl Case {
         self.numerics.kernel.unwrap_or(KernelKind::Wendland)
     }
 
+    /// The values a resolved case derives (sound speeds, background
+    /// pressure, velocity scale) must be finite and positive; the message
+    /// names the keys they come from.
+    pub fn check_derived(&self) -> Result<(), String> {
+        let n = &self.numerics;
+        for (key, v) in [
+            ("numerics.background_pressure", n.background_pressure),
+            ("numerics.velocity_scale", n.velocity_scale),
+        ] {
+            if let Some(v) = v
+                && !(v >= 0.0 && v.is_finite())
+            {
+                return Err(format!(
+                    "key `{key}`: derived as {v} from the fluids, velocities and sizes: give it, or values in a physical range"
+                ));
+            }
+        }
+        for (i, f) in self.fluid.iter().enumerate() {
+            if let Some(c) = f.sound_speed
+                && !(c > 0.0 && c.is_finite())
+            {
+                return Err(format!(
+                    "key `fluid[{i}].sound_speed`: derived as {c} m/s from the velocity and pressure scales: give it, or values in a physical range"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Physical sanity warnings for a resolved case: a drop resolved by
+    /// too few particles, more steps than a run can take, outputs denser
+    /// than the time step. (Refusals are in [`Case::validate`].)
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        let dx = self.dx();
+        if let Some(d) = self.smallest_diameter() {
+            let ppd = d / dx;
+            if ppd < 10.0 {
+                w.push(format!(
+                    "the smallest drop is {ppd:.1} particles across (`resolution`): below 10 its curvature and surface tension are poorly resolved (the paper uses 30–60 in 2D)"
+                ));
+            }
+        }
+        let c = self
+            .fluid
+            .iter()
+            .filter_map(|f| f.sound_speed)
+            .fold(0.0, f64::max);
+        let h = dx * self.numerics.h_over_dx.unwrap_or(2.0);
+        let cfl = self.numerics.cfl.unwrap_or(0.25);
+        if c > 0.0 {
+            let dt = cfl * h / c;
+            if let Some(f) = self.numerics.fixed_dt
+                && f > dt
+            {
+                w.push(format!(
+                    "`numerics.fixed_dt` = {f:e} s exceeds the acoustic limit CFL h/c = {dt:.2e} s: the run will likely become unstable"
+                ));
+            }
+            let dt = self.numerics.fixed_dt.unwrap_or(dt);
+            let steps = self.case.end_time / dt;
+            if steps > 1e8 {
+                w.push(format!(
+                    "`case.end_time` = {:e} s is about {steps:.1e} acoustic steps of {dt:.2e} s: far more than a run can take",
+                    self.case.end_time
+                ));
+            }
+            if let Some(hi) = self.case.history_interval
+                && hi < dt
+            {
+                w.push(format!(
+                    "`case.history_interval` = {hi:e} s is shorter than the time step ({dt:.2e} s): a row every step"
+                ));
+            }
+            if let Some(fi) = self.case.frame_interval
+                && fi > 0.0
+                && fi < 10.0 * dt
+            {
+                w.push(format!(
+                    "`case.frame_interval` = {fi:e} s is under ten time steps ({dt:.2e} s each): the frames will dominate the run time and disk"
+                ));
+            }
+        }
+        if let Some(fi) = self.case.frame_interval
+            && fi > 0.0
+            && self.case.end_time / fi > 10_000.0
+        {
+            w.push(format!(
+                "`case.frame_interval` gives {:.0} frames",
+                self.case.end_time / fi
+            ));
+        }
+        w
+    }
+
     /// Diameter of the smallest sphere region.
     pub fn smallest_diameter(&self) -> Option<f64> {
         self.region
@@ -1155,6 +1490,11 @@ impl Case {
         c.case
             .history_interval
             .get_or_insert(c.case.end_time / 200.0);
+        c.case
+            .checkpoint_interval
+            .get_or_insert(c.case.end_time / 10.0);
+        c.case.checkpoint_wall_interval.get_or_insert(600.0);
+        c.case.checkpoints_kept.get_or_insert(3);
         let periodic = c.periodic();
         c.domain.periodic.get_or_insert(periodic);
         for (i, w) in c.wall.iter_mut().enumerate() {
@@ -1191,6 +1531,8 @@ impl Case {
         n.wall_repulsion_distance.get_or_insert(0.75);
         n.wall_repulsion_strength.get_or_insert(1.0);
         n.contact_line.get_or_insert(true);
+        n.density_bound.get_or_insert(0.5);
+        n.dt_floor.get_or_insert(1e-4);
         n.surface_form
             .get_or_insert(crate::physics::surface::SurfaceForm::PerFluid);
         for f in c.fluid.iter_mut() {

@@ -490,6 +490,49 @@ impl DropletMonitor {
     }
 }
 
+impl DropletMonitor {
+    /// Writes what the monitor has gathered so far (extrema, the state at
+    /// the load and the early velocities).
+    pub fn save_state(&self, e: &mut crate::checkpoint::Encoder) {
+        e.tag("droplet");
+        e.f64(self.t_load);
+        e.opt_f64(self.at_load.map(|a| a.0));
+        e.f64(self.at_load.map_or(0.0, |a| a.1));
+        e.f64(self.cross_max.0);
+        e.f64(self.cross_max.1);
+        e.f64(self.str_min.0);
+        e.f64(self.str_min.1);
+        e.f64(self.last_t);
+        let (a, b): (Vec<f64>, Vec<f64>) = self.early.iter().copied().unzip();
+        e.f64s(&a);
+        e.f64s(&b);
+    }
+
+    /// Reads what [`save_state`](Self::save_state) wrote.
+    pub fn load_state(
+        &mut self,
+        d: &mut crate::checkpoint::Decoder,
+    ) -> Result<(), crate::checkpoint::CheckpointError> {
+        d.tag("droplet")?;
+        self.t_load = d.f64()?;
+        let a0 = d.opt_f64()?;
+        let a1 = d.f64()?;
+        self.at_load = a0.map(|a| (a, a1));
+        self.cross_max = (d.f64()?, d.f64()?);
+        self.str_min = (d.f64()?, d.f64()?);
+        self.last_t = d.f64()?;
+        let a = d.f64s()?;
+        let b = d.f64s()?;
+        if a.len() != b.len() {
+            return Err(crate::checkpoint::CheckpointError::Payload(
+                "the early-velocity series".into(),
+            ));
+        }
+        self.early = a.into_iter().zip(b).collect();
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

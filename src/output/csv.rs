@@ -17,8 +17,8 @@
 //! killed run leaves complete rows plus at most one partial trailing line
 //! without a newline, which [`read_history`] ignores.
 
-use std::fs::File;
-use std::io::{self, Write};
+use std::fs::{File, OpenOptions};
+use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use super::atomic::with_path;
@@ -33,6 +33,8 @@ pub struct HistoryWriter {
     file: File,
     /// Total number of columns, including `t` and `step`.
     ncols: usize,
+    /// Bytes in the file (header and complete rows).
+    len: u64,
 }
 
 fn invalid_input(path: &Path, msg: String) -> io::Error {
@@ -109,7 +111,65 @@ impl HistoryWriter {
             path: path.to_path_buf(),
             file,
             ncols: LEADING.len() + columns.len(),
+            len: header.len() as u64,
         })
+    }
+
+    /// Reopens the history of a resumed run: the header must be the one
+    /// `columns` give, and the file is cut to its first `len` bytes (the
+    /// rows up to the checkpoint; rows a killed run wrote after it, and a
+    /// partial last line, are dropped). Appends continue from there.
+    pub fn resume(path: &Path, columns: &[String], len: u64) -> io::Result<Self> {
+        let mut header = LEADING.join(",");
+        for c in columns {
+            header.push(',');
+            header.push_str(c);
+        }
+        header.push('\n');
+        let text = std::fs::read(path).map_err(|e| with_path(path, "", e))?;
+        if !text.starts_with(header.as_bytes()) {
+            return Err(invalid_input(
+                path,
+                "its header is not the one of this case's columns".into(),
+            ));
+        }
+        if (text.len() as u64) < len || len < header.len() as u64 {
+            return Err(invalid_input(
+                path,
+                format!(
+                    "holds {} bytes, the checkpoint expects at least {len}",
+                    text.len()
+                ),
+            ));
+        }
+        let file = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| with_path(path, "", e))?;
+        file.set_len(len).map_err(|e| with_path(path, "", e))?;
+        let mut w = HistoryWriter {
+            path: path.to_path_buf(),
+            file,
+            ncols: LEADING.len() + columns.len(),
+            len,
+        };
+        w.file
+            .seek(SeekFrom::Start(len))
+            .map_err(|e| with_path(path, "", e))?;
+        Ok(w)
+    }
+
+    /// Bytes written so far (the length a checkpoint records).
+    pub fn bytes(&self) -> u64 {
+        self.len
+    }
+
+    /// Forces the rows written so far to disk (before a checkpoint that
+    /// refers to them).
+    pub fn sync(&self) -> io::Result<()> {
+        self.file
+            .sync_data()
+            .map_err(|e| with_path(&self.path, "", e))
     }
 
     /// Appends one row `[t, values...]` (length `columns.len() + 1`)
@@ -137,10 +197,22 @@ impl HistoryWriter {
             line.push_str(&format_value(x));
         }
         line.push('\n');
-        self.file
+        match self
+            .file
             .write_all(line.as_bytes())
             .and_then(|()| self.file.flush())
-            .map_err(|e| with_path(&self.path, "", e))
+        {
+            Ok(()) => {
+                self.len += line.len() as u64;
+                Ok(())
+            }
+            Err(e) => {
+                // a partial row (disk full) is cut off again
+                let _ = self.file.set_len(self.len);
+                let _ = self.file.seek(SeekFrom::Start(self.len));
+                Err(with_path(&self.path, "", e))
+            }
+        }
     }
 }
 

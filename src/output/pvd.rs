@@ -79,6 +79,16 @@ impl PvdWriter {
         })
     }
 
+    /// A writer holding `entries` (a resumed run's), written out at once
+    /// so the file on disk matches them.
+    pub fn with_entries(path: &Path, entries: Vec<(f64, String)>) -> io::Result<Self> {
+        write_atomic(path, render(&entries).as_bytes())?;
+        Ok(PvdWriter {
+            path: path.to_path_buf(),
+            entries,
+        })
+    }
+
     /// Appends a snapshot (`file`, normally relative to the `.pvd`'s
     /// directory, e.g. `frames/frame_000012.vtu`) at physical time `time`
     /// and atomically rewrites the whole `.pvd`.

@@ -1,0 +1,171 @@
+//! Distributed memory: the communicator, the slab decomposition and the
+//! ghost (halo) exchange between ranks.
+//!
+//! Without the cargo feature `mpi` (the default) [`world`] is a single
+//! rank and every collective is the identity, so the serial program runs
+//! as before. With `--features mpi` (see docs/cluster.md) a run started by
+//! `mpirun -np N dropsph run CASE` decomposes the domain into N slabs along
+//! x (the channel axis), balanced by particle count at every neighbour-list
+//! rebuild; each rank integrates the particles of its slab and receives
+//! *ghost* copies of the particles of other slabs within the list radius
+//! ([`ghosts`]). Every quantity that is global (the time step, the rebuild
+//! decision, diagnostics, the stop on instability) is reduced over ranks,
+//! so all ranks take the same steps. Each rank uses its rayon threads
+//! inside (hybrid MPI + threads).
+//!
+//! The MPI calls go through a small C shim (`mpi_shim.c`, compiled with
+//! `mpicc` by build.rs), so no bindings generator is needed and any MPI
+//! library works.
+
+pub mod decomp;
+pub mod ghosts;
+#[cfg(feature = "mpi")]
+mod mpi;
+
+use std::sync::OnceLock;
+
+/// The processes of a run.
+#[derive(Debug)]
+pub struct Comm {
+    rank: usize,
+    size: usize,
+}
+
+static WORLD: OnceLock<Comm> = OnceLock::new();
+
+/// Starts MPI (with the `mpi` feature; a no-op without it) and returns the
+/// world communicator. Call once, early in `main`.
+pub fn init() -> &'static Comm {
+    WORLD.get_or_init(|| {
+        #[cfg(feature = "mpi")]
+        {
+            let (rank, size) = mpi::init();
+            Comm { rank, size }
+        }
+        #[cfg(not(feature = "mpi"))]
+        Comm { rank: 0, size: 1 }
+    })
+}
+
+/// The world communicator (a single rank if [`init`] was not called).
+pub fn world() -> &'static Comm {
+    WORLD.get_or_init(|| Comm { rank: 0, size: 1 })
+}
+
+/// Ends MPI (with the `mpi` feature).
+pub fn finalize() {
+    #[cfg(feature = "mpi")]
+    if world().size > 1 || WORLD.get().is_some() {
+        mpi::finalize();
+    }
+}
+
+/// Stops every rank at once (after an error on one of them).
+pub fn abort(code: i32) -> ! {
+    #[cfg(feature = "mpi")]
+    if world().size > 1 {
+        mpi::abort(code);
+    }
+    std::process::exit(code)
+}
+
+impl Comm {
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+    pub fn size(&self) -> usize {
+        self.size
+    }
+    pub fn is_root(&self) -> bool {
+        self.rank == 0
+    }
+    pub fn is_parallel(&self) -> bool {
+        self.size > 1
+    }
+
+    /// Element-wise sum over ranks, in place.
+    pub fn sum_f64(&self, v: &mut [f64]) {
+        self.reduce_f64(v, 0);
+    }
+    /// Element-wise maximum over ranks, in place.
+    pub fn max_f64(&self, v: &mut [f64]) {
+        self.reduce_f64(v, 1);
+    }
+    /// Element-wise minimum over ranks, in place.
+    pub fn min_f64(&self, v: &mut [f64]) {
+        self.reduce_f64(v, 2);
+    }
+    fn reduce_f64(&self, v: &mut [f64], op: i32) {
+        if self.size > 1 && !v.is_empty() {
+            #[cfg(feature = "mpi")]
+            mpi::allreduce_f64(v, op);
+        }
+        let _ = op;
+    }
+    /// Element-wise sum over ranks of integers, in place.
+    pub fn sum_i64(&self, v: &mut [i64]) {
+        self.reduce_i64(v, 0);
+    }
+    pub fn max_i64(&self, v: &mut [i64]) {
+        self.reduce_i64(v, 1);
+    }
+    fn reduce_i64(&self, v: &mut [i64], op: i32) {
+        if self.size > 1 && !v.is_empty() {
+            #[cfg(feature = "mpi")]
+            mpi::allreduce_i64(v, op);
+        }
+        let _ = op;
+    }
+    /// Whether `x` holds on any rank.
+    pub fn any(&self, x: bool) -> bool {
+        let mut v = [x as i64];
+        self.max_i64(&mut v);
+        v[0] != 0
+    }
+    /// `send[r]` goes to rank r; returns what each rank sent here.
+    pub fn alltoallv(&self, send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        assert_eq!(send.len(), self.size);
+        if self.size == 1 {
+            return send;
+        }
+        #[cfg(feature = "mpi")]
+        {
+            mpi::alltoallv(send)
+        }
+        #[cfg(not(feature = "mpi"))]
+        unreachable!("a parallel communicator without the mpi feature")
+    }
+    /// Every rank's `mine`, in rank order, on every rank.
+    pub fn allgatherv(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        if self.size == 1 {
+            return vec![mine];
+        }
+        #[cfg(feature = "mpi")]
+        {
+            mpi::allgatherv(&mine)
+        }
+        #[cfg(not(feature = "mpi"))]
+        unreachable!("a parallel communicator without the mpi feature")
+    }
+    /// Root's `buf` on every rank.
+    pub fn bcast(&self, buf: Vec<u8>, root: usize) -> Vec<u8> {
+        if self.size == 1 {
+            return buf;
+        }
+        #[cfg(feature = "mpi")]
+        {
+            mpi::bcast(buf, root, self.rank)
+        }
+        #[cfg(not(feature = "mpi"))]
+        {
+            let _ = root;
+            unreachable!("a parallel communicator without the mpi feature")
+        }
+    }
+    pub fn barrier(&self) {
+        #[cfg(feature = "mpi")]
+        if self.size > 1 {
+            mpi::barrier();
+        }
+    }
+}

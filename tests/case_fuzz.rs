@@ -1,0 +1,246 @@
+//! Hostile case files: 100 000 mutated case files through the parser and
+//! validator. None may panic, and every refusal must name a key (or
+//! table) or a line of the file.
+
+use dropsph::case::{Case, build};
+
+/// The seeds: every shipped case file and verification case texts.
+fn seeds() -> Vec<String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    let mut v = vec![std::fs::read_to_string(root.join("default.toml")).unwrap()];
+    let mut paper: Vec<_> = std::fs::read_dir(root.join("paper"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paper.sort();
+    for p in paper {
+        v.push(std::fs::read_to_string(p).unwrap());
+    }
+    v.push(dropsph::verify::cases::drop_case_text(
+        "drop", 2, 16.0, 10.0, 1.8, 0.1, 0.2, None,
+    ));
+    v.push(dropsph::verify::cases::drop_case_text(
+        "drop3", 3, 10.0, 83.0, 1.8, 0.1, 0.2, None,
+    ));
+    v.push(dropsph::verify::contact::lens_text(
+        2,
+        20.0,
+        [1.0, 1.0, 1.0],
+        1.0,
+        true,
+    ));
+    v
+}
+
+/// xorshift64*: deterministic, no dependency.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+const VALUES: [&str; 24] = [
+    "-1",
+    "0",
+    "1",
+    "2",
+    "3",
+    "0.5",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "nan",
+    "inf",
+    "-inf",
+    "\"x\"",
+    "\"\"",
+    "[]",
+    "[1.0, 2.0, 3.0, 4.0]",
+    "[0.0, 0.0]",
+    "true",
+    "{}",
+    "[[1]]",
+    "18446744073709551615",
+    "-9223372036854775808",
+    "\"fuel\"",
+    "\"air\"",
+];
+
+fn mutate(text: &str, r: &mut Rng) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for _ in 0..1 + r.below(4) {
+        if lines.is_empty() {
+            lines.push(String::new());
+        }
+        let i = r.below(lines.len());
+        match r.below(10) {
+            0 => {
+                lines.remove(i);
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(i, l);
+            }
+            2 | 3 => {
+                if let Some((k, _)) = lines[i].split_once('=') {
+                    let v = if r.below(3) == 0 {
+                        format!("{:e}", f64::from_bits(r.next()))
+                    } else {
+                        VALUES[r.below(VALUES.len())].to_string()
+                    };
+                    lines[i] = format!("{k}= {v}");
+                }
+            }
+            4 => {
+                // a typo in a key or a table name
+                let mut c: Vec<char> = lines[i].chars().collect();
+                if !c.is_empty() {
+                    let j = r.below(c.len().min(12));
+                    match r.below(3) {
+                        0 => {
+                            c.remove(j);
+                        }
+                        1 => c.insert(j, (b'a' + r.below(26) as u8) as char),
+                        _ => {
+                            let k = (j + 1).min(c.len() - 1);
+                            c.swap(j, k)
+                        }
+                    }
+                }
+                lines[i] = c.into_iter().collect();
+            }
+            5 => {
+                let j = r.below(lines.len());
+                lines.swap(i, j);
+            }
+            6 => {
+                // a random line of printable or arbitrary bytes
+                let n = r.below(30);
+                let s: String = (0..n)
+                    .map(|_| {
+                        if r.below(4) == 0 {
+                            char::from_u32(r.below(0x3000) as u32).unwrap_or('?')
+                        } else {
+                            (b' ' + r.below(95) as u8) as char
+                        }
+                    })
+                    .collect();
+                lines.insert(i, s);
+            }
+            7 => {
+                // a known key in a known table, with a random value
+                let keys = [
+                    "[numerics]\ncfl",
+                    "[numerics]\nh_over_dx",
+                    "[numerics]\nfixed_dt",
+                    "[case]\ncheckpoints_kept",
+                    "[case]\nframe_interval",
+                    "[resolution]\ndx",
+                    "[droplet]\nresolution",
+                    "[droplet]\nchannel_height",
+                    "[[wall]]\nface",
+                    "[[open]]\nkind",
+                    "[[region]]\nradius",
+                    "[initial]\nload_time",
+                ];
+                let v = VALUES[r.below(VALUES.len())];
+                lines.push(format!("{} = {v}", keys[r.below(keys.len())]));
+            }
+            8 => {
+                let n = r.below(lines.len() + 1);
+                lines.truncate(n);
+            }
+            _ => {
+                // cut a line short
+                let c: Vec<char> = lines[i].chars().collect();
+                let n = r.below(c.len() + 1);
+                lines[i] = c[..n].iter().collect();
+            }
+        }
+    }
+    lines.join("\n")
+}
+
+/// A refusal names a key or table, or a line (`file:N:`).
+fn names_key_or_line(msg: &str) -> bool {
+    if msg.contains("key `") || msg.contains("table `") {
+        return true;
+    }
+    msg.strip_prefix("fuzz.toml:")
+        .and_then(|r| r.split(':').next())
+        .is_some_and(|n| !n.is_empty() && n.chars().all(|c| c.is_ascii_digit()))
+}
+
+#[test]
+fn hundred_thousand_mutated_case_files_never_panic_and_every_refusal_names_a_key_or_line() {
+    let seeds = seeds();
+    for s in &seeds {
+        Case::parse(s, "seed", &[]).expect("every seed is a valid case");
+    }
+    let mut r = Rng(0x9e37_79b9_7f4a_7c15);
+    let (mut accepted, mut refused, mut built) = (0usize, 0usize, 0usize);
+    let mut unnamed = Vec::new();
+    let n = 100_000;
+    for k in 0..n {
+        let text = mutate(&seeds[k % seeds.len()], &mut r);
+        let out = std::panic::catch_unwind(|| match Case::parse(&text, "fuzz.toml", &[]) {
+            Ok(c) => {
+                let c = c.resolve();
+                let _ = c.warnings();
+                // the resolved case reads back as the same case
+                let again = Case::parse(&c.to_toml(), "resolved", &[])
+                    .map(|a| a.resolve().to_toml() == c.to_toml());
+                Ok((c, again))
+            }
+            Err(e) => Err(e.to_string()),
+        });
+        match out {
+            Err(_) => panic!("the parser panicked on case file #{k}:\n{text}"),
+            Ok(Ok((c, again))) => {
+                accepted += 1;
+                assert!(
+                    matches!(again, Ok(true)),
+                    "case file #{k}: its resolved case does not read back the same ({again:?}):\n{text}"
+                );
+                // build a few small accepted ones: no panic there either
+                if accepted % 25 == 0 {
+                    let d = c.dx();
+                    let cells: f64 = (0..c.case.dim)
+                        .map(|a| (c.domain.hi[a] - c.domain.lo[a]) / d)
+                        .product();
+                    if cells < 5e4 {
+                        let b = std::panic::catch_unwind(|| match c.case.dim {
+                            2 => build::simulation::<2>(&c, "fuzz").map(|_| ()),
+                            _ => build::simulation::<3>(&c, "fuzz").map(|_| ()),
+                        });
+                        assert!(b.is_ok(), "building case file #{k} panicked:\n{text}");
+                        built += 1;
+                    }
+                }
+            }
+            Ok(Err(msg)) => {
+                refused += 1;
+                if !names_key_or_line(&msg) && unnamed.len() < 20 {
+                    unnamed.push(format!("#{k}: {msg}"));
+                }
+            }
+        }
+    }
+    println!("{n} mutated case files: {accepted} accepted ({built} built), {refused} refused");
+    assert!(
+        unnamed.is_empty(),
+        "refusals that name neither a key nor a line:\n{}",
+        unnamed.join("\n")
+    );
+    assert!(
+        accepted > 1000 && refused > 10_000,
+        "the mutations test both sides"
+    );
+}

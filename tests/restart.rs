@@ -1,0 +1,428 @@
+//! Long runs that survive: checkpoint and resume bit for bit, signals,
+//! SIGKILL at random moments, corrupt checkpoints, an unstable run, a full
+//! disk, a folder already in use. Each test drives the `dropsph` binary as
+//! a user would.
+
+use dropsph::output::csv::read_history;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_dropsph")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dropsph-restart-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The 2D droplet channel (walls, inlet, outlet, the sudden load at
+/// 2.3e-5 s) at 8 particles per diameter: 2960 particles, ~2000 steps.
+fn channel_2d() -> Vec<String> {
+    [
+        "--resolution",
+        "8",
+        "--set",
+        "case.end_time=3e-5",
+        "--set",
+        "case.checkpoint_interval=5e-6",
+        "--set",
+        "case.checkpoints_kept=10",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+/// The same channel in 3D (quarter symmetry, shortened), the load at 3e-6 s:
+/// 6698 particles, ~500 steps.
+fn channel_3d() -> Vec<String> {
+    [
+        "--dim",
+        "3",
+        "--resolution",
+        "8",
+        "--set",
+        "droplet.symmetry=quarter",
+        "--set",
+        "droplet.channel_length=3.0",
+        "--set",
+        "droplet.channel_height=2.5",
+        "--set",
+        "droplet.position=1.2",
+        "--set",
+        "droplet.relax_time=3e-6",
+        "--set",
+        "case.end_time=7e-6",
+        "--set",
+        "case.checkpoint_interval=1.5e-6",
+        "--set",
+        "case.checkpoints_kept=10",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn start(args: &[String], out: &Path) -> std::process::Child {
+    Command::new(bin())
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn run(args: &[String], out: &Path) -> Output {
+    start(args, out).wait_with_output().unwrap()
+}
+
+fn resume(out: &Path) -> Output {
+    Command::new(bin())
+        .args(["run", "--quiet", "--resume"])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// history.csv, summary.json, frames.pvd and every frame of `b` are the
+/// bytes of `a`.
+fn assert_same_outputs(a: &Path, b: &Path) {
+    for f in ["history.csv", "frames.pvd", "summary.json"] {
+        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)));
+        assert!(
+            y.as_ref().is_ok_and(|y| *y == x),
+            "{f} of {} differs from {}",
+            b.display(),
+            a.display()
+        );
+    }
+    let mut n = 0;
+    for e in std::fs::read_dir(a.join("frames")).unwrap() {
+        let name = e.unwrap().file_name();
+        let x = std::fs::read(a.join("frames").join(&name)).unwrap();
+        let y = std::fs::read(b.join("frames").join(&name)).unwrap();
+        assert!(x == y, "frame {name:?} differs");
+        n += 1;
+    }
+    assert!(n >= 2, "frames compared: {n}");
+}
+
+fn rows(dir: &Path) -> usize {
+    read_history(&dir.join("history.csv")).map_or(0, |(_, r)| r.len())
+}
+
+fn signal(child: &std::process::Child, sig: i32) {
+    // SAFETY: kill(2) on a child we spawned and have not reaped.
+    unsafe {
+        libc::kill(child.id() as i32, sig);
+    }
+}
+
+/// Interrupts a run with SIGINT once a third of its rows are written,
+/// resumes it, and compares every output with the uninterrupted run.
+fn interrupt_and_resume(args: &[String], name: &str) {
+    let a = tmp(&format!("{name}-a"));
+    let o = run(args, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let total = rows(&a);
+    let b = tmp(&format!("{name}-b"));
+    let child = start(args, &b);
+    let t0 = Instant::now();
+    while rows(&b) < total / 3 && t0.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    signal(&child, libc::SIGINT);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(rows(&b) < total, "the run was stopped before its end");
+    assert!(
+        !b.join("summary.json").exists(),
+        "an interrupted run has no summary"
+    );
+    let o = resume(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("resumed from"), "{}", stderr(&o));
+    assert_same_outputs(&a, &b);
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn interrupted_and_resumed_2d_channel_is_byte_identical() {
+    interrupt_and_resume(&channel_2d(), "sigint2d");
+}
+
+#[test]
+fn interrupted_and_resumed_3d_channel_is_byte_identical() {
+    interrupt_and_resume(&channel_3d(), "sigint3d");
+}
+
+/// xorshift64* for the kill moments (deterministic).
+fn rng(s: &mut u64) -> u64 {
+    *s ^= *s >> 12;
+    *s ^= *s << 25;
+    *s ^= *s >> 27;
+    s.wrapping_mul(0x2545_f491_4f6c_dd1d)
+}
+
+#[test]
+fn sigkill_at_random_moments_always_resumes_and_history_always_parses() {
+    let mut args = channel_2d();
+    args.extend(["--set".into(), "case.checkpoint_interval=1e-6".into()]);
+    args.extend(["--set".into(), "case.checkpoints_kept=2".into()]);
+    let a = tmp("kill-a");
+    assert!(run(&args, &a).status.success());
+    let b = tmp("kill-b");
+    let mut seed = 0x1234_5678_9abc_def0u64;
+    let mut last_rows = 0;
+    for trial in 0..24 {
+        let child = if trial == 0 {
+            start(&args, &b)
+        } else {
+            Command::new(bin())
+                .args(["run", "--quiet", "--resume"])
+                .arg(&b)
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        // the first kill only once the case is written (before that
+        // there is nothing to resume: the user reruns the command)
+        let wait = if trial == 0 { 300 } else { 20 } + rng(&mut seed) % 400;
+        std::thread::sleep(Duration::from_millis(wait));
+        signal(&child, libc::SIGKILL);
+        let o = child.wait_with_output().unwrap();
+        let (_, r) = read_history(&b.join("history.csv"))
+            .unwrap_or_else(|e| panic!("trial {trial}: history.csv does not parse: {e}"));
+        assert!(!r.is_empty(), "trial {trial}: no rows");
+        assert!(
+            r.windows(2).all(|w| w[1][0] > w[0][0]),
+            "trial {trial}: times not increasing"
+        );
+        assert!(
+            o.status.code().is_none() || o.status.success(),
+            "trial {trial}: {}",
+            stderr(&o)
+        );
+        last_rows = r.len();
+    }
+    assert!(last_rows > 1);
+    let o = resume(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_outputs(&a, &b);
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn corrupt_newest_checkpoints_are_skipped_and_the_previous_one_is_used() {
+    let a = tmp("corrupt-a");
+    assert!(run(&channel_2d(), &a).status.success());
+    let b = tmp("corrupt-b");
+    assert!(run(&channel_2d(), &b).status.success());
+    let list = dropsph::checkpoint::list(&b);
+    assert!(list.len() >= 4, "{} checkpoints", list.len());
+    // newest: truncated; second: one flipped byte; third: a flipped bit in
+    // the payload's last byte before the checksum
+    let f0 = std::fs::read(&list[0].1).unwrap();
+    std::fs::write(&list[0].1, &f0[..f0.len() / 2]).unwrap();
+    let mut f1 = std::fs::read(&list[1].1).unwrap();
+    let mid = f1.len() / 2;
+    f1[mid] ^= 0x5a;
+    std::fs::write(&list[1].1, &f1).unwrap();
+    let mut f2 = std::fs::read(&list[2].1).unwrap();
+    let end = f2.len() - 9;
+    f2[end] ^= 1;
+    std::fs::write(&list[2].1, &f2).unwrap();
+    let o = resume(&b);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    for (_, p) in &list[..3] {
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            err.contains(&format!("{name} cannot be used")),
+            "no warning for {name}: {err}"
+        );
+    }
+    assert!(err.contains("truncated"), "{err}");
+    assert!(err.contains("checksum"), "{err}");
+    let used = list[3]
+        .1
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
+    assert!(err.contains("resumed from") && err.contains(&used), "{err}");
+    assert_same_outputs(&a, &b);
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn an_unstable_run_stops_with_a_diagnosis_and_keeps_its_checkpoint() {
+    let mut args = channel_2d();
+    // six times the acoustic limit
+    args.extend(["--set".into(), "numerics.fixed_dt=1e-7".into()]);
+    let out = tmp("unstable");
+    let o = run(&args, &out);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(4), "{err}");
+    assert!(err.contains("exceeds the acoustic limit"), "warned: {err}");
+    assert!(err.contains("became unstable"), "{err}");
+    assert!(
+        err.contains("particle ") && err.contains(" at ["),
+        "where: {err}"
+    );
+    assert!(err.contains("fluids: 0 = air, 1 = fuel"), "{err}");
+    let step: u64 = err
+        .split("(step ")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no step in: {err}"));
+    assert!(step < 1000, "stopped after {step} steps");
+    assert!(out.join("diverged.vtu").is_file());
+    let newest = dropsph::checkpoint::list(&out);
+    assert!(!newest.is_empty());
+    let bytes = std::fs::read(&newest[0].1).unwrap();
+    let (h, _) = dropsph::checkpoint::decode_file(&bytes).unwrap();
+    assert!(
+        h.step <= step,
+        "the last checkpoint is from before the divergence"
+    );
+    assert!(err.contains("last good checkpoint"), "{err}");
+    let _ = std::fs::remove_dir_all(out);
+}
+
+/// Runs the 2D channel (with `extra` keys) on a 3 MB tmpfs until the disk
+/// is full; checks the error, the checkpoints left, and that the run
+/// resumed from them on a disk with room ends as the run that never
+/// stopped. `what` names the file that fills the disk.
+fn full_disk(extra: &[&str], what: &str) {
+    let mut case = channel_2d();
+    for e in extra {
+        case.extend(["--set".to_string(), e.to_string()]);
+    }
+    let a = tmp(&format!("disk-a-{what}"));
+    assert!(run(&case, &a).status.success());
+    let work = tmp(&format!("disk-{what}"));
+    let (mnt, copy) = (work.join("mnt"), work.join("copy"));
+    std::fs::create_dir_all(&mnt).unwrap();
+    // a 3 MB tmpfs in a private mount namespace (user namespace: no root
+    // needed): the case, a few frames and two checkpoints fit, then it is
+    // full. The run folder is copied out before the namespace goes.
+    let args: Vec<String> = case.iter().map(|s| format!("'{s}'")).collect();
+    let script = format!(
+        "mount -t tmpfs -o size=3m tmpfs '{m}' && '{bin}' run {args} --out '{m}/run' --quiet 2> '{w}/stderr'; echo $? > '{w}/rc'; cp -r '{m}/run' '{c}'",
+        m = mnt.display(),
+        bin = bin(),
+        args = args.join(" "),
+        w = work.display(),
+        c = copy.display()
+    );
+    let o = Command::new("unshare")
+        .args(["-rm", "sh", "-c", &script])
+        .output()
+        .expect("unshare (util-linux) runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rc = std::fs::read_to_string(work.join("rc")).unwrap();
+    let err = std::fs::read_to_string(work.join("stderr")).unwrap();
+    assert_eq!(rc.trim(), "1", "{err}");
+    assert!(
+        err.contains("No space left on device")
+            && err.contains("the disk is full")
+            && err.contains("the last checkpoint is intact")
+            && err.contains(what),
+        "a clear error: {err}"
+    );
+    let list = dropsph::checkpoint::list(&copy);
+    assert!(!list.is_empty(), "{err}");
+    assert!(list[0].0 > 0, "a checkpoint after the first survived");
+    for (_, p) in &list {
+        let bytes = std::fs::read(p).unwrap();
+        assert!(
+            dropsph::checkpoint::decode_file(&bytes).is_ok(),
+            "{}",
+            p.display()
+        );
+    }
+    let stray: Vec<_> = std::fs::read_dir(copy.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().contains(".tmp."))
+        .collect();
+    assert!(stray.is_empty(), "temporary files left: {stray:?}");
+    // the run goes on from it, on a disk with room, to the same end
+    let o = resume(&copy);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_outputs(&a, &copy);
+    for d in [a, work] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn a_full_disk_while_writing_a_frame_gives_a_clear_error_and_keeps_the_checkpoints() {
+    full_disk(&[], "frame_");
+}
+
+#[test]
+fn a_full_disk_while_writing_a_checkpoint_gives_a_clear_error_and_keeps_the_previous_one() {
+    // frames only at the start and the end: the checkpoints fill the disk
+    full_disk(&["case.frame_interval=0"], "ckpt_");
+}
+
+#[test]
+fn a_folder_in_use_or_holding_a_run_is_refused() {
+    let args = channel_2d();
+    let out = tmp("folder");
+    let child = start(&args, &out);
+    let t0 = Instant::now();
+    while rows(&out) < 2 && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // a second run into the same folder while the first writes
+    for extra in [vec![], vec!["--overwrite".to_string()]] {
+        let mut a2 = args.clone();
+        a2.extend(extra);
+        let o = run(&a2, &out);
+        assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("another dropsph run is writing"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let o = resume(&out);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(out.join("history.csv")).unwrap();
+    // a finished run's folder: refused without --overwrite, untouched
+    let o = run(&args, &out);
+    assert_eq!(o.status.code(), Some(5));
+    assert!(stderr(&o).contains("holds another run"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("history.csv")).unwrap(), before);
+    // --overwrite replaces it (the same case: the same bytes)
+    let mut a2 = args.clone();
+    a2.push("--overwrite".into());
+    let o = run(&a2, &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("history.csv")).unwrap(), before);
+    let _ = std::fs::remove_dir_all(out);
+}
