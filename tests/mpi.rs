@@ -1,0 +1,237 @@
+//! MPI: the same case on 1, 2, 3 and 4 ranks (and 8, with an empty slab)
+//! gives the serial history within 1e-9 over at least 200 steps.
+//!
+//! The test builds the `mpi` feature into `target/mpi` with the system's
+//! OpenMPI (installed by `.ci/install-mpi` when `mpicc` is missing) and
+//! runs it with `mpirun --oversubscribe`, one rayon thread per rank.
+
+use dropsph::output::csv::read_history;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The serial binary of this build.
+fn serial() -> &'static str {
+    env!("CARGO_BIN_EXE_dropsph")
+}
+
+/// The binary built with `--features mpi` (built once per test run).
+fn mpi_binary() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        let ok = Command::new(root().join(".ci/install-mpi"))
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(ok, ".ci/install-mpi could not install OpenMPI");
+        let target = Path::new(serial())
+            .parent()
+            .and_then(Path::parent)
+            .expect("target dir")
+            .join("mpi");
+        let o = Command::new(env!("CARGO"))
+            .args(["build", "--release", "--features", "mpi", "--bin", "dropsph"])
+            .arg("--target-dir")
+            .arg(&target)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "cargo build --features mpi: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        target.join("release").join("dropsph")
+    })
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dropsph-mpi-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run_serial(case: &Path, out: &Path) {
+    let o = Command::new(serial())
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .arg(case)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn run_mpi(np: usize, case: &Path, out: &Path) -> String {
+    let o = Command::new("mpirun")
+        .args(["--oversubscribe", "--bind-to", "none", "-np", &np.to_string()])
+        .arg(mpi_binary())
+        .args(["run", "--quiet", "--out"])
+        .arg(out)
+        .arg(case)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "mpirun -np {np}: {err}");
+    err
+}
+
+/// Every column of `b` within `tol` of `a`, relative to the column's
+/// largest magnitude; momenta and centroid velocities (zero up to round-off
+/// in these cases) relative to total mass × max speed and max speed.
+fn assert_close(a: &Path, b: &Path, tol: f64, what: &str) -> usize {
+    let (ha, ra) = read_history(&a.join("history.csv")).unwrap();
+    let (hb, rb) = read_history(&b.join("history.csv")).unwrap();
+    assert_eq!(ha, hb, "{what}: columns");
+    assert_eq!(ra.len(), rb.len(), "{what}: rows");
+    let col = |name: &str| ha.iter().position(|c| c == name).unwrap();
+    let colmax = |k: usize| ra.iter().map(|r| r[k].abs()).fold(0.0, f64::max);
+    let speed = colmax(col("max_speed"));
+    let mass = colmax(col("total_mass"));
+    let mut worst = (0.0, String::new());
+    for (k, name) in ha.iter().enumerate() {
+        let mut scale = colmax(k);
+        if name.starts_with("momentum_") {
+            scale = scale.max(mass * speed);
+        }
+        if name.ends_with("_u_c") || name.ends_with("_v_c") || name.ends_with("_w_c") {
+            scale = scale.max(speed);
+        }
+        for (x, y) in ra.iter().zip(&rb) {
+            let d = (x[k] - y[k]).abs() / scale.max(1e-300);
+            if d > worst.0 {
+                worst = (d, name.clone());
+            }
+        }
+    }
+    println!("{what}: largest difference {:.2e} ({})", worst.0, worst.1);
+    assert!(worst.0 <= tol, "{what}: {} differs by {:.2e}", worst.1, worst.0);
+    // the same particle count in every row
+    let n = col("fluid_particles");
+    assert!(ra.iter().zip(&rb).all(|(x, y)| x[n] == y[n]), "{what}: counts");
+    ra.last().map_or(0, |r| r[col("step")] as usize)
+}
+
+fn compare(name: &str, text: &str, ranks: &[usize]) {
+    let dir = tmp(name);
+    let case = dir.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    run_serial(&case, &dir.join("serial"));
+    for &np in ranks {
+        let out = dir.join(format!("np{np}"));
+        run_mpi(np, &case, &out);
+        let steps = assert_close(&dir.join("serial"), &out, 1e-9, &format!("{name} np {np}"));
+        assert!(steps >= 200, "{name}: {steps} steps");
+        // ParaView's index of the pieces (one rank writes plain .vtu)
+        if np > 1 {
+            let pvtu = std::fs::read_to_string(out.join("frames/frame_00000.pvtu")).unwrap();
+            assert_eq!(pvtu.matches("<Piece ").count(), np, "{name} np {np}: pieces");
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A 2D fuel drop (density ratio 10, σ) in a periodic box of air.
+fn drop_2d() -> String {
+    dropsph::verify::cases::drop_case_text("drop2", 2, 16.0, 10.0, 2.0, 0.05, 0.4, Some((2, 0.1)))
+}
+
+#[test]
+fn periodic_2d_drop_on_1_to_4_ranks_matches_the_serial_run() {
+    compare("drop2d", &drop_2d(), &[1, 2, 3, 4]);
+}
+
+#[test]
+fn periodic_3d_drop_on_1_to_4_ranks_matches_the_serial_run() {
+    let text =
+        dropsph::verify::cases::drop_case_text("drop3", 3, 10.0, 10.0, 1.8, 0.1, 0.05, Some((2, 0.1)));
+    compare("drop3d", &text, &[1, 2, 3, 4]);
+}
+
+#[test]
+fn channel_with_a_moving_wall_and_a_drop_on_1_to_4_ranks_matches_the_serial_run() {
+    // Couette flow (top wall sliding, a body force) around a drop, periodic
+    // along x (the decomposed axis), walls at y = 0 and y = 1
+    let text = r#"[case]
+name = "couette-drop"
+dim = 2
+end_time = 0.25
+frame_interval = 0.125
+history_interval = 0.005
+
+[domain]
+lo = [0.0, 0.0]
+hi = [2.0, 1.0]
+
+[resolution]
+dx = 0.03125
+
+[numerics]
+velocity_scale = 1.0
+body_force = [0.5, 0.0]
+
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = 0.02
+
+[[fluid]]
+name = "oil"
+density = 2.0
+viscosity = 0.04
+
+[surface_tension]
+"water-oil" = 0.1
+
+[initial]
+fluid = "water"
+
+[[region]]
+fluid = "oil"
+shape = "sphere"
+center = [1.0, 0.5]
+radius = 0.25
+
+[[wall]]
+name = "bottom"
+face = "y-"
+
+[[wall]]
+name = "top"
+face = "y+"
+velocity = [0.0, 0.0]
+change_time = 0.05
+change_velocity = [1.0, 0.0]
+contact_angle = { "water-oil" = 60.0 }
+"#;
+    compare("couette", text, &[1, 2, 3, 4]);
+}
+
+#[test]
+fn an_empty_slab_keeps_its_rank_working() {
+    // 8 ranks on a box 2 long with a list radius of 0.29: the slabs cannot
+    // all be that wide, and the first is left without particles
+    let dir = tmp("empty");
+    let case = dir.join("case.toml");
+    std::fs::write(&case, drop_2d()).unwrap();
+    run_serial(&case, &dir.join("serial"));
+    let out = dir.join("np8");
+    run_mpi(8, &case, &out);
+    assert_close(&dir.join("serial"), &out, 1e-9, "drop2d np 8");
+    let last = std::fs::read_dir(out.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with("_r0000.vtu"))
+        .max()
+        .unwrap();
+    let piece = std::fs::read(out.join("frames").join(last)).unwrap();
+    let text = String::from_utf8_lossy(&piece[..piece.len().min(2000)]).into_owned();
+    assert!(text.contains("NumberOfPoints=\"0\""), "rank 0 holds particles: {text}");
+    let _ = std::fs::remove_dir_all(dir);
+}
