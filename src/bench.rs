@@ -26,6 +26,13 @@ pub struct BenchResult {
     pub pass_seconds: [f64; 3],
     /// Mean neighbour-list entries per particle.
     pub list_entries: f64,
+    /// MPI ranks (1 without MPI); `threads` counts all ranks' threads.
+    pub ranks: usize,
+    /// Share of the timed steps' wall time in ghost exchange between ranks
+    /// (refreshes, migration and ghost building; the largest over ranks).
+    pub halo_share: f64,
+    /// Ghosts per owned particle (largest over ranks).
+    pub ghosts_per_particle: f64,
 }
 
 impl BenchResult {
@@ -45,11 +52,31 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     for _ in 0..3 {
         sim.step(None)?;
     }
+    let comm = crate::parallel::world();
+    use crate::parallel::ghosts::{EXCHANGE_NS, REBUILD_COMM_NS};
+    use std::sync::atomic::Ordering::Relaxed;
+    comm.barrier();
+    let (e0, r0) = (EXCHANGE_NS.load(Relaxed), REBUILD_COMM_NS.load(Relaxed));
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
         sim.step(None)?;
     }
-    let seconds = t0.elapsed().as_secs_f64();
+    let mut m = [t0.elapsed().as_secs_f64()];
+    comm.max_f64(&mut m);
+    let seconds = m[0];
+    let comm_s =
+        (EXCHANGE_NS.load(Relaxed) - e0 + REBUILD_COMM_NS.load(Relaxed) - r0) as f64 * 1e-9;
+    let ghosts = sim
+        .p
+        .halo_src
+        .iter()
+        .filter(|&&s| s == crate::parallel::ghosts::REMOTE)
+        .count();
+    let mut g = [
+        comm_s / seconds,
+        ghosts as f64 / sim.p.n_owned.max(1) as f64,
+    ];
+    comm.max_f64(&mut g);
     let rebuilds = sim.search.rebuilds;
     // cost of one neighbour-list rebuild (sort, halo, list), for judging the skin
     let t1 = std::time::Instant::now();
@@ -74,12 +101,17 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         forces::force_pass(&mut sim.p, &sim.search.list, &sim.model);
         passes[2] += t.elapsed().as_secs_f64() / 3.0;
     }
-    let list_entries = sim.search.list.entries() as f64 / sim.p.n_owned as f64;
+    let list_entries = sim.search.list.entries() as f64 / sim.p.n_owned.max(1) as f64;
+    let mut n = [sim.p.n_owned as f64];
+    comm.sum_f64(&mut n);
     Ok(BenchResult {
-        particles: sim.p.n_owned,
+        particles: n[0] as usize,
         steps,
         seconds,
-        threads: rayon::current_num_threads(),
+        threads: rayon::current_num_threads() * comm.size(),
+        ranks: comm.size(),
+        halo_share: g[0],
+        ghosts_per_particle: g[1],
         rebuilds,
         rebuild_seconds,
         pass_seconds: passes,

@@ -112,13 +112,27 @@ enum Cmd {
         /// Override a key of the benchmark case, e.g. `--set numerics.skin=0.05` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Strong scaling: run the benchmark under `mpirun` on each rank count of
+        /// --ranks (one rayon thread per rank) and print speed-up and efficiency
+        /// against the first; needs a build with `--features mpi`.
+        #[arg(long)]
+        scaling: bool,
+        /// Rank counts for --scaling, comma-separated.
+        #[arg(long, default_value = "1,2", value_delimiter = ',')]
+        ranks: Vec<usize>,
     },
 }
 
 fn main() {
     let cli = Cli::parse();
-    // with the mpi feature under mpirun: one process per rank
-    let comm = dropsph::parallel::init();
+    // with the mpi feature under mpirun: one process per rank (not for
+    // `bench --scaling`, which starts mpirun itself)
+    let driver = matches!(cli.cmd, Cmd::Bench { scaling: true, .. });
+    let comm = if driver {
+        dropsph::parallel::world()
+    } else {
+        dropsph::parallel::init()
+    };
     if !comm.is_root() {
         // only rank 0 talks (errors of any rank still reach stderr)
         QUIET_RANK.store(true, Ordering::SeqCst);
@@ -192,7 +206,19 @@ fn main() {
             jobs,
             set,
         } => sweep(&file, out, jobs, &set),
-        Cmd::Bench { n, steps, set } => bench(n, steps, &set),
+        Cmd::Bench {
+            n,
+            steps,
+            set,
+            scaling,
+            ranks,
+        } => {
+            if scaling {
+                scaling_bench(n, steps, &set, &ranks)
+            } else {
+                bench(n, steps, &set)
+            }
+        }
     };
     dropsph::parallel::finalize();
     std::process::exit(code);
@@ -477,8 +503,92 @@ fn verify(quick: bool) -> i32 {
     if failed > 0 { 3 } else { 0 }
 }
 
+/// `bench --scaling`: the benchmark under mpirun on each rank count.
+fn scaling_bench(n: usize, steps: u64, set: &[String], ranks: &[usize]) -> i32 {
+    if !cfg!(feature = "mpi") {
+        eprintln!(
+            "error: bench --scaling needs a build with the MPI feature: cargo build --release --features mpi (docs/cluster.md)"
+        );
+        return 1;
+    }
+    let exe = match std::env::current_exe() {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: cannot find the dropsph executable: {e}");
+            return 1;
+        }
+    };
+    println!(
+        "strong scaling: 3D fuel drop in air, {} particles, {steps} timed steps, 1 thread per rank",
+        n * n * n
+    );
+    println!("ranks  seconds  speed-up  efficiency  halo_share  ghosts/particle");
+    let mut base = None;
+    for &k in ranks {
+        let mut cmd = std::process::Command::new("mpirun");
+        cmd.args([
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+            "-np",
+            &k.to_string(),
+        ])
+        .arg(&exe)
+        .args([
+            "bench",
+            "--n",
+            &n.to_string(),
+            "--steps",
+            &steps.to_string(),
+        ]);
+        for s in set {
+            cmd.arg("--set").arg(s);
+        }
+        let o = cmd
+            .env("RAYON_NUM_THREADS", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .output();
+        let o = match o {
+            Ok(o) if o.status.success() => o,
+            Ok(o) => {
+                eprintln!(
+                    "error: mpirun -np {k}: {}",
+                    String::from_utf8_lossy(&o.stderr)
+                );
+                return 1;
+            }
+            Err(e) => {
+                eprintln!("error: cannot run mpirun: {e}");
+                return 1;
+            }
+        };
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        let get = |key: &str| {
+            text.lines()
+                .find_map(|l| l.strip_prefix(key))
+                .and_then(|v| v.split_whitespace().next())
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let (sec, halo, ghosts) = (
+            get("seconds: "),
+            get("halo_share: "),
+            get("ghosts_per_particle: "),
+        );
+        let b = *base.get_or_insert(sec * ranks[0] as f64);
+        let speedup = b / sec;
+        println!(
+            "{k:>5}  {sec:>7.3}  {speedup:>8.3}  {:>10.3}  {halo:>10.3}  {ghosts:>15.3}",
+            speedup / k as f64
+        );
+    }
+    0
+}
+
 fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
     match dropsph::bench::run(n, steps, set) {
+        Ok(_) if QUIET_RANK.load(Ordering::SeqCst) => 0,
         Ok(r) => {
             println!(
                 "case: 3D fuel drop in air (density ratio 83, surface tension on), periodic box"
@@ -505,6 +615,9 @@ fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
                 "us_per_particle_step_per_core: {:.3}",
                 1e6 / r.per_s_per_core()
             );
+            println!("ranks: {}", r.ranks);
+            println!("halo_share: {:.4}", r.halo_share);
+            println!("ghosts_per_particle: {:.4}", r.ghosts_per_particle);
             println!("particle_steps_per_s: {:.0}", r.per_s());
             println!("particle_steps_per_s_per_core: {:.0}", r.per_s_per_core());
             0

@@ -253,8 +253,8 @@ impl<const D: usize> NeighborSearch<D> {
         // 4. with several ranks: ghosts from the other slabs (and this
         //    slab's own periodic images along x)
         if let Some(s) = &slabs {
-            let l = dom.periodic[0].then(|| dom.length(0));
-            crate::parallel::ghosts::build(comm, p, s, radius, l);
+            let range = dom.periodic[0].then_some((dom.lo[0], dom.hi[0]));
+            crate::parallel::ghosts::build(comm, p, s, radius, range);
         }
         // 5. periodic and mirror halo copies, axis by axis (so corners get
         //    their copies); a copy of a copy composes the transforms (a

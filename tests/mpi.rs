@@ -33,7 +33,14 @@ fn mpi_binary() -> &'static Path {
             .expect("target dir")
             .join("mpi");
         let o = Command::new(env!("CARGO"))
-            .args(["build", "--release", "--features", "mpi", "--bin", "dropsph"])
+            .args([
+                "build",
+                "--release",
+                "--features",
+                "mpi",
+                "--bin",
+                "dropsph",
+            ])
             .arg("--target-dir")
             .arg(&target)
             .current_dir(root())
@@ -67,7 +74,13 @@ fn run_serial(case: &Path, out: &Path) {
 
 fn run_mpi(np: usize, case: &Path, out: &Path) -> String {
     let o = Command::new("mpirun")
-        .args(["--oversubscribe", "--bind-to", "none", "-np", &np.to_string()])
+        .args([
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+            "-np",
+            &np.to_string(),
+        ])
         .arg(mpi_binary())
         .args(["run", "--quiet", "--out"])
         .arg(out)
@@ -111,10 +124,18 @@ fn assert_close(a: &Path, b: &Path, tol: f64, what: &str) -> usize {
         }
     }
     println!("{what}: largest difference {:.2e} ({})", worst.0, worst.1);
-    assert!(worst.0 <= tol, "{what}: {} differs by {:.2e}", worst.1, worst.0);
+    assert!(
+        worst.0 <= tol,
+        "{what}: {} differs by {:.2e}",
+        worst.1,
+        worst.0
+    );
     // the same particle count in every row
     let n = col("fluid_particles");
-    assert!(ra.iter().zip(&rb).all(|(x, y)| x[n] == y[n]), "{what}: counts");
+    assert!(
+        ra.iter().zip(&rb).all(|(x, y)| x[n] == y[n]),
+        "{what}: counts"
+    );
     ra.last().map_or(0, |r| r[col("step")] as usize)
 }
 
@@ -131,7 +152,11 @@ fn compare(name: &str, text: &str, ranks: &[usize]) {
         // ParaView's index of the pieces (one rank writes plain .vtu)
         if np > 1 {
             let pvtu = std::fs::read_to_string(out.join("frames/frame_00000.pvtu")).unwrap();
-            assert_eq!(pvtu.matches("<Piece ").count(), np, "{name} np {np}: pieces");
+            assert_eq!(
+                pvtu.matches("<Piece ").count(),
+                np,
+                "{name} np {np}: pieces"
+            );
         }
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -149,8 +174,16 @@ fn periodic_2d_drop_on_1_to_4_ranks_matches_the_serial_run() {
 
 #[test]
 fn periodic_3d_drop_on_1_to_4_ranks_matches_the_serial_run() {
-    let text =
-        dropsph::verify::cases::drop_case_text("drop3", 3, 10.0, 10.0, 1.8, 0.1, 0.05, Some((2, 0.1)));
+    let text = dropsph::verify::cases::drop_case_text(
+        "drop3",
+        3,
+        10.0,
+        10.0,
+        1.8,
+        0.1,
+        0.05,
+        Some((2, 0.1)),
+    );
     compare("drop3d", &text, &[1, 2, 3, 4]);
 }
 
@@ -232,6 +265,9 @@ fn an_empty_slab_keeps_its_rank_working() {
         .unwrap();
     let piece = std::fs::read(out.join("frames").join(last)).unwrap();
     let text = String::from_utf8_lossy(&piece[..piece.len().min(2000)]).into_owned();
-    assert!(text.contains("NumberOfPoints=\"0\""), "rank 0 holds particles: {text}");
+    assert!(
+        text.contains("NumberOfPoints=\"0\""),
+        "rank 0 holds particles: {text}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -26,10 +26,18 @@ impl Slabs {
         k.min(n - 1)
     }
 
-    /// The ranks whose slab, widened by `r`, contains `x`.
-    pub fn near(&self, x: f64, r: f64) -> impl Iterator<Item = usize> + '_ {
+    /// The ranks whose slab, widened by `r`, contains `x`; with `clip` the
+    /// open ends of the first and last slab stop at (lo, hi) (a periodic
+    /// axis: a shifted image beyond the domain is no one's ghost).
+    pub fn near(
+        &self,
+        x: f64,
+        r: f64,
+        clip: Option<(f64, f64)>,
+    ) -> impl Iterator<Item = usize> + '_ {
         let n = self.cuts.len() - 1;
-        (0..n).filter(move |&k| x >= self.cuts[k] - r && x < self.cuts[k + 1] + r)
+        let (lo, hi) = clip.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+        (0..n).filter(move |&k| x >= self.cuts[k].max(lo) - r && x < self.cuts[k + 1].min(hi) + r)
     }
 
     /// Balanced cuts for the owned positions `x0` (axis 0) of every rank,
@@ -91,8 +99,14 @@ mod tests {
         assert_eq!(s.owner(0.99), 0);
         assert_eq!(s.owner(1.0), 1);
         assert_eq!(s.owner(2.5), 2);
-        assert_eq!(s.near(1.05, 0.1).collect::<Vec<_>>(), vec![0, 1]);
-        assert_eq!(s.near(1.5, 0.1).collect::<Vec<_>>(), vec![1]);
+        assert_eq!(s.near(1.05, 0.1, None).collect::<Vec<_>>(), vec![0, 1]);
+        assert_eq!(s.near(1.5, 0.1, None).collect::<Vec<_>>(), vec![1]);
+        assert_eq!(s.near(9.0, 0.1, None).collect::<Vec<_>>(), vec![2]);
+        assert!(s.near(9.0, 0.1, Some((0.0, 3.0))).next().is_none());
+        assert_eq!(
+            s.near(3.05, 0.1, Some((0.0, 3.0))).collect::<Vec<_>>(),
+            vec![2]
+        );
     }
 
     #[test]

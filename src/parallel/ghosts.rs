@@ -21,6 +21,19 @@ use crate::particles::{FLUID, HaloFields, Particles};
 /// `halo_src` of a ghost received from another rank.
 pub const REMOTE: u32 = u32::MAX;
 
+/// Wall time spent in ghost refreshes ([`exchange`]) and in migration
+/// and ghost building at rebuilds, in nanoseconds (for the benchmark's
+/// halo share).
+pub static EXCHANGE_NS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static REBUILD_COMM_NS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+fn add_ns(c: &std::sync::atomic::AtomicU64, t: std::time::Instant) {
+    c.fetch_add(
+        t.elapsed().as_nanos() as u64,
+        std::sync::atomic::Ordering::Relaxed,
+    );
+}
+
 /// Who gets which owned particles, and where the received ghosts are.
 #[derive(Clone, Debug, Default)]
 pub struct GhostPlan<const D: usize> {
@@ -40,6 +53,7 @@ impl<const D: usize> GhostPlan<D> {
 /// Sends the owned particles that left this rank's slab to their owners and
 /// appends the ones that arrived (the halo must be clear).
 pub fn migrate<const D: usize>(comm: &Comm, p: &mut Particles<D>, slabs: &Slabs) {
+    let t0 = std::time::Instant::now();
     let me = comm.rank();
     let n = p.n_owned;
     let mut dest: Vec<Vec<u32>> = vec![Vec::new(); comm.size()];
@@ -73,28 +87,33 @@ pub fn migrate<const D: usize>(comm: &Comm, p: &mut Particles<D>, slabs: &Slabs)
             }
         }
     }
+    add_ns(&REBUILD_COMM_NS, t0);
 }
 
 /// Builds the ghosts along x: remote copies (into `p`, marked [`REMOTE`])
-/// and, for a periodic x, this rank's own periodic images; sets the plan.
+/// and, for a periodic x (`periodic` = the domain's x range), this rank's
+/// own periodic images; sets the plan.
 pub fn build<const D: usize>(
     comm: &Comm,
     p: &mut Particles<D>,
     slabs: &Slabs,
     radius: f64,
-    periodic_length: Option<f64>,
+    periodic: Option<(f64, f64)>,
 ) {
+    let t0 = std::time::Instant::now();
     let me = comm.rank();
     let n = p.n_owned;
     let mut send: Vec<Vec<(u32, f64)>> = vec![Vec::new(); comm.size()];
-    let shifts: &[f64] = match periodic_length {
-        Some(l) => &[0.0, l, -l],
+    let l = periodic.map(|(lo, hi)| hi - lo);
+    let shifts: &[f64] = match &l {
+        Some(l) => &[0.0, *l, -*l],
         None => &[0.0],
     };
+    let shifts = shifts.to_vec();
     for i in 0..n {
         let x0 = p.x[i][0];
-        for &s in shifts {
-            for r in slabs.near(x0 + s, radius) {
+        for &s in &shifts {
+            for r in slabs.near(x0 + s, radius, periodic) {
                 if r == me && s == 0.0 {
                     continue;
                 }
@@ -179,6 +198,7 @@ pub fn build<const D: usize>(
         recv.push((first, count));
     }
     p.ghosts = GhostPlan { send, recv };
+    add_ns(&REBUILD_COMM_NS, t0);
 }
 
 fn put_vec<const D: usize>(e: &mut Encoder, a: &[f64; D]) {
@@ -201,6 +221,7 @@ fn get_vec<const D: usize>(
 /// and writes them into the ghosts received (part of
 /// [`Particles::refresh_halo`]).
 pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
+    let t0 = std::time::Instant::now();
     let comm = super::world();
     let np = p.nphase;
     let plan = std::mem::take(&mut p.ghosts);
@@ -295,4 +316,5 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
         }
     }
     p.ghosts = plan;
+    add_ns(&EXCHANGE_NS, t0);
 }

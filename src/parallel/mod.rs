@@ -32,6 +32,8 @@ pub struct Comm {
 }
 
 static WORLD: OnceLock<Comm> = OnceLock::new();
+/// Whether MPI was started (and so must be finalized).
+static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Starts MPI (with the `mpi` feature; a no-op without it) and returns the
 /// world communicator. Call once, early in `main`.
@@ -40,6 +42,7 @@ pub fn init() -> &'static Comm {
         #[cfg(feature = "mpi")]
         {
             let (rank, size) = mpi::init();
+            STARTED.store(true, std::sync::atomic::Ordering::SeqCst);
             Comm { rank, size }
         }
         #[cfg(not(feature = "mpi"))]
@@ -55,7 +58,7 @@ pub fn world() -> &'static Comm {
 /// Ends MPI (with the `mpi` feature).
 pub fn finalize() {
     #[cfg(feature = "mpi")]
-    if world().size > 1 || WORLD.get().is_some() {
+    if STARTED.load(std::sync::atomic::Ordering::SeqCst) {
         mpi::finalize();
     }
 }
