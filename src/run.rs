@@ -247,7 +247,7 @@ struct FluxMeter {
 /// One row of history.csv; the mass fluxes are averages since `prev`.
 fn history_row<const D: usize>(sim: &Simulation<D>, prev: &mut FluxMeter) -> Vec<f64> {
     let d = sim.diagnostics();
-    let st = &sim.open.stats;
+    let st = &sim.open.global_stats();
     let span = sim.t - prev.t;
     let rate = |now: f64, before: f64| {
         if span > 0.0 {
@@ -640,9 +640,9 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let comm = crate::parallel::world();
     let root = comm.is_root();
     if comm.is_parallel() {
-        if !case.open.is_empty() || case.droplet.is_some() {
+        if case.droplet.is_some() {
             anyhow::bail!(
-                "{file}: inlets and outlets ([[open]]) and the droplet measurement ([droplet]) do not run on several MPI ranks yet (issue 7); run this case on one rank"
+                "{file}: the droplet measurement ([droplet]) does not run on several MPI ranks yet (issue 7); run this case on one rank"
             );
         }
         if matches!(opts.start, Start::Resume { .. }) {

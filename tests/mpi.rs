@@ -247,6 +247,20 @@ contact_angle = { "water-oil" = 60.0 }
 }
 
 #[test]
+fn channel_with_inlet_outlet_and_walls_on_1_to_4_ranks_matches_the_serial_run() {
+    // air through a 2D channel: inlet x-, outlet x+, walls y±; particles
+    // are created and removed across the slabs. Over 450 steps. (Beyond
+    // about 600 steps this flow amplifies round-off: a serial run with the
+    // summation order changed, numerics.skin 0.15 → 0.1501, departs from
+    // the reference just as the parallel runs do, by 1e-11 at step 630 and
+    // 1e-3 at step 1600.)
+    let text = dropsph::verify::walls::open_channel_text(2, 16, 4.0, 1.0)
+        .replace("end_time = 8.410666666666668e-5", "end_time = 2.4e-5");
+    assert!(text.contains("end_time = 2.4e-5"));
+    compare("open", &text, &[1, 2, 3, 4]);
+}
+
+#[test]
 fn an_empty_slab_keeps_its_rank_working() {
     // 8 ranks on a box 2 long with a list radius of 0.29: the slabs cannot
     // all be that wide, and the first is left without particles

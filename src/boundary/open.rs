@@ -269,6 +269,16 @@ impl<const D: usize> OpenBoundaries<D> {
                 .collect();
             p.retain_owned(&keep);
         }
+        // ids: this rank's new particles follow those of the ranks before
+        // it, and every rank moves next_id past all of them
+        let comm = crate::parallel::world();
+        let mut counts = vec![0i64; comm.size()];
+        counts[comm.rank()] = self.pending.len() as i64;
+        comm.sum_i64(&mut counts);
+        let before: i64 = counts[..comm.rank()].iter().sum();
+        let total: i64 = counts.iter().sum();
+        let after = self.next_id.wrapping_add(total as u32);
+        self.next_id = self.next_id.wrapping_add(before as u32);
         for (b, x) in std::mem::take(&mut self.pending) {
             let s = &self.specs[b];
             let rho0 = model.eos[s.fluid as usize].rho0;
@@ -284,6 +294,29 @@ impl<const D: usize> OpenBoundaries<D> {
             self.next_id = self.next_id.wrapping_add(1);
             self.stats.created += 1;
         }
+        self.next_id = after;
+    }
+
+    /// The counters summed over all ranks (the history's values).
+    pub fn global_stats(&self) -> OpenStats {
+        let comm = crate::parallel::world();
+        let mut st = self.stats.clone();
+        if comm.is_parallel() {
+            let mut f = [st.mass_in, st.mass_out];
+            comm.sum_f64(&mut f);
+            let mut c = vec![st.created as i64, st.removed as i64, st.inlet_backflow as i64];
+            c.extend(st.removed_per_fluid.iter().map(|&r| r as i64));
+            comm.sum_i64(&mut c);
+            st.mass_in = f[0];
+            st.mass_out = f[1];
+            st.created = c[0] as u64;
+            st.removed = c[1] as u64;
+            st.inlet_backflow = c[2] as u64;
+            for (k, r) in st.removed_per_fluid.iter_mut().enumerate() {
+                *r = c[3 + k] as u64;
+            }
+        }
+        st
     }
 
     /// The marker pass: Shepard averages of p and v of the fluid near each
@@ -302,8 +335,15 @@ impl<const D: usize> OpenBoundaries<D> {
             }
             // scatter the fluid within one support of the face to the
             // markers (few particles; serial, so deterministic)
+            let n_owned = p.n_owned;
             for i in 0..p.len() {
                 if p.kind[i] != FLUID {
+                    continue;
+                }
+                // with several ranks each particle counts once: on the rank
+                // that owns it (its periodic or mirror copies there too,
+                // not a ghost of another rank's particle or its copies)
+                if i >= n_owned && p.halo_src[i - n_owned] as usize >= n_owned {
                     continue;
                 }
                 let d = s.depth_of(&p.x[i]);
@@ -362,6 +402,25 @@ impl<const D: usize> OpenBoundaries<D> {
                         c[k] = lo[k];
                         k += 1;
                     }
+                }
+            }
+        }
+        // the markers' sums over all ranks
+        let comm = crate::parallel::world();
+        if comm.is_parallel() {
+            let mut flat: Vec<f64> = self
+                .markers
+                .iter()
+                .flatten()
+                .flat_map(|(w, pw, vw)| std::iter::once(*w).chain([*pw]).chain(*vw))
+                .collect();
+            comm.sum_f64(&mut flat);
+            let mut it = flat.into_iter();
+            for m in self.markers.iter_mut().flatten() {
+                m.0 = it.next().unwrap_or(0.0);
+                m.1 = it.next().unwrap_or(0.0);
+                for k in 0..D {
+                    m.2[k] = it.next().unwrap_or(0.0);
                 }
             }
         }

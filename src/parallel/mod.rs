@@ -33,6 +33,7 @@ pub struct Comm {
 
 static WORLD: OnceLock<Comm> = OnceLock::new();
 /// Whether MPI was started (and so must be finalized).
+#[cfg(feature = "mpi")]
 static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Starts MPI (with the `mpi` feature; a no-op without it) and returns the
