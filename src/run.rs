@@ -640,11 +640,6 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let comm = crate::parallel::world();
     let root = comm.is_root();
     if comm.is_parallel() {
-        if case.droplet.is_some() {
-            anyhow::bail!(
-                "{file}: the droplet measurement ([droplet]) does not run on several MPI ranks yet (issue 7); run this case on one rank"
-            );
-        }
         if matches!(opts.start, Start::Resume { .. }) {
             anyhow::bail!("--resume: runs on several MPI ranks write no checkpoints yet (issue 7)");
         }
@@ -846,7 +841,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         if o.last_frame < sim.t {
             o.frame(&sim, &mut sched.frames)?;
         }
-        if let Some(m) = &o.monitor {
+        if let Some(m) = o.monitor.as_ref().filter(|_| root) {
             let json = serde_json::to_string_pretty(&m.summary())?;
             crate::output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
             crate::report::run_report(out)?;

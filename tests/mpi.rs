@@ -117,6 +117,11 @@ fn assert_close(a: &Path, b: &Path, tol: f64, what: &str) -> usize {
             scale = scale.max(speed);
         }
         for (x, y) in ra.iter().zip(&rb) {
+            assert_eq!(
+                x[k].is_nan(),
+                y[k].is_nan(),
+                "{what}: {name} is NaN in one run only"
+            );
             let d = (x[k] - y[k]).abs() / scale.max(1e-300);
             if d > worst.0 {
                 worst = (d, name.clone());
@@ -149,6 +154,20 @@ fn compare(name: &str, text: &str, ranks: &[usize]) {
         run_mpi(np, &case, &out);
         let steps = assert_close(&dir.join("serial"), &out, 1e-9, &format!("{name} np {np}"));
         assert!(steps >= 200, "{name}: {steps} steps");
+        // a droplet case's summary: the same numbers
+        if let Ok(a) = std::fs::read_to_string(dir.join("serial/summary.json")) {
+            let b = std::fs::read_to_string(out.join("summary.json")).unwrap();
+            let (a, b): (serde_json::Value, serde_json::Value) = (
+                serde_json::from_str(&a).unwrap(),
+                serde_json::from_str(&b).unwrap(),
+            );
+            for (k, va) in a.as_object().unwrap() {
+                if let (Some(x), Some(y)) = (va.as_f64(), b[k].as_f64()) {
+                    let d = (x - y).abs() / x.abs().max(1e-300);
+                    assert!(d <= 1e-9, "{name} np {np}: summary {k}: {x} vs {y}");
+                }
+            }
+        }
         // ParaView's index of the pieces (one rank writes plain .vtu)
         if np > 1 {
             let pvtu = std::fs::read_to_string(out.join("frames/frame_00000.pvtu")).unwrap();
@@ -258,6 +277,26 @@ fn channel_with_inlet_outlet_and_walls_on_1_to_4_ranks_matches_the_serial_run() 
         .replace("end_time = 8.410666666666668e-5", "end_time = 2.4e-5");
     assert!(text.contains("end_time = 2.4e-5"));
     compare("open", &text, &[1, 2, 3, 4]);
+}
+
+#[test]
+fn droplet_experiment_on_2_and_3_ranks_matches_the_serial_run() {
+    // the default case (channel, walls, inlet, outlet, stamp, sudden load,
+    // the drop measured across slabs) at 8 particles per diameter, 2000 steps
+    let o = Command::new(serial())
+        .args([
+            "run",
+            "--dry-run",
+            "--resolution",
+            "8",
+            "--set",
+            "case.end_time=3e-5",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    compare("droplet", &text, &[2, 3]);
 }
 
 #[test]

@@ -304,7 +304,11 @@ impl<const D: usize> OpenBoundaries<D> {
         if comm.is_parallel() {
             let mut f = [st.mass_in, st.mass_out];
             comm.sum_f64(&mut f);
-            let mut c = vec![st.created as i64, st.removed as i64, st.inlet_backflow as i64];
+            let mut c = vec![
+                st.created as i64,
+                st.removed as i64,
+                st.inlet_backflow as i64,
+            ];
             c.extend(st.removed_per_fluid.iter().map(|&r| r as i64));
             comm.sum_i64(&mut c);
             st.mass_in = f[0];

@@ -23,6 +23,8 @@
 
 use super::numbers::{self, Numbers};
 use crate::case::Case;
+use crate::neighbors::NeighborList;
+use crate::particles::Particles;
 use crate::sim::Simulation;
 use serde::Serialize;
 
@@ -102,12 +104,49 @@ pub fn extents<const D: usize>(
     })
 }
 
+/// The fluid particles of `phases` of every rank, on every rank, with a
+/// neighbour list of their own (for measuring a drop that spans slabs).
+fn gather<const D: usize>(
+    sim: &Simulation<D>,
+    phases: &[u8],
+) -> (Particles<D>, crate::neighbors::NeighborSearch<D>) {
+    let comm = crate::parallel::world();
+    let p = &sim.p;
+    let mine: Vec<u32> = (0..p.n_owned as u32)
+        .filter(|&i| p.is_fluid(i as usize) && phases.contains(&p.phase[i as usize]))
+        .collect();
+    let mut e = crate::checkpoint::Encoder::default();
+    p.subset(&mine).save_owned(&mut e);
+    let mut all = p.subset(&[]);
+    for (r, bytes) in comm.allgatherv(e.buf).into_iter().enumerate() {
+        let mut d = crate::checkpoint::Decoder::new(&bytes);
+        match Particles::<D>::load_owned(&mut d) {
+            Ok(q) => all.append_owned(q),
+            Err(e) => {
+                eprintln!("error: the drop's particles from rank {r} cannot be read: {e}");
+                crate::parallel::abort(1);
+            }
+        }
+    }
+    let mut search =
+        crate::neighbors::NeighborSearch::new(sim.model.kernel.support, sim.search.skin);
+    if let Err(e) = search.rebuild_local(&mut all, &sim.domain) {
+        eprintln!("error: the drop's neighbour list: {e}");
+        crate::parallel::abort(1);
+    }
+    (all, search)
+}
+
 /// Which owned particles of the given fluids belong to the largest body
 /// connected by pairs closer than `link` (union–find over the neighbour
 /// list; halo copies count as their owned originals, so a body is whole
 /// across periodic and symmetry boundaries).
-pub fn main_body<const D: usize>(sim: &Simulation<D>, phases: &[u8], link: f64) -> Vec<bool> {
-    let p = &sim.p;
+pub fn main_body<const D: usize>(
+    p: &Particles<D>,
+    list: &NeighborList,
+    phases: &[u8],
+    link: f64,
+) -> Vec<bool> {
     let n = p.n_owned;
     let sel = |i: usize| p.is_fluid(i) && phases.contains(&p.phase[i]);
     let mut parent: Vec<u32> = (0..n as u32).collect();
@@ -123,7 +162,7 @@ pub fn main_body<const D: usize>(sim: &Simulation<D>, phases: &[u8], link: f64) 
         if !sel(i) {
             continue;
         }
-        for &j in sim.search.list.of(i) {
+        for &j in list.of(i) {
             let j = j as usize;
             if !(p.is_fluid(j) && phases.contains(&p.phase[j])) {
                 continue;
@@ -338,12 +377,12 @@ impl DropletMonitor {
     /// number of their particles outside it.
     fn measure<const D: usize>(
         &self,
-        sim: &Simulation<D>,
+        p: &Particles<D>,
+        list: &NeighborList,
         phases: &[u8],
     ) -> (Option<Extents>, usize, f64) {
-        let p = &sim.p;
         let n = p.n_owned;
-        let member = main_body(sim, phases, 1.5 * self.dx);
+        let member = main_body(p, list, phases, 1.5 * self.dx);
         let detached = (0..n)
             .filter(|&i| p.is_fluid(i) && phases.contains(&p.phase[i]) && !member[i])
             .count();
@@ -373,7 +412,23 @@ impl DropletMonitor {
     pub fn row<const D: usize>(&mut self, sim: &Simulation<D>) -> Vec<f64> {
         let mut phases = vec![self.liquid];
         phases.extend(self.inclusion);
-        let (e, detached, omega) = self.measure(sim, &phases);
+        if crate::parallel::world().is_parallel() {
+            // the drop's particles of every rank, with their own
+            // neighbour list (a collective call)
+            let (p, search) = gather(sim, &phases);
+            return self.row_of(sim, &p, &search.list, &phases);
+        }
+        self.row_of(sim, &sim.p, &sim.search.list, &phases)
+    }
+
+    fn row_of<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        p: &Particles<D>,
+        list: &NeighborList,
+        phases: &[u8],
+    ) -> Vec<f64> {
+        let (e, detached, omega) = self.measure(p, list, phases);
         // the load may come early (initial.load_below_ke)
         if let Some(l) = sim.load.as_ref().filter(|l| l.done) {
             self.t_load = l.time;
@@ -415,7 +470,7 @@ impl DropletMonitor {
         self.last_t = tl;
         r.push(detached as f64);
         if let Some(inc) = self.inclusion {
-            let (ei, _, _) = self.measure(sim, &[inc]);
+            let (ei, _, _) = self.measure(p, list, &[inc]);
             match (ei, e) {
                 (Some(ei), Some(e)) => r.extend([
                     ei.d_str / d0,
