@@ -639,10 +639,8 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let out = &opts.out;
     let comm = crate::parallel::world();
     let root = comm.is_root();
-    if comm.is_parallel() {
-        if matches!(opts.start, Start::Resume { .. }) {
-            anyhow::bail!("--resume: runs on several MPI ranks write no checkpoints yet (issue 7)");
-        }
+    if comm.is_parallel() && matches!(opts.start, Start::Resume { .. }) {
+        anyhow::bail!("--resume: runs on several MPI ranks write no checkpoints yet (issue 7)");
     }
     let lock = if root {
         prepare_folder(out, opts.start).map(Some)
