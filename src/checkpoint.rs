@@ -1,7 +1,7 @@
 //! Checkpoints: the whole dynamic state of a run in one versioned binary
 //! file with a checksum, written atomically, the last N kept.
 //!
-//! # File format (version 1, little-endian)
+//! # File format (version 2, little-endian)
 //!
 //! | bytes | content |
 //! |---|---|
@@ -30,7 +30,13 @@
 //! [`crate::sim::Simulation::restore_state`]), the open boundaries' queue,
 //! counters and markers, the load, and the driver's schedule (next history
 //! row, next frame, the `.pvd` entries and the length of history.csv).
-//! A resumed run therefore continues bit for bit.
+//! A resumed run therefore continues bit for bit. The payload ends with a
+//! flag saying whether the list can be rebuilt exactly: a checkpoint of a
+//! run on several MPI ranks holds every rank's particles (gathered on rank
+//! 0, which writes the one file) and is resumed, on any number of ranks or
+//! serially, with a fresh list (the same state, summed in another order:
+//! within 1e-9 of the uninterrupted run rather than bit for bit). Version 2
+//! added that flag.
 //!
 //! # Files
 //!
@@ -44,7 +50,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"DSPHCKPT";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8;
 
 /// FNV-1a 64 of `bytes`.

@@ -423,7 +423,7 @@ struct Schedule {
 }
 
 impl Schedule {
-    fn save(&self, e: &mut Encoder, hist: &HistoryWriter, pvd: &PvdWriter) {
+    fn save(&self, e: &mut Encoder, hist_bytes: u64, pvd: &[(f64, String)]) {
         e.tag("driver");
         e.f64(self.next_hist);
         e.f64(self.next_frame);
@@ -432,9 +432,9 @@ impl Schedule {
         e.f64(self.meter.t);
         e.f64(self.meter.mass_in);
         e.f64(self.meter.mass_out);
-        e.u64(hist.bytes());
-        e.u64(pvd.entries().len() as u64);
-        for (t, name) in pvd.entries() {
+        e.u64(hist_bytes);
+        e.u64(pvd.len() as u64);
+        for (t, name) in pvd {
             e.f64(*t);
             e.str(name);
         }
@@ -520,13 +520,18 @@ impl Outputs {
         Ok(())
     }
 
+    /// Writes a checkpoint (a collective call with several ranks: rank 0
+    /// gathers the state and writes the one file).
     fn checkpoint<const D: usize>(&self, sim: &Simulation<D>, sched: &Schedule) -> Result<PathBuf> {
-        let (Some(hist), Some(pvd)) = (&self.hist, &self.pvd) else {
-            anyhow::bail!("checkpoints are not yet written by runs on several MPI ranks");
-        };
-        hist.sync()?;
+        let comm = crate::parallel::world();
+        let synced = self.hist.as_ref().map_or(Ok(()), |h| h.sync());
+        agree(comm, synced.map_err(anyhow::Error::from))?;
         let mut e = Encoder::default();
-        sched.save(&mut e, hist, pvd);
+        sched.save(
+            &mut e,
+            self.hist.as_ref().map_or(0, |h| h.bytes()),
+            self.pvd.as_ref().map_or(&[][..], |p| p.entries()),
+        );
         sim.save_state(&mut e);
         e.bool(self.monitor.is_some());
         if let Some(m) = &self.monitor {
@@ -538,8 +543,13 @@ impl Outputs {
             step: sim.step,
             t: sim.t,
         };
-        checkpoint::write(&self.out, &h, &e.buf, self.keep)
-            .with_context(|| format!("cannot write the checkpoint at step {}", sim.step))
+        let written = if comm.is_root() {
+            checkpoint::write(&self.out, &h, &e.buf, self.keep)
+                .with_context(|| format!("cannot write the checkpoint at step {}", sim.step))
+        } else {
+            Ok(checkpoint::folder(&self.out).join(format!("ckpt_{:012}.bin", sim.step)))
+        };
+        agree(comm, written)
     }
 }
 
@@ -573,16 +583,30 @@ fn resume_from<const D: usize>(
         m.load_state(&mut d)?;
     }
     d.finish()?;
-    let hist = HistoryWriter::resume(&out.join("history.csv"), columns, hist_len)?;
-    let pvd = PvdWriter::with_entries(&out.join("frames.pvd"), entries)?;
+    let last_frame = entries.last().map_or(f64::NEG_INFINITY, |e| e.0);
+    let comm = crate::parallel::world();
+    let files = if comm.is_root() {
+        HistoryWriter::resume(&out.join("history.csv"), columns, hist_len)
+            .and_then(|h| {
+                Ok((
+                    h,
+                    PvdWriter::with_entries(&out.join("frames.pvd"), entries)?,
+                ))
+            })
+            .map(Some)
+            .map_err(anyhow::Error::from)
+    } else {
+        Ok(None)
+    };
+    let (hist, pvd) = agree(comm, files)?.unzip();
     Ok((
         sim,
         sched,
         Outputs {
             out: out.to_path_buf(),
-            hist: Some(hist),
-            last_frame: pvd.entries().last().map_or(f64::NEG_INFINITY, |e| e.0),
-            pvd: Some(pvd),
+            hist,
+            last_frame,
+            pvd,
             monitor,
             case_hash,
             keep,
@@ -639,9 +663,6 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let out = &opts.out;
     let comm = crate::parallel::world();
     let root = comm.is_root();
-    if comm.is_parallel() && matches!(opts.start, Start::Resume { .. }) {
-        anyhow::bail!("--resume: runs on several MPI ranks write no checkpoints yet (issue 7)");
-    }
     let lock = if root {
         prepare_folder(out, opts.start).map(Some)
     } else {
@@ -723,11 +744,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
             };
             o.row(&sim, &mut sched.meter)?;
             o.frame(&sim, &mut sched.frames)?;
-            if !comm.is_parallel() {
-                last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
-            } else if root {
-                eprintln!("warning: runs on several MPI ranks write no checkpoints yet (issue 7)");
-            }
+            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
             (sim, sched, o)
         }
     };
@@ -801,8 +818,10 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
                 sched.next_checkpoint += dt_ckpt;
             }
         }
-        let by_wall = wall_ckpt > 0.0 && last_wall_ckpt.elapsed().as_secs_f64() >= wall_ckpt;
-        if (by_time || by_wall) && !comm.is_parallel() {
+        // every rank decides with rank 0's clock
+        let by_wall = comm
+            .any(root && wall_ckpt > 0.0 && last_wall_ckpt.elapsed().as_secs_f64() >= wall_ckpt);
+        if by_time || by_wall {
             last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
             last_wall_ckpt = std::time::Instant::now();
             saved_at = sim.step;
@@ -827,7 +846,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     if ending == Ending::Interrupted {
         // the checkpoint first (it does not list the frame below, so a
         // resumed run writes the frames the uninterrupted one would)
-        if saved_at != sim.step && !comm.is_parallel() {
+        if saved_at != sim.step {
             last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
         }
         let mut n = sched.frames;

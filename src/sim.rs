@@ -308,7 +308,10 @@ impl<const D: usize> Simulation<D> {
         e.f64(self.dt);
         e.u8(self.dt_limit as u8);
         e.f64(self.dt_floor);
-        e.u64(self.wall_crossings);
+        let comm = crate::parallel::world();
+        let mut wc = [self.wall_crossings as i64];
+        comm.sum_i64(&mut wc);
+        e.u64(wc[0] as u64);
         e.f64(self.t_eval);
         e.f64(self.dt_taken);
         e.bool(self.load.is_some());
@@ -322,8 +325,26 @@ impl<const D: usize> Simulation<D> {
             e.opt_f64(w.change.map(|c| c.0));
         }
         self.open.save_state(e);
-        self.p.save_owned(e);
-        e.vecs(self.search.reference_positions());
+        if comm.is_parallel() {
+            // every rank's particles, in rank order; the list is rebuilt
+            // on resume (on any number of ranks)
+            let mut mine = crate::checkpoint::Encoder::default();
+            self.p.save_owned(&mut mine);
+            let mut all = self.p.subset(&[]);
+            for bytes in comm.allgatherv(mine.buf) {
+                let mut d = crate::checkpoint::Decoder::new(&bytes);
+                if let Ok(q) = Particles::<D>::load_owned(&mut d) {
+                    all.append_owned(q);
+                }
+            }
+            all.save_owned(e);
+            e.vecs(&all.x);
+            e.bool(false);
+        } else {
+            self.p.save_owned(e);
+            e.vecs(self.search.reference_positions());
+            e.bool(true);
+        }
     }
 
     /// Puts the state [`save_state`](Self::save_state) wrote into a
@@ -349,6 +370,11 @@ impl<const D: usize> Simulation<D> {
         };
         self.dt_floor = d.f64()?;
         self.wall_crossings = d.u64()?;
+        let comm = crate::parallel::world();
+        if comm.rank() > 0 {
+            // the count lives on rank 0 (the history sums over ranks)
+            self.wall_crossings = 0;
+        }
         self.t_eval = d.f64()?;
         self.dt_taken = d.f64()?;
         let has_load = d.bool()?;
@@ -395,11 +421,24 @@ impl<const D: usize> Simulation<D> {
                 "reference positions for every particle".into(),
             ));
         }
-        self.p = p;
+        // written by a serial run: the list as it was (bit for bit); by
+        // a parallel one, or read by several ranks: rebuilt
+        let exact = d.bool()?;
         self.model.walls = self.walls.states_at(self.t);
-        self.search
-            .rebuild_as_at(&mut self.p, &self.domain, x_ref)
-            .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+        if exact && !comm.is_parallel() {
+            self.p = p;
+            self.search
+                .rebuild_as_at(&mut self.p, &self.domain, x_ref)
+                .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+        } else {
+            let keep: Vec<u32> = (0..p.n_owned as u32)
+                .filter(|&i| i as usize % comm.size() == comm.rank())
+                .collect();
+            self.p = p.subset(&keep);
+            self.search
+                .rebuild(&mut self.p, &self.domain)
+                .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+        }
         Ok(())
     }
 

@@ -300,6 +300,79 @@ fn droplet_experiment_on_2_and_3_ranks_matches_the_serial_run() {
 }
 
 #[test]
+fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
+    let args = [
+        "--resolution",
+        "8",
+        "--set",
+        "case.end_time=3e-5",
+        "--set",
+        "case.checkpoint_interval=5e-6",
+        "--set",
+        "case.checkpoints_kept=10",
+    ];
+    let o = Command::new(serial())
+        .args(["run", "--dry-run"])
+        .args(args)
+        .output()
+        .unwrap();
+    let dir = tmp("ckpt");
+    let case = dir.join("case.toml");
+    std::fs::write(&case, &o.stdout).unwrap();
+    run_serial(&case, &dir.join("serial"));
+    let four = dir.join("np4");
+    run_mpi(4, &case, &four);
+    assert_close(&dir.join("serial"), &four, 1e-9, "np 4");
+    let list = dropsph::checkpoint::list(&four);
+    assert!(list.len() >= 5, "{} checkpoints", list.len());
+    // continue from the second checkpoint (before the load), two ways
+    let (step, _) = list[list.len() - 2];
+    for (how, np) in [("np4-then-np2", 2), ("np4-then-serial", 1)] {
+        let d = dir.join(how);
+        let o = Command::new("cp")
+            .arg("-r")
+            .arg(&four)
+            .arg(&d)
+            .status()
+            .unwrap();
+        assert!(o.success());
+        for (s, p) in dropsph::checkpoint::list(&d) {
+            if s > step {
+                std::fs::remove_file(p).unwrap();
+            }
+        }
+        std::fs::remove_file(d.join("summary.json")).unwrap();
+        let o = if np > 1 {
+            Command::new("mpirun")
+                .args(["--oversubscribe", "--bind-to", "none", "-np", "2"])
+                .arg(mpi_binary())
+                .args(["run", "--quiet", "--resume"])
+                .arg(&d)
+                .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+                .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+                .env("RAYON_NUM_THREADS", "1")
+                .output()
+                .unwrap()
+        } else {
+            Command::new(serial())
+                .args(["run", "--quiet", "--resume"])
+                .arg(&d)
+                .output()
+                .unwrap()
+        };
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{how}: {err}");
+        assert!(
+            err.contains(&format!("ckpt_{step:012}.bin")),
+            "{how} resumed from step {step}: {err}"
+        );
+        assert_close(&dir.join("serial"), &d, 1e-9, how);
+        assert!(d.join("summary.json").is_file());
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn an_empty_slab_keeps_its_rank_working() {
     // 8 ranks on a box 2 long with a list radius of 0.29: the slabs cannot
     // all be that wide, and the first is left without particles

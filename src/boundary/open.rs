@@ -469,12 +469,33 @@ impl<const D: usize> OpenBoundaries<D> {
         for s in &self.specs {
             e.opt_f64(s.change.map(|c| c.0));
         }
-        e.u64(self.pending.len() as u64);
-        for (b, x) in &self.pending {
+        // the queue and the counters of all ranks (collective)
+        let comm = crate::parallel::world();
+        let pending: Vec<(usize, [f64; D])> = if comm.is_parallel() {
+            let mut q = crate::checkpoint::Encoder::default();
+            for (b, x) in &self.pending {
+                q.u64(*b as u64);
+                q.vecs(std::slice::from_ref(x));
+            }
+            let mut all = Vec::new();
+            for bytes in comm.allgatherv(q.buf) {
+                let mut d = crate::checkpoint::Decoder::new(&bytes);
+                while !d.is_done() {
+                    let b = d.u64().unwrap_or(0) as usize;
+                    let x = d.vecs::<D>().ok().and_then(|v| v.first().copied());
+                    all.push((b, x.unwrap_or([0.0; D])));
+                }
+            }
+            all
+        } else {
+            self.pending.clone()
+        };
+        e.u64(pending.len() as u64);
+        for (b, x) in &pending {
             e.u64(*b as u64);
             e.vecs(std::slice::from_ref(x));
         }
-        let st = &self.stats;
+        let st = &self.global_stats();
         e.f64(st.mass_in);
         e.f64(st.mass_out);
         e.u64(st.created);
@@ -530,6 +551,12 @@ impl<const D: usize> OpenBoundaries<D> {
             }
             self.pending.push((b, one(d)?));
         }
+        // with several ranks the queue and the counters live on rank 0
+        // (the sums over ranks stay right; queued particles move to their
+        // slab at the first rebuild)
+        if crate::parallel::world().rank() > 0 {
+            self.pending.clear();
+        }
         let st = &mut self.stats;
         st.mass_in = d.f64()?;
         st.mass_out = d.f64()?;
@@ -539,6 +566,9 @@ impl<const D: usize> OpenBoundaries<D> {
             *r = d.u64()?;
         }
         st.inlet_backflow = d.u64()?;
+        if crate::parallel::world().rank() > 0 {
+            *st = OpenStats::default();
+        }
         self.next_id = d.u32()?;
         for mk in self.markers.iter_mut() {
             if d.u64()? != mk.len() as u64 {
