@@ -192,7 +192,7 @@ impl<const D: usize> NeighborSearch<D> {
     }
 
     /// Wraps, sorts, makes periodic halos and builds the neighbour list;
-    /// with several MPI ranks also rebalances the slabs, migrates particles
+    /// with several MPI ranks also rebalances the boxes, migrates particles
     /// and exchanges ghosts (a collective call).
     pub fn rebuild(&mut self, p: &mut Particles<D>, dom: &Domain<D>) -> Result<(), SearchError> {
         self.rebuild_with(p, dom, crate::parallel::world().is_parallel())
@@ -230,15 +230,13 @@ impl<const D: usize> NeighborSearch<D> {
                 }
             }
         }
-        // 2. with several ranks: balanced slabs along x, particles moved
-        //    to the rank of their slab
+        // 2. with several ranks: boxes by recursive bisection, balanced by
+        //    particle count; particles moved to the rank of their box
         let comm = crate::parallel::world();
-        let slabs = if parallel {
-            let x0: Vec<f64> = p.x.iter().map(|x| x[0]).collect();
-            let s =
-                crate::parallel::decomp::Slabs::balance(comm, &x0, dom.lo[0], dom.hi[0], radius);
-            crate::parallel::ghosts::migrate(comm, p, &s);
-            Some(s)
+        let decomp = if parallel {
+            let d = crate::parallel::decomp::Decomp::balance(comm, &p.x, dom.lo, dom.hi, radius);
+            crate::parallel::ghosts::migrate(comm, p, &d);
+            Some(d)
         } else {
             None
         };
@@ -250,18 +248,19 @@ impl<const D: usize> NeighborSearch<D> {
             let order = counting_sort(&keys, grid.ncells);
             p.permute_owned(&order);
         }
-        // 4. with several ranks: ghosts from the other slabs (and this
-        //    slab's own periodic images along x)
-        if let Some(s) = &slabs {
-            let range = dom.periodic[0].then_some((dom.lo[0], dom.hi[0]));
-            crate::parallel::ghosts::build(comm, p, s, radius, range);
+        // 4. with several ranks: ghosts from the other boxes and this
+        //    rank's own periodic images (every periodic axis)
+        if let Some(d) = &decomp {
+            let periodic =
+                std::array::from_fn(|k| dom.periodic[k].then_some((dom.lo[k], dom.hi[k])));
+            crate::parallel::ghosts::build(comm, p, d, radius, periodic);
         }
         // 5. periodic and mirror halo copies, axis by axis (so corners get
         //    their copies); a copy of a copy composes the transforms (a
         //    ghost from another rank is a source of its own)
         for k in 0..D {
             let mirror = dom.mirror[k];
-            let periodic = dom.periodic[k] && !(parallel && k == 0);
+            let periodic = dom.periodic[k] && !parallel;
             if !periodic && !mirror[0] && !mirror[1] {
                 continue;
             }

@@ -373,27 +373,52 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
 }
 
 #[test]
-fn an_empty_slab_keeps_its_rank_working() {
-    // 8 ranks on a box 2 long with a list radius of 0.29: the slabs cannot
-    // all be that wide, and the first is left without particles
+fn droplet_experiment_in_3d_on_2_and_3_ranks_matches_the_serial_run() {
+    // the channel in 3D: a quarter (symmetry planes y- and z-), walls,
+    // inlet, outlet, the load at 3e-6 s; 6700 particles, 500 steps
+    let o = Command::new(serial())
+        .args(["run", "--dry-run", "--dim", "3", "--resolution", "8"])
+        .args(["--set", "droplet.symmetry=quarter"])
+        .args(["--set", "droplet.channel_length=3.0"])
+        .args(["--set", "droplet.channel_height=2.5"])
+        .args(["--set", "droplet.position=1.2"])
+        .args(["--set", "droplet.relax_time=3e-6"])
+        .args(["--set", "case.end_time=7e-6"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    compare("droplet3d", &String::from_utf8(o.stdout).unwrap(), &[2, 3]);
+}
+
+#[test]
+fn empty_boxes_keep_their_ranks_working() {
+    // 8 ranks on a box 1.1 wide with a list radius of 0.29: after two
+    // bisections the boxes (0.55) are too narrow to cut again, so four of
+    // the eight ranks get an empty box
+    let text = dropsph::verify::cases::drop_case_text(
+        "drop2",
+        2,
+        16.0,
+        10.0,
+        1.1,
+        0.05,
+        0.4,
+        Some((2, 0.1)),
+    );
     let dir = tmp("empty");
     let case = dir.join("case.toml");
-    std::fs::write(&case, drop_2d()).unwrap();
+    std::fs::write(&case, text).unwrap();
     run_serial(&case, &dir.join("serial"));
     let out = dir.join("np8");
     run_mpi(8, &case, &out);
-    assert_close(&dir.join("serial"), &out, 1e-9, "drop2d np 8");
-    let last = std::fs::read_dir(out.join("frames"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with("_r0000.vtu"))
-        .max()
-        .unwrap();
-    let piece = std::fs::read(out.join("frames").join(last)).unwrap();
-    let text = String::from_utf8_lossy(&piece[..piece.len().min(2000)]).into_owned();
-    assert!(
-        text.contains("NumberOfPoints=\"0\""),
-        "rank 0 holds particles: {text}"
-    );
+    let steps = assert_close(&dir.join("serial"), &out, 1e-9, "drop np 8");
+    assert!(steps >= 200);
+    let mut empty = 0;
+    for r in 0..8 {
+        let piece = std::fs::read(out.join(format!("frames/frame_00001_r{r:04}.vtu"))).unwrap();
+        let head = String::from_utf8_lossy(&piece[..piece.len().min(2000)]).into_owned();
+        empty += usize::from(head.contains("NumberOfPoints=\"0\""));
+    }
+    assert_eq!(empty, 4, "ranks without particles");
     let _ = std::fs::remove_dir_all(dir);
 }

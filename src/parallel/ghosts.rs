@@ -1,20 +1,24 @@
-//! Migration of particles between slabs and the ghost exchange.
+//! Migration of particles between boxes and the ghost exchange.
 //!
 //! **Migration** (at each neighbour-list rebuild): every owned particle
-//! whose x lies in another rank's slab is sent there with all its fields.
+//! whose position lies in another rank's box is sent there with all its
+//! fields.
 //!
-//! **Ghosts**: every owned particle within the list radius of another slab
-//! (periodic images along x included, with their shift) is sent to that
-//! rank, which appends it to its halo marked [`REMOTE`]. The send lists
-//! and the receive ranges are the [`GhostPlan`]; each
-//! [`Particles::refresh_halo`] runs [`exchange`] first, which sends the
-//! fields that refresh names (the same fields a local periodic copy
-//! takes), so a pass reads the same neighbour values as in a serial run.
-//! Local periodic and mirror copies along the other axes may copy a ghost:
-//! they are refreshed after it.
+//! **Ghosts**: every owned particle within the list radius of another box
+//! (and each of its periodic images within the radius of a box, with the
+//! image's shift) is sent to that rank, which appends it to its halo marked
+//! [`REMOTE`]; an image that falls in the rank's own box becomes a local
+//! halo copy. The send lists and the receive ranges are the
+//! [`GhostPlan`]; each [`Particles::refresh_halo`] runs [`exchange`] first,
+//! which sends the fields that refresh names (the same fields a local
+//! periodic copy takes), so a pass reads the same neighbour values as in a
+//! serial run. Mirror copies at symmetry planes are made locally after the
+//! exchange and may copy a ghost: they are refreshed after it. A particle
+//! well inside its box (farther than the radius from every face) is not
+//! checked against the other boxes.
 
 use super::Comm;
-use super::decomp::Slabs;
+use super::decomp::Decomp;
 use crate::checkpoint::{Decoder, Encoder};
 use crate::particles::{FLUID, HaloFields, Particles};
 
@@ -37,8 +41,8 @@ fn add_ns(c: &std::sync::atomic::AtomicU64, t: std::time::Instant) {
 /// Who gets which owned particles, and where the received ghosts are.
 #[derive(Clone, Debug, Default)]
 pub struct GhostPlan<const D: usize> {
-    /// Per destination rank: (owned index, shift along x) of each ghost sent.
-    pub send: Vec<Vec<(u32, f64)>>,
+    /// Per destination rank: (owned index, periodic shift) of each ghost sent.
+    pub send: Vec<Vec<(u32, [f64; D])>>,
     /// Per source rank: (first entry, count) of its ghosts in this rank's
     /// arrays.
     pub recv: Vec<(usize, usize)>,
@@ -50,16 +54,16 @@ impl<const D: usize> GhostPlan<D> {
     }
 }
 
-/// Sends the owned particles that left this rank's slab to their owners and
+/// Sends the owned particles that left this rank's box to their owners and
 /// appends the ones that arrived (the halo must be clear).
-pub fn migrate<const D: usize>(comm: &Comm, p: &mut Particles<D>, slabs: &Slabs) {
+pub fn migrate<const D: usize>(comm: &Comm, p: &mut Particles<D>, decomp: &Decomp<D>) {
     let t0 = std::time::Instant::now();
     let me = comm.rank();
     let n = p.n_owned;
     let mut dest: Vec<Vec<u32>> = vec![Vec::new(); comm.size()];
     let mut keep = vec![true; n];
     for i in 0..n {
-        let r = slabs.owner(p.x[i][0]);
+        let r = decomp.owner(&p.x[i]);
         if r != me {
             dest[r].push(i as u32);
             keep[i] = false;
@@ -90,39 +94,56 @@ pub fn migrate<const D: usize>(comm: &Comm, p: &mut Particles<D>, slabs: &Slabs)
     add_ns(&REBUILD_COMM_NS, t0);
 }
 
-/// Builds the ghosts along x: remote copies (into `p`, marked [`REMOTE`])
-/// and, for a periodic x (`periodic` = the domain's x range), this rank's
-/// own periodic images; sets the plan.
+/// Builds the ghosts: remote copies (into `p`, marked [`REMOTE`]) and this
+/// rank's own periodic images (`periodic[k]`: the domain's range on a
+/// periodic axis k); sets the plan.
 pub fn build<const D: usize>(
     comm: &Comm,
     p: &mut Particles<D>,
-    slabs: &Slabs,
+    decomp: &Decomp<D>,
     radius: f64,
-    periodic: Option<(f64, f64)>,
+    periodic: [Option<(f64, f64)>; D],
 ) {
     let t0 = std::time::Instant::now();
     let me = comm.rank();
     let n = p.n_owned;
-    let mut send: Vec<Vec<(u32, f64)>> = vec![Vec::new(); comm.size()];
-    let l = periodic.map(|(lo, hi)| hi - lo);
-    let shifts: &[f64] = match &l {
-        Some(l) => &[0.0, *l, -*l],
-        None => &[0.0],
-    };
-    let shifts = shifts.to_vec();
+    let mut send: Vec<Vec<(u32, [f64; D])>> = vec![Vec::new(); comm.size()];
+    let mut shifts: Vec<[f64; D]> = Vec::with_capacity(27);
     for i in 0..n {
-        let x0 = p.x[i][0];
-        for &s in &shifts {
-            for r in slabs.near(x0 + s, radius, periodic) {
-                if r == me && s == 0.0 {
+        let x = p.x[i];
+        // the periodic images that may lie within a radius of the domain
+        shifts.clear();
+        shifts.push([0.0; D]);
+        for k in 0..D {
+            let Some((lo, hi)) = periodic[k] else {
+                continue;
+            };
+            let l = hi - lo;
+            let base = shifts.len();
+            for (near, s) in [(x[k] < lo + radius, l), (x[k] >= hi - radius, -l)] {
+                if !near {
+                    continue;
+                }
+                for j in 0..base {
+                    let mut v = shifts[j];
+                    v[k] = s;
+                    shifts.push(v);
+                }
+            }
+        }
+        for (si, sv) in shifts.iter().enumerate() {
+            if si == 0 && decomp.is_interior(me, &x, radius, &periodic) {
+                continue;
+            }
+            let xs: [f64; D] = std::array::from_fn(|k| x[k] + sv[k]);
+            for r in 0..comm.size() {
+                if (si == 0 && r == me) || !decomp.is_near(r, &xs, radius, &periodic) {
                     continue;
                 }
                 if r == me {
-                    let mut sh = [0.0; D];
-                    sh[0] = s;
-                    p.push_halo(i, sh);
+                    p.push_halo(i, *sv);
                 } else {
-                    send[r].push((i as u32, s));
+                    send[r].push((i as u32, *sv));
                 }
             }
         }
@@ -134,8 +155,7 @@ pub fn build<const D: usize>(
             let mut e = Encoder::default();
             for &(i, s) in list {
                 let i = i as usize;
-                let mut x = p.x[i];
-                x[0] += s;
+                let x: [f64; D] = std::array::from_fn(|k| p.x[i][k] + s[k]);
                 put_vec(&mut e, &x);
                 put_vec(&mut e, &p.v[i]);
                 put_vec(&mut e, &p.a[i]);
@@ -234,8 +254,7 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
                 let i = i as usize;
                 match fields {
                     HaloFields::Kinematics => {
-                        let mut x = p.x[i];
-                        x[0] += s;
+                        let x: [f64; D] = std::array::from_fn(|k| p.x[i][k] + s[k]);
                         put_vec(&mut e, &x);
                         put_vec(&mut e, &p.v[i]);
                         e.u8(p.kind[i]);

@@ -4,11 +4,11 @@
 //! Without the cargo feature `mpi` (the default) [`world`] is a single
 //! rank and every collective is the identity, so the serial program runs
 //! as before. With `--features mpi` (see docs/cluster.md) a run started by
-//! `mpirun -np N dropsph run CASE` decomposes the domain into N slabs along
-//! x (the channel axis), balanced by particle count at every neighbour-list
-//! rebuild; each rank integrates the particles of its slab and receives
-//! *ghost* copies of the particles of other slabs within the list radius
-//! ([`ghosts`]). Every quantity that is global (the time step, the rebuild
+//! `mpirun -np N dropsph run CASE` decomposes the domain into N boxes by
+//! recursive coordinate bisection ([`decomp`]), balanced by particle count
+//! at every neighbour-list rebuild; each rank integrates the particles of
+//! its box and receives *ghost* copies of the particles of other boxes
+//! within the list radius, periodic images included ([`ghosts`]). Every quantity that is global (the time step, the rebuild
 //! decision, diagnostics, the stop on instability) is reduced over ranks,
 //! so all ranks take the same steps. Each rank uses its rayon threads
 //! inside (hybrid MPI + threads).
