@@ -280,7 +280,7 @@ fn channel_with_inlet_outlet_and_walls_on_1_to_4_ranks_matches_the_serial_run() 
 }
 
 #[test]
-fn droplet_experiment_on_2_and_3_ranks_matches_the_serial_run() {
+fn droplet_experiment_on_1_to_4_ranks_matches_the_serial_run() {
     // the default case (channel, walls, inlet, outlet, stamp, sudden load,
     // the drop measured across slabs) at 8 particles per diameter, 2000 steps
     let o = Command::new(serial())
@@ -296,7 +296,7 @@ fn droplet_experiment_on_2_and_3_ranks_matches_the_serial_run() {
         .unwrap();
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
-    compare("droplet", &text, &[2, 3]);
+    compare("droplet", &text, &[1, 2, 3, 4]);
 }
 
 #[test]
@@ -373,7 +373,7 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
 }
 
 #[test]
-fn droplet_experiment_in_3d_on_2_and_3_ranks_matches_the_serial_run() {
+fn droplet_experiment_in_3d_on_1_to_4_ranks_matches_the_serial_run() {
     // the channel in 3D: a quarter (symmetry planes y- and z-), walls,
     // inlet, outlet, the load at 3e-6 s; 6700 particles, 500 steps
     let o = Command::new(serial())
@@ -387,7 +387,11 @@ fn droplet_experiment_in_3d_on_2_and_3_ranks_matches_the_serial_run() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    compare("droplet3d", &String::from_utf8(o.stdout).unwrap(), &[2, 3]);
+    compare(
+        "droplet3d",
+        &String::from_utf8(o.stdout).unwrap(),
+        &[1, 2, 3, 4],
+    );
 }
 
 #[test]
