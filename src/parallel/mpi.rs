@@ -112,11 +112,15 @@ pub fn alltoallv(send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
         eprintln!("error: MPI_Alltoallv failed");
         abort(1);
     }
-    (0..n)
-        .map(|r| {
-            let s = rdispls[r] as usize;
-            rbuf[s..s + rcounts[r] as usize].to_vec()
-        })
+    pieces(&rbuf, &rcounts, &rdispls)
+}
+
+/// The received buffer cut into each rank's message.
+fn pieces(rbuf: &[u8], counts: &[c_int], displs: &[c_int]) -> Vec<Vec<u8>> {
+    counts
+        .iter()
+        .zip(displs)
+        .map(|(&c, &d)| rbuf[d as usize..(d + c) as usize].to_vec())
         .collect()
 }
 
@@ -145,12 +149,7 @@ pub fn allgatherv(mine: &[u8]) -> Vec<Vec<u8>> {
         eprintln!("error: MPI_Allgatherv failed");
         abort(1);
     }
-    (0..size)
-        .map(|r| {
-            let s = d[r] as usize;
-            rbuf[s..s + counts[r] as usize].to_vec()
-        })
-        .collect()
+    pieces(&rbuf, &counts, &d)
 }
 
 pub fn bcast(mut buf: Vec<u8>, root: usize, rank: usize) -> Vec<u8> {
