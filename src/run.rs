@@ -485,10 +485,9 @@ impl Outputs {
             r.extend(m.row(sim));
         }
         r.extend(&history_row(sim, meter)[1..]);
-        if let Some(h) = self.hist.as_mut() {
-            h.append(&r)?;
-        }
-        Ok(())
+        // rank 0 writes; every rank stops if it cannot
+        let w = self.hist.as_mut().map_or(Ok(()), |h| h.append(&r));
+        agree(crate::parallel::world(), w.map_err(anyhow::Error::from))
     }
 
     /// A frame: one `.vtu`, or with several ranks one piece per rank and
@@ -500,21 +499,29 @@ impl Outputs {
             let piece = |r: usize| format!("{stem}_r{r:04}.vtu");
             let w = write_frame(sim, &self.out.join("frames").join(piece(comm.rank())));
             agree(comm, w.map_err(anyhow::Error::from))?;
-            if comm.is_root() {
-                let pieces: Vec<String> = (0..comm.size()).map(piece).collect();
-                crate::output::atomic::write_atomic(
-                    &self.out.join("frames").join(format!("{stem}.pvtu")),
-                    pvtu_text(&pieces).as_bytes(),
-                )?;
-            }
             format!("frames/{stem}.pvtu")
         } else {
             write_frame(sim, &self.out.join("frames").join(format!("{stem}.vtu")))?;
             format!("frames/{stem}.vtu")
         };
-        if let Some(pvd) = self.pvd.as_mut() {
+        // rank 0: the pieces' index and the time series; every rank stops
+        // if it cannot write them
+        let dir = self.out.join("frames");
+        let index = |pvd: &mut PvdWriter| -> Result<()> {
+            if comm.is_parallel() {
+                let pieces: Vec<String> = (0..comm.size())
+                    .map(|r| format!("{stem}_r{r:04}.vtu"))
+                    .collect();
+                crate::output::atomic::write_atomic(
+                    &dir.join(format!("{stem}.pvtu")),
+                    pvtu_text(&pieces).as_bytes(),
+                )?;
+            }
             pvd.add(sim.t, &file)?;
-        }
+            Ok(())
+        };
+        let w = self.pvd.as_mut().map_or(Ok(()), index);
+        agree(comm, w)?;
         self.last_frame = sim.t;
         *frames += 1;
         Ok(())
@@ -651,6 +658,14 @@ fn prepare_folder(out: &Path, start: Start) -> Result<std::fs::File> {
                 }
                 .with_context(|| format!("cannot remove {} (--overwrite)", p.display()))?;
             }
+            // the diagnostic frames of a parallel run: diverged_rNNNN.vtu
+            for e in std::fs::read_dir(out)?.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with("diverged_r") && name.ends_with(".vtu") {
+                    std::fs::remove_file(e.path())
+                        .with_context(|| format!("cannot remove {name} (--overwrite)"))?;
+                }
+            }
             std::fs::create_dir_all(out.join("frames"))?;
         }
         _ => {}
@@ -671,9 +686,13 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let _lock = agree(comm, lock)?;
     let case_text = case.to_toml();
     let case_hash = checkpoint::fnv1a(case_text.as_bytes());
-    if root {
-        crate::output::atomic::write_atomic(&out.join("case.toml"), case_text.as_bytes())?;
-    }
+    let written = if root {
+        crate::output::atomic::write_atomic(&out.join("case.toml"), case_text.as_bytes())
+            .map_err(anyhow::Error::from)
+    } else {
+        Ok(())
+    };
+    agree(comm, written)?;
     // a droplet case's columns come first (fixed names, see measure::droplet)
     let mut columns = DropletMonitor::new(case)
         .map(|m| m.columns())
@@ -729,10 +748,13 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
                 meter: FluxMeter::default(),
             };
             let hist = if root {
-                Some(HistoryWriter::create(&out.join("history.csv"), &columns)?)
+                HistoryWriter::create(&out.join("history.csv"), &columns)
+                    .map(Some)
+                    .map_err(anyhow::Error::from)
             } else {
-                None
+                Ok(None)
             };
+            let hist = agree(comm, hist)?;
             let mut o = Outputs {
                 out: out.clone(),
                 hist,
