@@ -306,3 +306,39 @@ fn relaxation_ends_when_the_kinetic_energy_has_decayed() {
     // the inlet switched with the load: the drop moved downstream after it
     assert!(s.drag_coefficient > 0.0, "{}", s.drag_coefficient);
 }
+
+/// The README's first command, `dropsph run` with no case: the built-in
+/// default case runs to its end time (no instability stop), and its drop
+/// was round and whole at the load (issue 4: aspect ratio and volume
+/// within 2 %) and flattened across the stream afterwards, with the
+/// maximum inside the run. Takes about a minute on 2 cores.
+#[test]
+fn built_in_default_case_runs_to_its_end() {
+    use dropsph::run::{RunOptions, run_case};
+    let text = include_str!("../cases/default.toml");
+    let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();
+    let out = std::env::temp_dir().join(format!("dropsph-test-{}-default", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run_case(&case, "default.toml", &RunOptions::quiet(&out)).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("summary.json: {k}"));
+    eprintln!(
+        "default case: aspect {:.4}, volume {:.4} at the load; d_cross,max {:.3} d0 at {:.2} t*, d_str,min {:.3} d0",
+        num("aspect_ratio_at_load"),
+        num("volume_ratio_at_load"),
+        num("d_cross_max_over_d0"),
+        num("t_cross_max_over_tstar"),
+        num("d_str_min_over_d0")
+    );
+    assert!((num("aspect_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!((num("volume_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!(
+        num("d_cross_max_over_d0") > 1.2,
+        "the drop flattens across the stream"
+    );
+    assert!(num("d_str_min_over_d0") < 0.9, "and shortens along it");
+    assert_eq!(s["cross_max_is_interior"], serde_json::Value::Bool(true));
+    assert!(out.join("plots/deformation.png").exists() && out.join("report.md").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}

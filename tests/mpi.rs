@@ -291,6 +291,8 @@ fn droplet_experiment_on_1_to_4_ranks_matches_the_serial_run() {
             "8",
             "--set",
             "case.end_time=3e-5",
+            "--set",
+            "droplet.channel_length=8",
         ])
         .output()
         .unwrap();
@@ -306,6 +308,8 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
         "8",
         "--set",
         "case.end_time=3e-5",
+        "--set",
+        "droplet.channel_length=8",
         "--set",
         "case.checkpoint_interval=5e-6",
         "--set",

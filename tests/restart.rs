@@ -26,6 +26,10 @@ fn channel_2d() -> Vec<String> {
         "8",
         "--set",
         "case.end_time=3e-5",
+        // the 8 d0 channel the tests were sized for (the default has 12;
+        // the 3 MB disk of the full-disk tests holds two checkpoints of it)
+        "--set",
+        "droplet.channel_length=8",
         "--set",
         "case.checkpoint_interval=5e-6",
         "--set",
