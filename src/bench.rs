@@ -26,6 +26,9 @@ pub struct BenchResult {
     pub pass_seconds: [f64; 3],
     /// Mean neighbour-list entries per particle.
     pub list_entries: f64,
+    /// Mean entries within the kernel support per particle (the sub-list
+    /// the passes after the density pass read).
+    pub near_entries: f64,
     /// MPI ranks (1 without MPI); `threads` counts all ranks' threads.
     pub ranks: usize,
     /// Share of the timed steps' wall time in ghost exchange between ranks
@@ -90,18 +93,20 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     let mut passes = [0.0f64; 3];
     for _ in 0..3 {
         let t = std::time::Instant::now();
-        density::density_pass(&mut sim.p, &sim.search.list, &sim.model);
+        let search = &mut sim.search;
+        density::density_pass(&mut sim.p, &search.list, &mut search.near, &sim.model);
         sim.p.refresh_halo(HaloFields::Thermo);
         passes[0] += t.elapsed().as_secs_f64() / 3.0;
         let t = std::time::Instant::now();
-        surface::normal_pass(&mut sim.p, &sim.search.list, &sim.model);
+        surface::normal_pass(&mut sim.p, &sim.search.near, &sim.model);
         sim.p.refresh_halo(HaloFields::Normals);
         passes[1] += t.elapsed().as_secs_f64() / 3.0;
         let t = std::time::Instant::now();
-        forces::force_pass(&mut sim.p, &sim.search.list, &sim.model);
+        forces::force_pass(&mut sim.p, &sim.search.near, &sim.model);
         passes[2] += t.elapsed().as_secs_f64() / 3.0;
     }
     let list_entries = sim.search.list.entries() as f64 / sim.p.n_owned.max(1) as f64;
+    let near_entries = sim.search.near.entries() as f64 / sim.p.n_owned.max(1) as f64;
     let mut n = [sim.p.n_owned as f64];
     comm.sum_f64(&mut n);
     Ok(BenchResult {
@@ -116,5 +121,6 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         rebuild_seconds,
         pass_seconds: passes,
         list_entries,
+        near_entries,
     })
 }

@@ -21,6 +21,7 @@
 //! The gradient is returned in the form `∇_i W(x_i - x_j) = F(r) (x_i - x_j)`
 //! so that the hot loops never divide by `r` (F is finite at r = 0).
 
+use crate::simd::Lanes;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -131,6 +132,17 @@ impl Kernel {
         }
     }
 
+    /// Whether a pair at squared distance `r2` can contribute to any pass:
+    /// inside the support by `r2 < support²` (the test of the normal and
+    /// wall passes) or by `r/h < support/h` (the test inside
+    /// [`w_r2`](Self::w_r2) and [`f_r2`](Self::f_r2); the two can differ
+    /// by rounding at the support's edge). Pairs for which it is false add
+    /// exactly zero everywhere.
+    #[inline(always)]
+    pub fn within(&self, r2: f64) -> bool {
+        (r2 < self.support2) | (r2.sqrt() * self.inv_h < self.kind.support_factor())
+    }
+
     /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond
     /// the support.
     #[inline(always)]
@@ -181,6 +193,79 @@ impl Kernel {
                 -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
             }
             KernelKind::Quintic => self.f(r2.sqrt()),
+        }
+    }
+
+    /// [`w_r2`](Self::w_r2) and [`within`](Self::within) on eight lanes
+    /// (see [`crate::simd`]): W and the bit mask of the lanes within the
+    /// support. The lane arithmetic is that of [`w`](Self::w).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn w_lanes<V: Lanes>(&self, r2: V) -> (V, u8) {
+        unsafe {
+            let q = r2.sqrt().mul(V::splat(self.inv_h));
+            let within =
+                r2.lt(V::splat(self.support2)) | q.lt(V::splat(self.kind.support_factor()));
+            let one = V::splat(1.0);
+            let w = match self.kind {
+                KernelKind::Wendland => {
+                    let t = one.sub(V::splat(0.5).mul(q)).max0();
+                    let t2 = t.mul(t);
+                    let p = t2.mul(t2).mul(V::splat(2.0).mul(q).add(one));
+                    V::splat(self.alpha).mul(p)
+                }
+                KernelKind::Quintic => {
+                    let p5 = |x: V| {
+                        let x = x.max0();
+                        let x2 = x.mul(x);
+                        x2.mul(x2).mul(x)
+                    };
+                    let a = p5(V::splat(3.0).sub(q));
+                    let b = p5(V::splat(2.0).sub(q));
+                    let c = p5(one.sub(q));
+                    let br = a.sub(V::splat(6.0).mul(b)).add(V::splat(15.0).mul(c));
+                    V::splat(self.alpha).mul(br)
+                }
+            };
+            (w, within)
+        }
+    }
+
+    /// [`f_r2`](Self::f_r2) on eight lanes (see [`crate::simd`]).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn f_lanes<V: Lanes>(&self, r2: V) -> V {
+        unsafe {
+            let q = r2.sqrt().mul(V::splat(self.inv_h));
+            let one = V::splat(1.0);
+            match self.kind {
+                KernelKind::Wendland => {
+                    let t = one.sub(V::splat(0.5).mul(q)).max0();
+                    let c = -5.0 * self.alpha * self.inv_h * self.inv_h;
+                    V::splat(c).mul(t.mul(t).mul(t))
+                }
+                KernelKind::Quintic => {
+                    let p4 = |x: V| {
+                        let x = x.max0();
+                        let x2 = x.mul(x);
+                        x2.mul(x2)
+                    };
+                    let a = p4(V::splat(3.0).sub(q));
+                    let b = p4(V::splat(2.0).sub(q));
+                    let c = p4(one.sub(q));
+                    let br = a.sub(V::splat(6.0).mul(b)).add(V::splat(15.0).mul(c));
+                    let dwdq = V::splat(-5.0 * self.alpha).mul(br);
+                    let f = dwdq.div(q.mul(V::splat(self.h * self.h)));
+                    // r → 0: the limit (see `f`)
+                    let small = q.lt(V::splat(1e-12));
+                    let limit = V::splat(-120.0 * self.alpha * self.inv_h * self.inv_h);
+                    f.keep(!small).add(limit.keep(small))
+                }
+            }
         }
     }
 

@@ -27,6 +27,7 @@ pub mod physics;
 pub mod report;
 pub mod run;
 pub mod sim;
+pub mod simd;
 pub mod sweep;
 pub mod vector;
 pub mod verify;

@@ -596,8 +596,16 @@ fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
             println!("particles: {}", r.particles);
             println!("steps: {}", r.steps);
             println!("threads: {}", r.threads);
+            println!(
+                "lanes: {} (DROPSPH_NO_SIMD=1 for the portable loops)",
+                dropsph::simd::Impl::chosen().name()
+            );
             println!("seconds: {:.3}", r.seconds);
             println!("neighbour_list_entries_per_particle: {:.0}", r.list_entries);
+            println!(
+                "neighbours_within_support_per_particle: {:.0}",
+                r.near_entries
+            );
             println!(
                 "seconds_per_pass: density {:.3}, normals {:.3}, forces {:.3} (step {:.3})",
                 r.pass_seconds[0],

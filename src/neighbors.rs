@@ -16,6 +16,7 @@
 //! particle positions, never on the thread count.
 
 use crate::particles::{HaloFields, Particles};
+use crate::simd::{Lanes, Portable, W};
 use crate::vector::norm2;
 use rayon::prelude::*;
 
@@ -77,6 +78,27 @@ impl<const D: usize> Domain<D> {
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     chunks: Vec<ListChunk>,
+    /// The particle count [`check_bounds`](Self::check_bounds) last
+    /// passed (0: not checked since the list changed).
+    checked_len: AtomicUsizeClone,
+}
+
+/// An atomic that clones by value (for `#[derive(Clone)]`).
+#[derive(Debug, Default)]
+struct AtomicUsizeClone(std::sync::atomic::AtomicUsize);
+
+impl Clone for AtomicUsizeClone {
+    fn clone(&self) -> Self {
+        use std::sync::atomic::Ordering::Relaxed;
+        AtomicUsizeClone(self.0.load(Relaxed).into())
+    }
+}
+
+impl std::ops::Deref for AtomicUsizeClone {
+    type Target = std::sync::atomic::AtomicUsize;
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -101,6 +123,127 @@ impl NeighborList {
     pub fn entries(&self) -> usize {
         self.chunks.iter().map(|c| c.idx.len()).sum()
     }
+
+    /// Panics unless every entry indexes an array of `len` particles (the
+    /// lane loops of [`crate::simd`] read without bounds checks). The
+    /// check runs once per list: it is remembered for that `len`.
+    pub fn check_bounds(&self, len: usize) {
+        use std::sync::atomic::Ordering::Relaxed;
+        if self.checked_len.load(Relaxed) == len {
+            return;
+        }
+        let ok = self
+            .chunks
+            .par_iter()
+            .all(|c| c.idx.iter().all(|&j| (j as usize) < len));
+        assert!(ok, "a neighbour-list entry beyond the {len} particles");
+        assert!(
+            len.saturating_mul(3) < i32::MAX as usize,
+            "{len} particles on one rank: too many for 32-bit gathers"
+        );
+        self.checked_len.store(len, Relaxed);
+    }
+
+    /// Fills `out` with a sub-list of this one, chunk by chunk in parallel:
+    /// `f(first, src, dst, item)` gets the first owned particle of a chunk,
+    /// the chunk's lists, a writer for its sub-lists and the chunk's item
+    /// of `per_chunk` (e.g. chunks of output arrays, [`LIST_CHUNK`] long),
+    /// and must call [`ChunkWriter::end`] once per particle of the chunk.
+    /// `out` keeps its buffers from one call to the next.
+    pub fn par_filter<I, F>(&self, out: &mut NeighborList, per_chunk: I, f: F)
+    where
+        I: IndexedParallelIterator,
+        F: Fn(usize, ChunkReader<'_>, &mut ChunkWriter<'_>, I::Item) + Sync + Send,
+    {
+        assert_eq!(
+            per_chunk.len(),
+            self.chunks.len(),
+            "one item per list chunk"
+        );
+        out.chunks
+            .resize_with(self.chunks.len(), ListChunk::default);
+        // a sub-list indexes what its source did
+        use std::sync::atomic::Ordering::Relaxed;
+        out.checked_len
+            .store(self.checked_len.load(Relaxed), Relaxed);
+        self.chunks
+            .par_iter()
+            .zip(out.chunks.par_iter_mut())
+            .zip(per_chunk)
+            .enumerate()
+            .for_each(|(c, ((src, dst), item))| {
+                dst.offsets.clear();
+                dst.offsets.push(0);
+                let count = src.offsets.len().saturating_sub(1);
+                let mut w = ChunkWriter { dst, len: 0 };
+                f(c * LIST_CHUNK, ChunkReader { src }, &mut w, item);
+                assert_eq!(w.dst.offsets.len(), count + 1, "one end() per particle");
+                let len = w.len;
+                dst.idx.truncate(len);
+            });
+    }
+}
+
+/// Read access to one chunk of a [`NeighborList`] (see
+/// [`NeighborList::par_filter`]).
+#[derive(Clone, Copy)]
+pub struct ChunkReader<'a> {
+    src: &'a ListChunk,
+}
+
+impl ChunkReader<'_> {
+    /// Particles in the chunk.
+    pub fn len(&self) -> usize {
+        self.src.offsets.len().saturating_sub(1)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Neighbours of the chunk's k-th particle.
+    #[inline]
+    pub fn of(&self, k: usize) -> &[u32] {
+        &self.src.idx[self.src.offsets[k] as usize..self.src.offsets[k + 1] as usize]
+    }
+}
+
+/// Writes one chunk of a filtered [`NeighborList`]: for each particle,
+/// [`begin`](Self::begin) with the number of candidates, the kept entries
+/// eight slots at a time ([`room`](Self::room), [`advance`](Self::advance):
+/// no branch on which are kept), then [`end`](Self::end).
+pub struct ChunkWriter<'a> {
+    dst: &'a mut ListChunk,
+    /// Entries written (the buffer may be longer).
+    len: usize,
+}
+
+impl ChunkWriter<'_> {
+    /// Makes room for `n` more entries (and eight spare, for
+    /// [`room`](Self::room)).
+    #[inline]
+    pub fn begin(&mut self, n: usize) {
+        if self.dst.idx.len() < self.len + n + 8 {
+            self.dst.idx.resize(self.len + n + 8, 0);
+        }
+    }
+    /// The next eight slots, to write up to eight entries at once; then
+    /// [`advance`](Self::advance) by the number written. At most
+    /// [`begin`](Self::begin)'s `n` entries may be written in all.
+    #[inline(always)]
+    pub fn room(&mut self) -> &mut [u32; 8] {
+        (&mut self.dst.idx[self.len..self.len + 8])
+            .try_into()
+            .expect("eight slots")
+    }
+    #[inline(always)]
+    pub fn advance(&mut self, k: usize) {
+        debug_assert!(k <= 8);
+        self.len += k;
+    }
+    /// Closes the current particle's sub-list.
+    #[inline]
+    pub fn end(&mut self) {
+        self.dst.offsets.push(self.len as u32);
+    }
 }
 
 /// Error raised when the particle cloud cannot be gridded (a particle has
@@ -123,6 +266,12 @@ pub struct NeighborSearch<const D: usize> {
     pub support: f64,
     pub skin: f64,
     pub list: NeighborList,
+    /// The entries of `list` within the kernel support at the current
+    /// positions: written by the density pass of each evaluation and read
+    /// by the passes after it (see [`crate::physics::evaluate`]). Entries
+    /// in the Verlet skin (~40 % of `list` at the default skin) contribute
+    /// exactly zero, so the later passes give the same result without them.
+    pub near: NeighborList,
     /// Positions of the owned particles at the last rebuild.
     x_ref: Vec<[f64; D]>,
     pub rebuilds: u64,
@@ -134,6 +283,7 @@ impl<const D: usize> NeighborSearch<D> {
             support,
             skin,
             list: NeighborList::default(),
+            near: NeighborList::default(),
             x_ref: Vec::new(),
             rebuilds: 0,
         }
@@ -411,6 +561,8 @@ fn build_list<const D: usize>(
 ) -> Result<(), SearchError> {
     let nchunks = n_owned.div_ceil(LIST_CHUNK);
     list.chunks.resize_with(nchunks, ListChunk::default);
+    list.checked_len
+        .store(0, std::sync::atomic::Ordering::Relaxed);
     if n_owned == 0 {
         return Ok(());
     }
@@ -430,60 +582,164 @@ fn build_list<const D: usize>(
     let items = counting_sort(&keys, grid.ncells);
     // the particles' positions in cell order, so the scan reads memory in order
     let xs: Vec<[f64; D]> = items.iter().map(|&j| x[j as usize]).collect();
-    let r2 = radius * radius;
-    let nblock = 5usize.pow(D as u32);
+    let scan = CellScan {
+        grid: &grid,
+        cell,
+        cell_start: &cell_start,
+        items: &items,
+        xs: &xs,
+        x,
+        r2: radius * radius,
+    };
+    let lanes = crate::simd::Impl::chosen();
     list.chunks
         .par_iter_mut()
         .enumerate()
         .for_each(|(c, chunk)| {
             let i0 = c * LIST_CHUNK;
             let i1 = (i0 + LIST_CHUNK).min(n_owned);
-            let (offsets, idx) = (&mut chunk.offsets, &mut chunk.idx);
-            offsets.clear();
-            idx.clear();
-            offsets.push(0);
-            for i in i0..i1 {
-                let xi = x[i];
-                let ci = grid.coords(&xi);
-                'cells: for b in 0..nblock {
-                    // offset of this cell in the 5^D block, and its distance
-                    let mut rem = b;
-                    let mut cc = [0usize; D];
-                    let mut gap2 = 0.0;
-                    for k in (0..D).rev() {
-                        let o = (rem % 5) as isize - 2;
-                        rem /= 5;
-                        let v = ci[k] as isize + o;
-                        if v < 0 || v >= grid.dims[k] as isize {
-                            continue 'cells;
-                        }
-                        cc[k] = v as usize;
-                        let lo = grid.lo[k] + v as f64 * cell;
-                        let g = if xi[k] < lo {
-                            lo - xi[k]
-                        } else if xi[k] > lo + cell {
-                            xi[k] - lo - cell
-                        } else {
-                            0.0
-                        };
-                        gap2 += g * g;
-                    }
-                    if gap2 >= r2 {
-                        continue;
-                    }
-                    let cl = grid.linear(&cc);
-                    let (s0, s1) = (cell_start[cl] as usize, cell_start[cl + 1] as usize);
-                    for (xj, &j) in xs[s0..s1].iter().zip(&items[s0..s1]) {
-                        let d = crate::vector::sub(&xi, xj);
-                        if norm2(&d) < r2 && j as usize != i {
-                            idx.push(j);
-                        }
-                    }
+            // SAFETY: the CPU has the lanes' instructions (Impl::chosen);
+            // the scan reads only the sorted arrays' own entries
+            unsafe {
+                #[cfg(target_arch = "x86_64")]
+                if lanes == crate::simd::Impl::Avx512 {
+                    scan_chunk_avx512(&scan, i0, i1, chunk);
+                    return;
                 }
-                offsets.push(idx.len() as u32);
+                scan.chunk::<Portable>(i0, i1, chunk);
             }
         });
     Ok(())
+}
+
+/// The sorted particles of one rebuild, for scanning cells.
+struct CellScan<'a, const D: usize> {
+    grid: &'a Grid<D>,
+    cell: f64,
+    cell_start: &'a [u32],
+    /// Particle indices in cell order.
+    items: &'a [u32],
+    /// Their positions, in the same order.
+    xs: &'a [[f64; D]],
+    x: &'a [[f64; D]],
+    r2: f64,
+}
+
+/// Lane numbers 0…7 (a constant in memory, loaded as a vector).
+static IOTA: [u32; W] = [0, 1, 2, 3, 4, 5, 6, 7];
+
+impl<const D: usize> CellScan<'_, D> {
+    /// The lists of owned particles i0..i1 into `chunk`: every particle
+    /// within the radius (itself excluded), cell by cell of the 5^D block
+    /// in a fixed order, and within a cell in storage order, eight
+    /// candidates at a time (see [`crate::simd`]).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU.
+    #[inline(always)]
+    unsafe fn chunk<V: Lanes>(&self, i0: usize, i1: usize, chunk: &mut ListChunk) {
+        let grid = self.grid;
+        let (offsets, idx) = (&mut chunk.offsets, &mut chunk.idx);
+        offsets.clear();
+        offsets.push(0);
+        let mut len = 0usize;
+        let nblock = 5usize.pow(D as u32);
+        let base = self.xs.as_ptr() as *const f64;
+        let nx = self.xs.len();
+        for i in i0..i1 {
+            let xi = self.x[i];
+            let ci = grid.coords(&xi);
+            'cells: for b in 0..nblock {
+                // offset of this cell in the 5^D block, and its distance
+                let mut rem = b;
+                let mut cc = [0usize; D];
+                let mut gap2 = 0.0;
+                for k in (0..D).rev() {
+                    let o = (rem % 5) as isize - 2;
+                    rem /= 5;
+                    let v = ci[k] as isize + o;
+                    if v < 0 || v >= grid.dims[k] as isize {
+                        continue 'cells;
+                    }
+                    cc[k] = v as usize;
+                    let lo = grid.lo[k] + v as f64 * self.cell;
+                    let g = if xi[k] < lo {
+                        lo - xi[k]
+                    } else if xi[k] > lo + self.cell {
+                        xi[k] - lo - self.cell
+                    } else {
+                        0.0
+                    };
+                    gap2 += g * g;
+                }
+                if gap2 >= self.r2 {
+                    continue;
+                }
+                let cl = grid.linear(&cc);
+                let (s0, s1) = (
+                    self.cell_start[cl] as usize,
+                    self.cell_start[cl + 1] as usize,
+                );
+                if idx.len() < len + (s1 - s0) + W {
+                    idx.resize(len + (s1 - s0) + W, 0);
+                }
+                let mut s = s0;
+                while s < s1 {
+                    let n = (s1 - s).min(W);
+                    let valid = if n == W { 0xffu8 } else { (1u8 << n) - 1 };
+                    // lanes past the cell's end read the start of the
+                    // array instead (masked out)
+                    let (first, mut pad) = if s + W <= nx {
+                        (s, [0u32; W])
+                    } else {
+                        (0, [0; W])
+                    };
+                    // SAFETY: the indices first..first+8 lie inside xs and
+                    // items (nx ≥ 8 here, or the pad is used)
+                    unsafe {
+                        let (pos, ids) = if first == s {
+                            let ids: &[u32; W] = self.items[s..s + W].try_into().expect("8");
+                            (
+                                V::idx_scale(V::load_idx(&IOTA), 1, s as i32),
+                                V::load_idx(ids),
+                            )
+                        } else {
+                            let mut at = [0u32; W];
+                            for l in 0..n {
+                                at[l] = (s + l) as u32;
+                                pad[l] = self.items[s + l];
+                            }
+                            (V::load_idx(&at), V::load_idx(&pad))
+                        };
+                        let mut d2 = V::splat(0.0);
+                        for c in 0..D {
+                            let ic = V::idx_scale(pos, D as i32, c as i32);
+                            let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
+                            d2 = d2.add(d.mul(d));
+                        }
+                        let keep = d2.lt(V::splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
+                        let room: &mut [u32; W] = (&mut idx[len..len + W]).try_into().expect("8");
+                        len += V::compress(ids, keep, room);
+                    }
+                    s += n;
+                }
+            }
+            offsets.push(len as u32);
+        }
+        idx.truncate(len);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn scan_chunk_avx512<const D: usize>(
+    scan: &CellScan<'_, D>,
+    i0: usize,
+    i1: usize,
+    chunk: &mut ListChunk,
+) {
+    // SAFETY: passed on from the caller
+    unsafe { scan.chunk::<crate::simd::Avx512>(i0, i1, chunk) }
 }
 
 #[cfg(test)]

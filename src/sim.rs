@@ -240,7 +240,8 @@ impl<const D: usize> Simulation<D> {
     /// time `t_eval`.
     fn evaluate(&mut self) {
         let (open, model, t) = (&mut self.open, &self.model, self.t_eval);
-        physics::evaluate_with(&mut self.p, &self.search.list, model, |p| {
+        let search = &mut self.search;
+        physics::evaluate_with(&mut self.p, &search.list, &mut search.near, model, |p| {
             open.open_pass(p, model, t)
         });
     }

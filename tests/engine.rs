@@ -198,3 +198,73 @@ fn built_in_default_case_is_valid() {
     assert!(air.sound_speed.unwrap() >= 10.0 * u0 * (1.0 - 1e-12));
     assert!(p >= air.density * u0 * u0 * (1.0 - 1e-12));
 }
+
+/// The portable and the AVX-512 lane loops (where the CPU has AVX-512)
+/// give the same bits: density, the within-support list, and every
+/// particle's acceleration, on a three-fluid lens (periodic, contact
+/// lines) and on the default droplet channel (walls, inlet, outlet).
+#[test]
+fn lane_implementations_agree_bit_for_bit() {
+    use dropsph::particles::HaloFields;
+    use dropsph::physics::{density, forces, surface};
+    use dropsph::simd::Impl;
+    let lens = dropsph::verify::contact::lens_text(2, 16.0, [1.0, 1.0, 1.0], 1.0, true);
+    let default = include_str!("../cases/default.toml");
+    for (name, text) in [("lens", lens.as_str()), ("default", default)] {
+        let case = Case::parse(text, name, &[]).unwrap().resolve();
+        let mut sim = build::simulation::<2>(&case, name).unwrap();
+        for _ in 0..5 {
+            sim.step(None).unwrap();
+        }
+        let impls: Vec<Impl> = [Impl::Portable, Impl::Avx512]
+            .into_iter()
+            .filter(|i| i.available())
+            .collect();
+        let mut out = Vec::new();
+        for &lanes in &impls {
+            let mut p = sim.p.clone();
+            let (list, mut near) = (&sim.search.list, sim.search.near.clone());
+            density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
+            p.refresh_halo(HaloFields::Thermo);
+            if !sim.model.walls.is_empty() {
+                dropsph::boundary::walls::wall_pass(&mut p, &near, &sim.model);
+                p.refresh_halo(HaloFields::Wall);
+            }
+            surface::normal_pass(&mut p, &near, &sim.model);
+            p.refresh_halo(HaloFields::Normals);
+            forces::force_pass_with(&mut p, &near, &sim.model, lanes);
+            let n = p.n_owned;
+            let bits: Vec<u64> = p.rho[..n]
+                .iter()
+                .chain(p.a[..n].iter().flatten())
+                .chain(p.curv[..n].iter())
+                .map(|f| f.to_bits())
+                .collect();
+            out.push((bits, near.entries()));
+        }
+        let (ref_bits, ref_near) = &out[0];
+        assert!(ref_bits.iter().all(|&b| f64::from_bits(b).is_finite()));
+        // a fresh pass reproduces the run's own neighbour counts
+        assert!(*ref_near > 0 && *ref_near < sim.search.list.entries());
+        for (k, (bits, near)) in out.iter().enumerate().skip(1) {
+            assert_eq!(
+                near,
+                ref_near,
+                "{name}: {} within-support entries",
+                impls[k].name()
+            );
+            let diff = bits.iter().zip(ref_bits).filter(|(a, b)| a != b).count();
+            assert_eq!(
+                diff,
+                0,
+                "{name}: {} values differ from the portable loops",
+                impls[k].name()
+            );
+        }
+        eprintln!(
+            "{name}: {} particles, lanes compared: {:?}",
+            sim.p.n_owned,
+            impls.iter().map(|i| i.name()).collect::<Vec<_>>()
+        );
+    }
+}

@@ -7,14 +7,35 @@
 //! the fluid's Tait law (7) in the same pass. Wall particles count in the
 //! sum like fluid ones (a complete support at the wall); their own values
 //! come from [`crate::boundary::walls::wall_pass`].
+//!
+//! The pass also writes the sub-list of the neighbour list's entries that
+//! lie within the kernel support now (`near`), for the passes after it.
 
 use super::Model;
-use crate::neighbors::NeighborList;
+use crate::kernel::Kernel;
+use crate::neighbors::{ChunkWriter, LIST_CHUNK, NeighborList};
 use crate::particles::{FLUID, Particles};
-use crate::vector::{norm2, sub};
+use crate::simd::{Lanes, Portable, W};
 use rayon::prelude::*;
 
-pub fn density_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+pub fn density_pass<const D: usize>(
+    p: &mut Particles<D>,
+    nl: &NeighborList,
+    near: &mut NeighborList,
+    model: &Model,
+) {
+    density_pass_with(p, nl, near, model, crate::simd::Impl::chosen());
+}
+
+/// [`density_pass`] with a given lane implementation (both give the same
+/// bits; tests compare them).
+pub fn density_pass_with<const D: usize>(
+    p: &mut Particles<D>,
+    nl: &NeighborList,
+    near: &mut NeighborList,
+    model: &Model,
+    lanes: crate::simd::Impl,
+) {
     let n = p.n_owned;
     let w0 = model.kernel.w(0.0);
     let k = model.kernel;
@@ -24,25 +45,109 @@ pub fn density_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mod
     let kind = &p.kind;
     let (rho, rest) = (&mut p.rho[..n], (&mut p.vol[..n], &mut p.p[..n]));
     let (vol, pres) = rest;
-    rho.par_iter_mut()
-        .zip(vol.par_iter_mut())
-        .zip(pres.par_iter_mut())
-        .enumerate()
-        .with_min_len(256)
-        .for_each(|(i, ((rho_i, vol_i), p_i))| {
+    let chunks = rho
+        .par_chunks_mut(LIST_CHUNK)
+        .zip(vol.par_chunks_mut(LIST_CHUNK))
+        .zip(pres.par_chunks_mut(LIST_CHUNK));
+    // the lane loops read x[j] unchecked: every list entry indexes the
+    // particle arrays (checked once per rebuild, see NeighborList::check)
+    nl.check_bounds(x.len());
+    let avx = lanes == crate::simd::Impl::Avx512;
+    assert!(
+        lanes.available(),
+        "lane implementation {} on this CPU",
+        lanes.name()
+    );
+    nl.par_filter(near, chunks, |first, src, dst, ((rho, vol), pres)| {
+        assert_eq!(
+            src.len(),
+            rho.len(),
+            "a neighbour list for every owned particle"
+        );
+        for c in 0..src.len() {
+            let i = first + c;
+            let list = src.of(c);
+            // SAFETY: the CPU has the lanes' instructions (asserted above) and
+            // every index is in bounds (check_bounds above)
+            let s = unsafe {
+                #[cfg(target_arch = "x86_64")]
+                if avx {
+                    kernel_sum_avx512(&k, &x[i], x, list, dst)
+                } else {
+                    kernel_sum::<Portable, D>(&k, &x[i], x, list, dst)
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                kernel_sum::<Portable, D>(&k, &x[i], x, list, dst)
+            };
             if kind[i] != FLUID {
                 // wall particles keep their lattice volume; their pressure
                 // comes from the wall pass
-                return;
+                continue;
             }
-            let xi = x[i];
-            let mut s = w0;
-            for &j in nl.of(i) {
-                let r2 = norm2(&sub(&xi, &x[j as usize]));
-                s += k.w_r2(r2);
+            let s = w0 + s;
+            vol[c] = 1.0 / s;
+            rho[c] = m[i] * s;
+            pres[c] = model.eos[phase[i] as usize].pressure(rho[c]) + model.p_background;
+        }
+    });
+}
+
+/// Σ_j W_ij over `list` (eight entries at a time, see [`crate::simd`]),
+/// writing the entries within the support to `dst`.
+///
+/// # Safety
+/// `V` must be usable on this CPU and every entry of `list` must index `x`.
+#[inline(always)]
+unsafe fn kernel_sum<V: Lanes, const D: usize>(
+    k: &Kernel,
+    xi: &[f64; D],
+    x: &[[f64; D]],
+    list: &[u32],
+    dst: &mut ChunkWriter<'_>,
+) -> f64 {
+    let base = x.as_ptr() as *const f64;
+    dst.begin(list.len());
+    unsafe {
+        let mut acc = V::splat(0.0);
+        for blk in list.chunks(W) {
+            let n = blk.len();
+            // a short last block reads entry 0 in the lanes past the end
+            // (masked out)
+            let mut pad = [blk[0]; W];
+            let ids: &[u32; W] = match blk.try_into() {
+                Ok(b) => b,
+                Err(_) => {
+                    pad[..n].copy_from_slice(blk);
+                    &pad
+                }
+            };
+            let idx = V::load_idx(ids);
+            let mut r2 = V::splat(0.0);
+            for c in 0..D {
+                let ic = V::idx_scale(idx, D as i32, c as i32);
+                let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
+                r2 = r2.add(d.mul(d));
             }
-            *vol_i = 1.0 / s;
-            *rho_i = m[i] * s;
-            *p_i = model.eos[phase[i] as usize].pressure(*rho_i) + model.p_background;
-        });
+            let valid = if n == W { 0xff } else { (1u8 << n) - 1 };
+            let (w, within) = k.w_lanes(r2);
+            acc = acc.add(w.keep(valid));
+            let k = V::compress(idx, within & valid, dst.room());
+            dst.advance(k);
+        }
+        dst.end();
+        acc.sum()
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn kernel_sum_avx512<const D: usize>(
+    k: &Kernel,
+    xi: &[f64; D],
+    x: &[[f64; D]],
+    list: &[u32],
+    dst: &mut ChunkWriter<'_>,
+) -> f64 {
+    // SAFETY: passed on from the caller
+    unsafe { kernel_sum::<crate::simd::Avx512, D>(k, xi, x, list, dst) }
 }

@@ -75,20 +75,29 @@ impl Model {
 /// Evaluates density, pressure, wall values, normals and accelerations of
 /// all owned particles from the current positions and velocities. The
 /// halo's kinematics must be fresh.
-pub fn evaluate<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
-    evaluate_with(p, nl, model, |_| false);
+pub fn evaluate<const D: usize>(
+    p: &mut Particles<D>,
+    nl: &NeighborList,
+    near: &mut NeighborList,
+    model: &Model,
+) {
+    evaluate_with(p, nl, near, model, |_| false);
 }
 
 /// [`evaluate`] with a pass run right after the density pass (the open
 /// boundaries' markers and buffer values); it returns whether it changed
-/// any values (then the halo is refreshed again).
+/// any values (then the halo is refreshed again). `nl` is the Verlet list
+/// (with its skin); the density pass writes into `near` the entries within
+/// the support at the current positions, and the later passes read those.
 pub fn evaluate_with<const D: usize>(
     p: &mut Particles<D>,
     nl: &NeighborList,
+    near: &mut NeighborList,
     model: &Model,
     mut after_density: impl FnMut(&mut Particles<D>) -> bool,
 ) {
-    density::density_pass(p, nl, model);
+    density::density_pass(p, nl, near, model);
+    let nl = &*near;
     let changed = after_density(p);
     p.refresh_halo(HaloFields::Thermo);
     if changed {
