@@ -331,6 +331,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize>(
         let mut cg = [zero; D];
         let (voli, pi, rhoi) = (V::splat(pc.voli), V::splat(pc.pi), V::splat(pc.rhoi));
         let eta2 = V::splat(ctx.eta2);
+        let mut any_wall = 0u8;
         for blk in list.chunks(W) {
             let n = blk.len();
             let valid = if n == W { 0xffu8 } else { (1u8 << n) - 1 };
@@ -390,11 +391,14 @@ unsafe fn pair_sums<V: Lanes, const D: usize>(
                 cg[c] = cg[c].add(fo.mul(d[c]));
                 f[c] = f[c].sub(sp.mul(d[c])).add(sv.mul(dv[c]));
             }
-            if wall != 0 {
-                for l in 0..n {
-                    if wall >> l & 1 == 1 {
-                        wall_pair(ctx, pc, blk[l] as usize, &mut fw, &mut a_wall);
-                    }
+            any_wall |= wall;
+        }
+        // wall neighbours after the lanes (a call inside the lane loop
+        // would make the compiler keep the lane sums in memory)
+        if any_wall != 0 {
+            for &j in list {
+                if is_wall(ctx.kind[j as usize]) {
+                    wall_pair(ctx, pc, j as usize, &mut fw, &mut a_wall);
                 }
             }
         }
