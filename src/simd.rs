@@ -12,8 +12,11 @@
 //! made once at run time ([`Impl::chosen`]); `DROPSPH_NO_SIMD=1` forces the
 //! portable one. The default build stays portable (no `target-cpu`).
 //!
-//! Measured (3D bench, 27 000 particles, one thread): the AVX-512 force
-//! pass is ~3× faster than the scalar loop it replaced; see the bench.
+//! Measured (3D bench, 27 000 particles, one thread, the same minute):
+//! a whole step 0.164 s with the scalar loops before, 0.118 s with the
+//! portable lanes, 0.075 s with AVX-512 (the force pass 0.107 → 0.057 →
+//! 0.037 s, the density pass 0.036 → 0.049 → 0.029 s; both with the
+//! within-support list of the density pass).
 
 /// Lanes per vector.
 pub const W: usize = 8;
@@ -357,12 +360,90 @@ impl Impl {
     }
 }
 
+/// Calls `f(j)` for every entry j of `list` whose `tag[j]` differs from
+/// `value`, in list order, testing eight entries at a time (so a loop that
+/// acts only on, say, neighbours of another phase does not branch on
+/// every entry).
+///
+/// # Safety
+/// Every entry of `list` must index `tag`.
+#[inline(always)]
+pub unsafe fn for_each_differing(
+    lanes: Impl,
+    list: &[u32],
+    tag: &[i32],
+    value: i32,
+    mut f: impl FnMut(usize),
+) {
+    #[inline(always)]
+    unsafe fn body<V: Lanes>(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
+        for blk in list.chunks(W) {
+            let n = blk.len();
+            let mut pad = [blk[0]; W];
+            let ids: &[u32; W] = match blk.try_into() {
+                Ok(b) => b,
+                Err(_) => {
+                    pad[..n].copy_from_slice(blk);
+                    &pad
+                }
+            };
+            // SAFETY: passed on from the caller
+            let same = unsafe { V::idx_eq(V::gather_i32(tag.as_ptr(), V::load_idx(ids)), value) };
+            let mut m = !same & if n == W { 0xff } else { (1u8 << n) - 1 };
+            while m != 0 {
+                let l = m.trailing_zeros() as usize;
+                f(blk[l] as usize);
+                m &= m - 1;
+            }
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2")]
+    unsafe fn avx512(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
+        // SAFETY: passed on from the caller
+        unsafe { body::<Avx512>(list, tag, value, f) }
+    }
+    assert!(
+        lanes.available(),
+        "lane implementation {} on this CPU",
+        lanes.name()
+    );
+    // SAFETY: the CPU has the lanes' instructions (asserted); the indices
+    // are the caller's promise
+    unsafe {
+        #[cfg(target_arch = "x86_64")]
+        if lanes == Impl::Avx512 {
+            return avx512(list, tag, value, &mut f);
+        }
+        body::<Portable>(list, tag, value, &mut f)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// Every operation, on awkward values, lane by lane: the AVX-512 type
     /// (where the CPU has it) gives the same bits as the portable one.
+    #[test]
+    fn differing_entries_in_list_order() {
+        let tag: Vec<i32> = (0..50).map(|k| (k % 3 == 0) as i32).collect();
+        let list: Vec<u32> = (0..23).map(|k| (k * 7 % 50) as u32).collect();
+        let want: Vec<usize> = list
+            .iter()
+            .map(|&j| j as usize)
+            .filter(|&j| tag[j] != 1)
+            .collect();
+        for lanes in [Impl::Portable, Impl::Avx512] {
+            if !lanes.available() {
+                continue;
+            }
+            let mut got = Vec::new();
+            unsafe { for_each_differing(lanes, &list, &tag, 1, |j| got.push(j)) };
+            assert_eq!(got, want, "{}", lanes.name());
+        }
+    }
+
     #[test]
     fn implementations_agree_bit_for_bit() {
         let a = [1.0, -2.5, 0.0, -0.0, 3e-300, 7.0, f64::NAN, 1e300];

@@ -12,10 +12,12 @@
 //! of interface particles run in a second, scalar loop over the same list.
 //! The list is the density pass's within-support list, so no entry of the
 //! Verlet skin is visited. Measured on the 3D bench (27 000 particles, one
-//! thread, the same minute): 2.4 µs per particle with AVX-512 lanes, 2.8 µs
-//! when the phase and wall masks were built by scalar loads, 3.7 µs with
-//! the portable lanes, 3.9 µs for the scalar loop over the whole Verlet
-//! list before.
+//! thread, all in the same minute): 1.3–1.5 µs per particle with AVX-512
+//! lanes, 2.1 µs with the portable lanes, 3.9 µs for the scalar loop over
+//! the whole Verlet list it replaced. Building the phase and wall masks
+//! from scalar loads instead of the gathered tag cost 15 % more; a call
+//! for wall neighbours inside the lane loop another 10–15 % (the lane sums
+//! then lived in stack memory), so walls are added after it.
 
 use super::{Model, pressure, viscosity};
 use crate::boundary::walls;
@@ -61,14 +63,7 @@ pub fn force_pass_with<const D: usize>(
             mu_pair[a][b] = model.visc_mean.combine(model.mu[a], model.mu[b]);
         }
     }
-    let tag: Vec<i32> = kind
-        .par_iter()
-        .zip(phase.par_iter())
-        // (a wall particle's phase is clamped: it is gathered, then masked)
-        .map(|(&k, &ph)| {
-            (ph as i32).min(MAX_PHASES as i32 - 1) | if is_wall(k) { WALL_TAG } else { 0 }
-        })
-        .collect();
+    let tag = particle_tags(kind, phase);
     let ctx = Ctx {
         tag: &tag,
         x,
@@ -257,9 +252,21 @@ pub fn force_pass_with<const D: usize>(
 }
 
 /// Bit of a particle's tag that marks a wall particle.
-const WALL_TAG: i32 = 0x100;
+pub(crate) const WALL_TAG: i32 = 0x100;
 /// Bits of a particle's tag that hold its phase.
 const PHASE_TAG: i32 = 0xff;
+
+/// Each particle's phase | [`WALL_TAG`] for walls, as i32 for gathering
+/// (a wall particle's phase is clamped below [`MAX_PHASES`]: it is
+/// gathered, then masked).
+pub(crate) fn particle_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
+    kind.par_iter()
+        .zip(phase.par_iter())
+        .map(|(&k, &ph)| {
+            (ph as i32).min(MAX_PHASES as i32 - 1) | if is_wall(k) { WALL_TAG } else { 0 }
+        })
+        .collect()
+}
 
 /// What the pair loop reads of all particles.
 struct Ctx<'a, const D: usize> {

@@ -152,6 +152,9 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
     let wcol: Vec<f64> = if wetting { p.cfrac.clone() } else { Vec::new() };
     let wcol = &wcol;
     let (x, vol, rho, phase, kind) = (&p.x, &p.vol, &p.rho, &p.phase, &p.kind);
+    let tag = &super::forces::particle_tags(kind, phase);
+    nl.check_bounds(x.len());
+    let lanes = crate::simd::Impl::chosen();
     p.normal[..n * np]
         .par_chunks_mut(np)
         .zip(p.nmag[..n * np].par_chunks_mut(np))
@@ -174,52 +177,58 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             let mut gw = [0.0; D];
             let mut phi_w = 0.0;
             let mut nearest = (f64::INFINITY, 0u8);
-            for &j in nl.of(i).iter().filter(|_| fluid_i) {
-                let j = j as usize;
-                let aj = phase[j];
-                let wall_j = crate::particles::is_wall(kind[j]);
-                if wall_j && !wetting {
-                    continue;
-                }
-                if aj == ai && !wall_j {
-                    continue;
-                }
-                let d = sub(&xi, &x[j]);
-                let r2 = norm2(&d);
-                if r2 >= k.support2 {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let f = k.f(r);
-                if wall_j {
-                    axpy(&mut gw, vol[j] * f, &d);
-                    if r2 < nearest.0 {
-                        nearest = (r2, kind[j]);
+            // only neighbours of another phase or walls contribute: they
+            // are picked eight at a time (the bulk skips its whole list)
+            let list: &[u32] = if fluid_i { nl.of(i) } else { &[] };
+            // SAFETY: every entry indexes the particle arrays (checked
+            // above), tags included
+            unsafe {
+                crate::simd::for_each_differing(lanes, list, tag, ai as i32, |j| {
+                    let aj = phase[j];
+                    let wall_j = crate::particles::is_wall(kind[j]);
+                    if wall_j && !wetting {
+                        return;
                     }
-                    // the colour extrapolated into the wall (wall pass)
-                    let vj = vol[j];
-                    let c = (vi2 + vj * vj) * 0.5 * f;
-                    let w = k.w(r);
-                    phi_w += vj * w;
-                    for q in 0..np {
-                        let cw = wcol[j * np + q];
-                        if q != ai as usize && cw > 0.0 {
-                            axpy(&mut acc[q], c * cw, &d);
-                            col[q] += vj * w * cw;
-                            any = true;
+                    if aj == ai && !wall_j {
+                        return;
+                    }
+                    let d = sub(&xi, &x[j]);
+                    let r2 = norm2(&d);
+                    if r2 >= k.support2 {
+                        return;
+                    }
+                    let r = r2.sqrt();
+                    let f = k.f(r);
+                    if wall_j {
+                        axpy(&mut gw, vol[j] * f, &d);
+                        if r2 < nearest.0 {
+                            nearest = (r2, kind[j]);
                         }
+                        // the colour extrapolated into the wall (wall pass)
+                        let vj = vol[j];
+                        let c = (vi2 + vj * vj) * 0.5 * f;
+                        let w = k.w(r);
+                        phi_w += vj * w;
+                        for q in 0..np {
+                            let cw = wcol[j * np + q];
+                            if q != ai as usize && cw > 0.0 {
+                                axpy(&mut acc[q], c * cw, &d);
+                                col[q] += vj * w * cw;
+                                any = true;
+                            }
+                        }
+                        return;
                     }
-                    continue;
-                }
-                if f == 0.0 {
-                    continue;
-                }
-                let vj = vol[j];
-                let c = (vi2 + vj * vj) * ri / (ri + rho[j]) * f;
-                axpy(&mut acc[aj as usize], c, &d);
-                col[aj as usize] += vj * k.w(r);
-                any = true;
-            }
+                    if f == 0.0 {
+                        return;
+                    }
+                    let vj = vol[j];
+                    let c = (vi2 + vj * vj) * ri / (ri + rho[j]) * f;
+                    axpy(&mut acc[aj as usize], c, &d);
+                    col[aj as usize] += vj * k.w(r);
+                    any = true;
+                })
+            };
             for q in 0..np {
                 cfr[q] = col[q];
                 if !any {
