@@ -261,13 +261,15 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
         plan.len(),
         out.display()
     );
-    let failed = match dropsph::sweep::run_all(&plan, parallel, threads) {
+    install_signal_handlers();
+    let outcome = match dropsph::sweep::run_all(&plan, parallel, threads, &STOP) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e:#}");
             return 1;
         }
     };
+    let failed = outcome.failed;
     match dropsph::sweep::combine(&plan, &out.join("sweep.csv")) {
         Ok(n) => eprintln!(
             "sweep: {n} finished cases in {}",
@@ -285,16 +287,22 @@ fn sweep(file: &std::path::Path, out: Option<PathBuf>, jobs: Option<usize>, set:
             return 1;
         }
     }
-    if failed.is_empty() {
-        0
-    } else {
+    if !failed.is_empty() {
         eprintln!(
             "sweep: {} case(s) failed: {}",
             failed.len(),
             failed.join(", ")
         );
-        1
     }
+    if STOP.load(Ordering::SeqCst) {
+        eprintln!(
+            "sweep: stopped by a signal ({} case(s) at their checkpoints: {}); run the same command again to continue",
+            outcome.stopped.len(),
+            outcome.stopped.join(", ")
+        );
+        return 128 + SIGNAL.load(Ordering::SeqCst).max(2);
+    }
+    if failed.is_empty() { 0 } else { 1 }
 }
 
 /// The signal that asked the run to stop (0: none).

@@ -147,9 +147,31 @@ pub fn finished(job: &Job) -> bool {
     job.out.join("summary.json").is_file()
 }
 
+/// How a sweep's runs ended.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Cases whose run failed.
+    pub failed: Vec<String>,
+    /// Cases stopped by a signal (they continue from their checkpoint
+    /// when the sweep is run again).
+    pub stopped: Vec<String>,
+}
+
 /// Runs the unfinished jobs, `parallel` processes at once, each with
-/// `threads` rayon threads; returns the names of the cases that failed.
-pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<String>> {
+/// `threads` rayon threads. Once `stop` is set (SIGINT or SIGTERM to the
+/// sweep) no case is started, each running case gets one SIGINT and ends
+/// after writing its checkpoint, and the sweep waits for them. The cases
+/// run in their own process groups, so a Ctrl-C in the terminal reaches
+/// them only through the sweep, once (a second signal would make a case
+/// exit without its checkpoint).
+pub fn run_all(
+    jobs: &[Job],
+    parallel: usize,
+    threads: usize,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Outcome> {
+    use std::os::unix::process::CommandExt;
+    use std::sync::atomic::Ordering;
     let exe = std::env::current_exe().context("cannot find the dropsph executable")?;
     let mut pending: Vec<&Job> = jobs.iter().filter(|j| !finished(j)).collect();
     for j in jobs.iter().filter(|j| finished(j)) {
@@ -157,9 +179,24 @@ pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<Stri
     }
     pending.reverse();
     let mut running: Vec<(String, std::process::Child)> = Vec::new();
-    let mut failed = Vec::new();
+    let mut out = Outcome::default();
+    let mut forwarded = false;
     while !pending.is_empty() || !running.is_empty() {
+        if stop.load(Ordering::SeqCst) {
+            pending.clear();
+            if !forwarded {
+                forwarded = true;
+                for (name, child) in &running {
+                    eprintln!("sweep: stopping {name} (it writes a checkpoint)");
+                    // SAFETY: kill(2) on our own child's pid
+                    unsafe {
+                        libc::kill(child.id() as libc::pid_t, libc::SIGINT);
+                    }
+                }
+            }
+        }
         while running.len() < parallel.max(1)
+            && !stop.load(Ordering::SeqCst)
             && let Some(j) = pending.pop()
         {
             std::fs::create_dir_all(&j.out)?;
@@ -184,6 +221,7 @@ pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<Stri
                 cmd.arg("run").arg("--resume").arg(&j.out).arg("--quiet");
             }
             cmd.env("RAYON_NUM_THREADS", threads.max(1).to_string())
+                .process_group(0)
                 .stdout(log.try_clone()?)
                 .stderr(log);
             eprintln!("sweep: {} started", j.name);
@@ -196,16 +234,19 @@ pub fn run_all(jobs: &[Job], parallel: usize, threads: usize) -> Result<Vec<Stri
                 let (name, _) = running.remove(k);
                 if status.success() {
                     eprintln!("sweep: {name} finished");
+                } else if forwarded && matches!(status.code(), Some(130) | Some(143)) {
+                    eprintln!("sweep: {name} stopped at its checkpoint");
+                    out.stopped.push(name);
                 } else {
                     eprintln!("sweep: {name} FAILED ({status}); see its run.log");
-                    failed.push(name);
+                    out.failed.push(name);
                 }
             } else {
                 k += 1;
             }
         }
     }
-    Ok(failed)
+    Ok(out)
 }
 
 /// Writes `sweep.csv` from the finished cases' summary.json (numbers and

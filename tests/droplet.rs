@@ -342,3 +342,65 @@ fn built_in_default_case_runs_to_its_end() {
     assert!(out.join("plots/deformation.png").exists() && out.join("report.md").exists());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// SIGINT to `dropsph sweep` (Ctrl-C): no new case starts, the running
+/// case gets one SIGINT and stops at a checkpoint, the sweep exits with
+/// 130; the same command then continues it and runs the rest.
+#[test]
+fn sweep_stops_on_sigint_and_continues() {
+    let dir = std::env::temp_dir().join(format!("dropsph_sweep_int_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("base.toml"),
+        fuel_drop_2d_text(2.0, 8.0, 1e-6, 0.6),
+    )
+    .unwrap();
+    let sweep = dir.join("s.toml");
+    std::fs::write(
+        &sweep,
+        "[sweep]\nname = \"t\"\nbase = \"base.toml\"\n\n[[sweep.case]]\nname = \"a\"\nwe = 1.0\n\n[[sweep.case]]\nname = \"b\"\nwe = 2.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let exe = env!("CARGO_BIN_EXE_dropsph");
+    let cmd = || {
+        let mut c = std::process::Command::new(exe);
+        c.args(["sweep", sweep.to_str().unwrap(), "--jobs", "1", "--out"])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped());
+        c
+    };
+    let child = cmd().spawn().unwrap();
+    // wait until case a has written some history, then interrupt the sweep
+    let hist = out.join("a/history.csv");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&hist).map_or(0, |h| h.lines().count()) < 5 {
+        assert!(t0.elapsed().as_secs() < 120, "case a did not start");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // SAFETY: kill(2) on our own child
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("a stopped at its checkpoint") && err.contains("run the same command again"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("b started"),
+        "no case starts after the signal: {err}"
+    );
+    assert!(!out.join("a/summary.json").exists());
+    assert!(
+        !dropsph::checkpoint::list(&out.join("a")).is_empty(),
+        "a checkpoint of a"
+    );
+    let o = cmd().output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for c in ["a", "b"] {
+        assert!(out.join(c).join("summary.json").exists(), "{c} finished");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
