@@ -360,6 +360,23 @@ impl Impl {
     }
 }
 
+/// One block of up to [`W`] list entries as a full array, read in place
+/// when it is full (a vector load then reads the list's own memory) and
+/// copied into `pad` after `fill` otherwise; with the mask of the real
+/// lanes. `blk` must not be empty.
+#[inline(always)]
+pub fn block<'a>(blk: &'a [u32], pad: &'a mut [u32; W], fill: u32) -> (&'a [u32; W], u8) {
+    match blk.try_into() {
+        Ok(b) => (b, 0xff),
+        Err(_) => {
+            let n = blk.len();
+            *pad = [fill; W];
+            pad[..n].copy_from_slice(blk);
+            (pad, (1u8 << n) - 1)
+        }
+    }
+}
+
 /// Calls `f(j)` for every entry j of `list` whose `tag[j]` differs from
 /// `value`, in list order, testing eight entries at a time (so a loop that
 /// acts only on, say, neighbours of another phase does not branch on
@@ -377,19 +394,12 @@ pub unsafe fn for_each_differing(
 ) {
     #[inline(always)]
     unsafe fn body<V: Lanes>(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
+        let mut pad = [0; W];
         for blk in list.chunks(W) {
-            let n = blk.len();
-            let mut pad = [blk[0]; W];
-            let ids: &[u32; W] = match blk.try_into() {
-                Ok(b) => b,
-                Err(_) => {
-                    pad[..n].copy_from_slice(blk);
-                    &pad
-                }
-            };
+            let (ids, valid) = block(blk, &mut pad, blk[0]);
             // SAFETY: passed on from the caller
             let same = unsafe { V::idx_eq(V::gather_i32(tag.as_ptr(), V::load_idx(ids)), value) };
-            let mut m = !same & if n == W { 0xff } else { (1u8 << n) - 1 };
+            let mut m = !same & valid;
             while m != 0 {
                 let l = m.trailing_zeros() as usize;
                 f(blk[l] as usize);

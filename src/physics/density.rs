@@ -109,18 +109,11 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
     dst.begin(list.len());
     unsafe {
         let mut acc = V::splat(0.0);
+        let mut pad = [0; W];
         for blk in list.chunks(W) {
-            let n = blk.len();
             // a short last block reads entry 0 in the lanes past the end
             // (masked out)
-            let mut pad = [blk[0]; W];
-            let ids: &[u32; W] = match blk.try_into() {
-                Ok(b) => b,
-                Err(_) => {
-                    pad[..n].copy_from_slice(blk);
-                    &pad
-                }
-            };
+            let (ids, valid) = crate::simd::block(blk, &mut pad, blk[0]);
             let idx = V::load_idx(ids);
             let mut r2 = V::splat(0.0);
             for c in 0..D {
@@ -128,7 +121,6 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
                 let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
                 r2 = r2.add(d.mul(d));
             }
-            let valid = if n == W { 0xff } else { (1u8 << n) - 1 };
             let (w, within) = k.w_lanes(r2);
             acc = acc.add(w.keep(valid));
             let k = V::compress(idx, within & valid, dst.room());

@@ -339,19 +339,11 @@ unsafe fn pair_sums<V: Lanes, const D: usize>(
         let (voli, pi, rhoi) = (V::splat(pc.voli), V::splat(pc.pi), V::splat(pc.rhoi));
         let eta2 = V::splat(ctx.eta2);
         let mut any_wall = 0u8;
+        let mut pad = [0; W];
         for blk in list.chunks(W) {
-            let n = blk.len();
-            let valid = if n == W { 0xffu8 } else { (1u8 << n) - 1 };
             // a short last block reads particle i itself in the lanes past
             // the end (masked out)
-            let mut pad = [i as u32; W];
-            let ids: &[u32; W] = match blk.try_into() {
-                Ok(b) => b,
-                Err(_) => {
-                    pad[..n].copy_from_slice(blk);
-                    &pad
-                }
-            };
+            let (ids, valid) = crate::simd::block(blk, &mut pad, i as u32);
             let idx = V::load_idx(ids);
             let tag = V::gather_i32(tagb, idx);
             let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
