@@ -132,17 +132,6 @@ impl Kernel {
         }
     }
 
-    /// Whether a pair at squared distance `r2` can contribute to any pass:
-    /// inside the support by `r2 < support²` (the test of the normal and
-    /// wall passes) or by `r/h < support/h` (the test inside
-    /// [`w_r2`](Self::w_r2) and [`f_r2`](Self::f_r2); the two can differ
-    /// by rounding at the support's edge). Pairs for which it is false add
-    /// exactly zero everywhere.
-    #[inline(always)]
-    pub fn within(&self, r2: f64) -> bool {
-        (r2 < self.support2) | (r2.sqrt() * self.inv_h < self.kind.support_factor())
-    }
-
     /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond
     /// the support.
     #[inline(always)]
@@ -196,9 +185,13 @@ impl Kernel {
         }
     }
 
-    /// [`w_r2`](Self::w_r2) and [`within`](Self::within) on eight lanes
-    /// (see [`crate::simd`]): W and the bit mask of the lanes within the
-    /// support. The lane arithmetic is that of [`w`](Self::w).
+    /// [`w_r2`](Self::w_r2) on eight lanes (see [`crate::simd`]), and the
+    /// bit mask of the lanes that can contribute to any pass: inside the
+    /// support by `r2 < support²` (the test of the normal and wall passes)
+    /// or by `r/h < support/h` (the test inside `w_r2` and
+    /// [`f_r2`](Self::f_r2); the two can differ by rounding at the
+    /// support's edge). Pairs outside the mask add exactly zero everywhere.
+    /// The lane arithmetic is that of [`w`](Self::w).
     ///
     /// # Safety
     /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
