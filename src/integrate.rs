@@ -14,7 +14,7 @@
 //! and never grows by more than 5 % per step (smooth changes keep the
 //! scheme's second order).
 
-use crate::particles::{FLUID, Particles, is_wall};
+use crate::particles::{FLUID, Particles};
 use crate::physics::Model;
 use crate::vector::norm2;
 use rayon::prelude::*;
@@ -115,9 +115,9 @@ pub fn kick<const D: usize>(p: &mut Particles<D>, s: f64) {
         });
 }
 
-/// x += dt v for the owned fluid and buffer particles (sliding walls keep
-/// their place, see [`crate::boundary::walls`]; buffer particles move at
-/// the velocity their open boundary gives them).
+/// x += dt v for the owned fluid particles (sliding walls keep their
+/// place, see [`crate::boundary::walls`]; buffer particles are moved by
+/// their open boundary, [`crate::boundary::open::OpenBoundaries::transfer`]).
 pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
     let n = p.n_owned;
     p.x[..n]
@@ -125,7 +125,7 @@ pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
         .zip(p.v[..n].par_iter())
         .zip(p.kind[..n].par_iter())
         .with_min_len(4096)
-        .filter(|(_, kind)| !is_wall(**kind))
+        .filter(|(_, kind)| **kind == FLUID)
         .for_each(|((x, v), _)| {
             for k in 0..D {
                 x[k] += dt * v[k];

@@ -66,3 +66,13 @@ fn sessile_drop_contact_angles() {
         assert_checks(&walls::sessile_drop(30.0, theta, 6.0, 5.0));
     }
 }
+
+#[test]
+fn vortex_leaves_through_the_outlet() {
+    // a vortex whose swirl (3 U) reverses the flow on one side crosses the
+    // outlet: at most 5 % of its perturbation energy is left in the domain
+    // (measured 0.6 %; 1.8 % when outlet buffers also drift along the face,
+    // 87 % when they may carry inflow, and with both the run stopped at the
+    // outlet) and the fluid count stays within 1 %
+    assert_checks(&walls::vortex_through_outlet(30, 3.0, 0.05));
+}

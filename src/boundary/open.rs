@@ -17,7 +17,13 @@
 //! * inlet: velocity imposed (`u_in`, switchable at `change_time`: the
 //!   sudden load), pressure from the marker (zero normal gradient);
 //! * outlet: pressure imposed (`p_out`), velocity from the marker (zero
-//!   normal gradient).
+//!   normal gradient), except that its normal component is clipped to
+//!   outflow: where the fluid at the face runs back into the domain (a
+//!   vortex or a wake passing the outlet) the buffer takes zero normal
+//!   velocity, like the "inletOutlet" condition of finite-volume codes.
+//!   Copying the backflow let the buffer feed a jet into the domain; in
+//!   `walls::vortex_through_outlet` (swirl 3 U) 87 % of the vortex's
+//!   perturbation energy stayed in the domain, against 0.6 % now.
 //!
 //! The buffer particle's density follows from its pressure by its fluid's
 //! Tait law, its volume from its mass.
@@ -28,7 +34,10 @@
 //! buffer lattice repeats and the inflow is exactly `ρ u_in A`). A fluid
 //! particle that crosses an outlet face becomes an outlet buffer particle
 //! of *its own fluid* (a liquid is never turned into air) and moves on at
-//! the marker velocity; it is removed when it leaves the zone's far end,
+//! the normal component of the marker velocity (along the face it keeps
+//! its place, so the zone stays filled next to walls and jets; drifting it
+//! along the face too stopped the vortex case at the outlet once inflow
+//! was allowed); it is removed when it leaves the zone's far end,
 //! and counted per fluid. Creation and removal change the particle arrays,
 //! so they wait for the next neighbour rebuild; the extra layer of slack
 //! covers the travel between rebuilds (at most half the skin, 0.3 dx).
@@ -191,12 +200,29 @@ impl<const D: usize> OpenBoundaries<D> {
         })
     }
 
-    /// After a drift: particles that crossed a face change kind (inlet
-    /// buffer → fluid, fluid → outlet buffer and back), backflow into an
-    /// inlet is mirrored, and the creation queue moves with the inflow.
+    /// After the fluid's drift: the buffer particles move (inlet ones at
+    /// their velocity, outlet ones along the face normal only), particles
+    /// that crossed a face change kind (inlet buffer → fluid, fluid →
+    /// outlet buffer), backflow into an inlet is mirrored, and the creation
+    /// queue moves with the inflow.
     pub fn transfer(&mut self, p: &mut Particles<D>, t: f64, dt: f64) {
         if self.specs.is_empty() {
             return;
+        }
+        for i in 0..p.n_owned {
+            let kind = p.kind[i];
+            if kind < BUFFER0 {
+                continue;
+            }
+            let s = &self.specs[(kind - BUFFER0) as usize];
+            match s.kind {
+                OpenKind::Inlet => {
+                    for k in 0..D {
+                        p.x[i][k] += dt * p.v[i][k];
+                    }
+                }
+                OpenKind::Outlet => p.x[i][s.axis] += dt * p.v[i][s.axis],
+            }
         }
         for (b, x) in self.pending.iter_mut() {
             let v = self.specs[*b].velocity_at(t);
@@ -450,6 +476,10 @@ impl<const D: usize> OpenBoundaries<D> {
                     p.p[i] = s.pressure;
                     if sw > 0.0 {
                         p.v[i] = std::array::from_fn(|k| sv[k] / sw);
+                        // no inflow through an outlet
+                        if p.v[i][s.axis] * s.inward() > 0.0 {
+                            p.v[i][s.axis] = 0.0;
+                        }
                     }
                 }
             }

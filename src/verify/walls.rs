@@ -514,6 +514,84 @@ fn crossings_d<const D: usize>(case: &str, sim: &Simulation<D>) -> Check {
     }
 }
 
+/// A vortex carried out through the outlet: the open channel of
+/// [`open_channel_text`] (2D, `n` across, 2 H long, air at U = 22.5 m/s,
+/// walls sliding at U so the stream is uniform) with a Gaussian (Taylor)
+/// vortex `u_θ = strength U (r/R) exp((1 − r²/R²)/2)`, R = 0.2 H, centred
+/// at x = H. At `strength` > 1 the flow on one side of the vortex runs
+/// backwards, so the outlet sees inflow while the vortex passes. The run
+/// ends when the vortex centre, carried at U, is 3 R past the outlet
+/// (and past the buffer zone). Checks: the perturbation kinetic energy
+/// `½ Σ m |v − U e_x|²` of the fluid left in the domain against its
+/// initial value (an outlet that reflects or feeds back keeps it high),
+/// and the fluid count against its initial value (1 %).
+pub fn vortex_through_outlet(n: usize, strength: f64, tol: f64) -> Vec<Check> {
+    let u = 22.5;
+    let h = 8.3 * 57e-6;
+    let r = 0.2 * h;
+    let (xc, yc) = (h, 0.5 * h);
+    let t_end = (2.0 * h - xc + 3.0 * r) / u;
+    let flows = t_end * u / (2.0 * h);
+    // the sound speed from the fastest flow, the stream plus the swirl
+    let text = open_channel_text(2, n, 2.0, flows).replace(
+        "[[fluid]]",
+        &format!(
+            "[numerics]\nvelocity_scale = {:?}\n\n[[fluid]]",
+            (1.0 + strength) * u
+        ),
+    );
+    let mut sim = setup::<2>(&text, "vortex through outlet");
+    let vortex = |x: &[f64; 2]| {
+        let (dx, dy) = (x[0] - xc, x[1] - yc);
+        let s = (dx * dx + dy * dy) / (r * r);
+        let f = strength * u / r * (0.5 * (1.0 - s)).exp();
+        [u - f * dy, f * dx]
+    };
+    for i in 0..sim.p.n_owned {
+        if sim.p.is_fluid(i) {
+            sim.p.v[i] = vortex(&sim.p.x[i]);
+        }
+    }
+    let energy = |sim: &Simulation<2>| {
+        (0..sim.p.n_owned)
+            .filter(|&i| sim.p.is_fluid(i))
+            .map(|i| {
+                let v = sim.p.v[i];
+                0.5 * sim.p.m[i] * ((v[0] - u).powi(2) + v[1] * v[1])
+            })
+            .sum::<f64>()
+    };
+    let (e0, n0) = (energy(&sim), sim.p.n_fluid());
+    let run = sim.run_until(t_end);
+    let case = format!("vortex through outlet 2D, {n} across, strength {strength}");
+    if let Err(e) = run {
+        panic!("{case}: the run stopped: {e}");
+    }
+    let st = &sim.open.stats;
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "perturbation energy left".into(),
+            measured: energy(&sim) / e0,
+            expected: 0.0,
+            tolerance: tol,
+            note: format!(
+                "of the initial; {} steps, {} created, {} removed",
+                sim.step, st.created, st.removed
+            ),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "fluid count".into(),
+            measured: sim.p.n_fluid() as f64,
+            expected: n0 as f64,
+            tolerance: 0.01,
+            note: "at the end".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
 /// A fuel drop (Table 1: 825 kg/m³, σ = 0.028 N/m, 8 particles across)
 /// carried by the 2D open channel's plug flow through the outlet: every
 /// fuel particle must leave as fuel (removed and counted per fluid), none
