@@ -236,6 +236,26 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// After particles were edited by hand (a verification case moving
+    /// them or changing a fluid): rebuilds the neighbour list and
+    /// re-evaluates the state and the time step at the current time.
+    pub fn rebuild_and_evaluate(&mut self) -> Result<(), SimError> {
+        self.p.clear_halo();
+        self.search
+            .rebuild(&mut self.p, &self.domain)
+            .map_err(|e| SimError::Search {
+                t: self.t,
+                step: self.step,
+                source: e,
+            })?;
+        self.t_eval = self.t;
+        self.evaluate();
+        let (dt, lim) = integrate::stable_dt(&self.p, &self.model, &self.ctl);
+        self.dt = dt;
+        self.dt_limit = lim;
+        Ok(())
+    }
+
     /// Evaluates ρ, p, the boundary values, normals and accelerations at
     /// time `t_eval`.
     fn evaluate(&mut self) {

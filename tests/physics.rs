@@ -72,3 +72,15 @@ fn oscillating_drop_equal_densities() {
     // the theory's 0.353. At 20 per diameter +3.7 %.
     assert_checks(&cases::oscillating_drop(30.0, 1.0, 2.0, 0.03));
 }
+
+#[test]
+fn lone_liquid_particle_does_not_propel_itself() {
+    // fragments of one and two particles (ratio 83, σ = 1, jittered gas
+    // at rest): their largest speed over one time unit below 1 % of the
+    // capillary velocity sqrt(σ/(ρ dx)) (measured 0.17 %, 0.76 %; without
+    // the fragment rule of physics::surface the pair collapses onto
+    // itself and the run stops at the density bound within 516 steps)
+    for size in [1, 2] {
+        assert_checks(&cases::lone_particle(size, 0.01));
+    }
+}

@@ -110,6 +110,20 @@
 //! 0.7–2.9 %); without it pairwise misses by up to 6.5 % on equal
 //! tensions and loses the lens's top arc on unequal ones.
 //!
+//! **Fragments.** A piece of liquid of one or two particles is below the
+//! resolution: its colour gradient points wherever the gas around it
+//! happens to be thinner, and since the CSF force is not pairwise, the
+//! force on it and on its gas neighbours does not cancel. Such fragments
+//! were measured flying through the 2D droplet channel at 200–530 m/s
+//! (ten to twenty times the inflow), and the gas around them at up to
+//! 85 m/s, until the density bound stopped the run. So a particle with
+//! fewer than [`FRAGMENT`] particles of its own fluid in its support (itself
+//! included) has no normals, and a particle sees no interface towards a
+//! fluid with fewer than [`FRAGMENT`] particles in its support: the
+//! fragment moves with pressure and viscosity alone, which conserve
+//! momentum. Resolved interfaces are untouched (a particle next to a flat
+//! interface has ~20 of each fluid in its 2D support).
+//!
 //! **Force (10).** `F_i = −σ_ak κ_i n_i^k V_i` (force density −σκ∇C times
 //! the particle volume). Both sides of an interface are pushed towards its
 //! centre of curvature; integrated across the interface this gives the
@@ -132,6 +146,11 @@ pub enum SurfaceForm {
 
 /// Reliability threshold ε of a normal, in units of 1/h.
 pub const NORMAL_EPS: f64 = 0.01;
+
+/// Fewest particles of a fluid within a particle's support (itself
+/// included, for its own fluid) that make an interface; see the module
+/// docs ("Fragments").
+pub const FRAGMENT: usize = 3;
 
 /// Computes the colour-gradient normals (9) of every owned particle.
 pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
@@ -182,8 +201,14 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             let list: &[u32] = if fluid_i { nl.of(i) } else { &[] };
             // SAFETY: every entry indexes the particle arrays (checked
             // above), tags included
+            // neighbours of each fluid in the support, and the entries of
+            // other fluids or walls (the rest of the within-support list
+            // is this particle's own fluid)
+            let mut count = [0u32; crate::particles::MAX_PHASES];
+            let mut differing = 0usize;
             unsafe {
                 crate::simd::for_each_differing(lanes, list, tag, ai as i32, |j| {
+                    differing += 1;
                     let aj = phase[j];
                     let wall_j = crate::particles::is_wall(kind[j]);
                     if wall_j && !wetting {
@@ -226,12 +251,19 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                     let c = (vi2 + vj * vj) * ri / (ri + rho[j]) * f;
                     axpy(&mut acc[aj as usize], c, &d);
                     col[aj as usize] += vj * k.w(r);
+                    count[aj as usize] += 1;
                     any = true;
                 })
             };
+            // fragments below the resolution carry no interface: a side
+            // with fewer than FRAGMENT particles of its fluid in the
+            // support (this one included) has no normal (see module docs)
+            let own = 1 + list.len().saturating_sub(differing);
+            let lone = fluid_i && own < FRAGMENT;
             for q in 0..np {
                 cfr[q] = col[q];
-                if !any {
+                let fragment = lone || (q != ai as usize && (count[q] as usize) < FRAGMENT);
+                if !any || fragment {
                     nrm[q] = [0.0; D];
                     mag[q] = 0.0;
                     continue;

@@ -495,3 +495,105 @@ pub fn taylor_green(n: usize, end_time: f64, tol: f64) -> Vec<Check> {
         },
     ]
 }
+
+/// A liquid fragment of `size` particles in gas (density ratio 83, σ = 1,
+/// the gas at rest on a lattice jittered by ±5 % of dx): a fragment below
+/// the resolution must not be driven by its own surface tension (see
+/// `physics::surface`, "Fragments"). Checked: the largest speed of its
+/// particles over one time unit (about 20 capillary times of a particle),
+/// relative to the capillary velocity `sqrt(σ/(ρ_l dx))` (tolerance
+/// `tol`); the largest gas speed is in the note.
+pub fn lone_particle(size: usize, tol: f64) -> Vec<Check> {
+    let n = 20.0;
+    let dx = 1.0 / n;
+    let t_end = 1.0;
+    let text = format!(
+        r#"[case]
+name = "lone particle"
+dim = 2
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [1.0, 1.0]
+periodic = [true, true]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+velocity_scale = 1.0
+
+[[fluid]]
+name = "gas"
+density = {rg:?}
+viscosity = {mg:?}
+
+[[fluid]]
+name = "liquid"
+density = 1.0
+viscosity = 0.1
+
+[surface_tension]
+"gas-liquid" = 1.0
+
+[initial]
+fluid = "gas"
+"#,
+        rg = 1.0 / 83.0,
+        mg = 0.1 / 83.0,
+    );
+    let mut sim = setup::<2>(&text, "lone particle");
+    // jitter every position (a fixed linear congruential sequence), and
+    // make the particle nearest the centre liquid
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for i in 0..sim.p.n_owned {
+        for k in 0..2 {
+            sim.p.x[i][k] += 0.1 * dx * rnd();
+        }
+    }
+    // the `size` particles nearest the centre become the fragment
+    let mut order: Vec<usize> = (0..sim.p.n_owned).collect();
+    let dist = |x: &[f64; 2]| (x[0] - 0.5).powi(2) + (x[1] - 0.5).powi(2);
+    order.sort_by(|&a, &b| dist(&sim.p.x[a]).total_cmp(&dist(&sim.p.x[b])));
+    let ids: Vec<u32> = order[..size].iter().map(|&i| sim.p.id[i]).collect();
+    for &i in &order[..size] {
+        sim.p.m[i] *= 83.0;
+        sim.p.phase[i] = 1;
+    }
+    sim.rebuild_and_evaluate()
+        .unwrap_or_else(|e| panic!("lone particle failed: {e}"));
+    let (mut vmax, mut gas) = (0.0f64, 0.0f64);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("lone particle failed: {e}"));
+        for i in 0..sim.p.n_owned {
+            let s = norm2(&sim.p.v[i]).sqrt();
+            if ids.contains(&sim.p.id[i]) {
+                vmax = vmax.max(s);
+            } else {
+                gas = gas.max(s);
+            }
+        }
+    }
+    let vc = (1.0 / dx).sqrt();
+    vec![Check {
+        case: format!("liquid fragment of {size} particle(s) in gas, ratio 83"),
+        quantity: "max speed / sqrt(sigma/(rho dx))".into(),
+        measured: vmax / vc,
+        expected: 0.0,
+        tolerance: tol,
+        note: format!(
+            "largest gas speed {:.2e} of it; {} steps",
+            gas / vc,
+            sim.step
+        ),
+    }]
+}
