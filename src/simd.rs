@@ -193,13 +193,13 @@ mod x86 {
     impl Lanes for Avx512 {
         type Idx = __m256i;
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
             // SAFETY: an unaligned load of eight u32
             unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
             _mm256_add_epi32(
                 _mm256_mullo_epi32(idx, _mm256_set1_epi32(m)),
@@ -207,30 +207,30 @@ mod x86 {
             )
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe { Avx512(_mm512_i32gather_pd::<8>(idx, base)) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe { _mm256_i32gather_epi32::<4>(base, idx) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
             _mm256_and_si256(idx, _mm256_set1_epi32(m))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
             let e = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(v));
             _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
             // the kept lanes to the front of a 512-bit register (the upper
             // half of the 16 i32 lanes is unused), then one store
@@ -246,18 +246,18 @@ mod x86 {
             m.count_ones() as usize
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn splat(v: f64) -> Self {
             Avx512(_mm512_set1_pd(v))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn from_array(a: [f64; W]) -> Self {
             // SAFETY: an unaligned load of eight f64
             Avx512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn to_array(self) -> [f64; W] {
             let mut a = [0.0; W];
             // SAFETY: an unaligned store of eight f64
@@ -265,7 +265,7 @@ mod x86 {
             a
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
@@ -274,44 +274,44 @@ mod x86 {
             }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn add(self, o: Self) -> Self {
             Avx512(_mm512_add_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn sub(self, o: Self) -> Self {
             Avx512(_mm512_sub_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn mul(self, o: Self) -> Self {
             Avx512(_mm512_mul_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn div(self, o: Self) -> Self {
             Avx512(_mm512_div_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn sqrt(self) -> Self {
             Avx512(_mm512_sqrt_pd(self.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn max0(self) -> Self {
             // x > 0 (ordered: false for NaN) keeps x, else +0
             let m = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, _mm512_setzero_pd());
             Avx512(_mm512_maskz_mov_pd(m, self.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn lt(self, o: Self) -> u8 {
             _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2")]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn keep(self, m: u8) -> Self {
             Avx512(_mm512_maskz_mov_pd(m, self.0))
         }
@@ -345,7 +345,9 @@ impl Impl {
             Impl::Portable => true,
             #[cfg(target_arch = "x86_64")]
             Impl::Avx512 => {
-                std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx2")
+                std::is_x86_feature_detected!("avx512f")
+                    && std::is_x86_feature_detected!("avx2")
+                    && std::is_x86_feature_detected!("popcnt")
             }
             #[cfg(not(target_arch = "x86_64"))]
             Impl::Avx512 => false,
@@ -408,7 +410,7 @@ pub unsafe fn for_each_differing(
         }
     }
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2")]
+    #[target_feature(enable = "avx512f,avx2,popcnt")]
     unsafe fn avx512(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
         // SAFETY: passed on from the caller
         unsafe { body::<Avx512>(list, tag, value, f) }
@@ -478,7 +480,7 @@ mod tests {
             base[39]
         );
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx2") {
+        if Impl::Avx512.available() {
             let simd = run(&|| unsafe { ops::<Avx512>(a, b, &base, &idx) });
             assert_eq!(portable, simd);
         }

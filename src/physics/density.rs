@@ -132,7 +132,7 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2")]
+#[target_feature(enable = "avx512f,avx2,popcnt")]
 unsafe fn kernel_sum_avx512<const D: usize>(
     k: &Kernel,
     xi: &[f64; D],

@@ -445,7 +445,7 @@ fn wall_pair<const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2")]
+#[target_feature(enable = "avx512f,avx2,popcnt")]
 unsafe fn pair_sums_avx512<const D: usize>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
