@@ -48,3 +48,24 @@ fn water_in_fuel_at_rest_keeps_its_water_inside() {
     assert_checks(&contact::wif_at_rest(2, 20.0, None, 2.0, 0));
     assert_checks(&contact::wif_at_rest(2, 20.0, Some(2.0), 2.0, 0));
 }
+
+#[test]
+#[ignore = "three 2D drops at 30 per diameter, ~15 min on 2 cores; the numbers are in docs/results/water-in-fuel-2d"]
+fn fuel_water_and_water_in_fuel_drops_ring_at_their_frequencies() {
+    use contact::OscillatingDrop::*;
+    // mode-2 period against the inviscid theory: fuel and water at the
+    // paper's viscosities within 5 % (measured +3.3 %, +2.9 %); the
+    // compound drop's slow (in-phase) mode at a tenth of the viscosities,
+    // where the fuel shell's boundary layer (0.035 d0) is thin against the
+    // shell (0.26 d0), within 6 % (measured +5.0 %; at the paper's
+    // viscosities the measured period is 11 % shorter than this theory)
+    assert_checks(&contact::drop_oscillation(30.0, Fuel, 1.0, 3.0, 0.05));
+    assert_checks(&contact::drop_oscillation(30.0, Water, 1.0, 3.0, 0.05));
+    assert_checks(&contact::drop_oscillation(
+        30.0,
+        WaterInFuel,
+        0.1,
+        3.0,
+        0.06,
+    ));
+}

@@ -235,9 +235,78 @@ pub fn viscous_mode_2d(
     None
 }
 
+/// The two inviscid modes n of a concentric compound 2D drop: a core of
+/// radius `a` (density `rho[0]`) in a shell to radius `b` (`rho[1]`) in an
+/// outer fluid (`rho[2]`), tensions `sigma_inner` (core|shell) and
+/// `sigma_outer` (shell|outside). Returns (ω_slow, ω_fast): the slow mode
+/// moves both interfaces in phase, the fast one against each other.
+///
+/// Potentials `A rⁿ` (core), `B rⁿ + C r⁻ⁿ` (shell), `D r⁻ⁿ` (outside),
+/// times cos nθ; interfaces `r = R + ε_R cos nθ`. Kinematics `ε̇_R = ∂φ/∂r`
+/// on both sides of each interface gives A…D linearly in (ε̇_a, ε̇_b); the
+/// linearised Bernoulli pressures `−ρ ∂φ/∂t` jump by `σ (n²−1) ε_R / R²`,
+/// so `L ε̈ = S ε` and ω² are the eigenvalues of `−L⁻¹ S` (2 × 2). Checked
+/// against the single-interface value `n(n²−1)σ/((ρ_i+ρ_o)R³)` when either
+/// tension is zero and the densities across it are equal.
+pub fn compound_modes_2d(
+    n: u32,
+    a: f64,
+    b: f64,
+    rho: [f64; 3],
+    sigma_inner: f64,
+    sigma_outer: f64,
+) -> (f64, f64) {
+    let nf = n as f64;
+    // shell coefficients (B, C) from (ε̇_a, ε̇_b): M (B, C) = ε̇ / n
+    let m = [
+        [a.powf(nf - 1.0), -a.powf(-nf - 1.0)],
+        [b.powf(nf - 1.0), -b.powf(-nf - 1.0)],
+    ];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let mut l = [[0.0f64; 2]; 2];
+    for k in 0..2 {
+        let e = if k == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
+        let (ra, rb) = (e[0] / nf, e[1] / nf);
+        let bb = (ra * m[1][1] - m[0][1] * rb) / det;
+        let cc = (m[0][0] * rb - m[1][0] * ra) / det;
+        let aa = e[0] / (nf * a.powf(nf - 1.0));
+        let dd = -e[1] * b.powf(nf + 1.0) / nf;
+        l[0][k] = -rho[0] * aa * a.powf(nf) + rho[1] * (bb * a.powf(nf) + cc * a.powf(-nf));
+        l[1][k] = -rho[1] * (bb * b.powf(nf) + cc * b.powf(-nf)) + rho[2] * dd * b.powf(-nf);
+    }
+    let s = [
+        sigma_inner * (nf * nf - 1.0) / (a * a),
+        sigma_outer * (nf * nf - 1.0) / (b * b),
+    ];
+    // −L⁻¹ S
+    let dl = l[0][0] * l[1][1] - l[0][1] * l[1][0];
+    let q = [
+        [-l[1][1] * s[0] / dl, l[0][1] * s[1] / dl],
+        [l[1][0] * s[0] / dl, -l[0][0] * s[1] / dl],
+    ];
+    let tr = q[0][0] + q[1][1];
+    let dq = q[0][0] * q[1][1] - q[0][1] * q[1][0];
+    let root = (0.25 * tr * tr - dq).max(0.0).sqrt();
+    let (lo, hi) = (0.5 * tr - root, 0.5 * tr + root);
+    (lo.max(0.0).sqrt(), hi.max(0.0).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn compound_modes_reduce_to_one_interface() {
+        // no inner tension, equal core and shell densities: the slow mode
+        // vanishes and the fast one is the single drop's
+        let (w0, w1) = compound_modes_2d(2, 0.2, 0.5, [1.0, 1.0, 0.01], 0.0, 1.0);
+        let single = (6.0 / (1.01 * 0.125f64)).sqrt();
+        assert!(w0.abs() < 1e-6 && (w1 / single - 1.0).abs() < 1e-12);
+        // no outer tension, shell as dense as the outside: the core alone
+        let (w0, w1) = compound_modes_2d(2, 0.2, 0.5, [1.0, 1.0, 1.0], 1.0, 0.0);
+        let core = (6.0 / (2.0 * 0.008f64)).sqrt();
+        assert!(w0.abs() < 1e-6 && (w1 / core - 1.0).abs() < 1e-12);
+    }
 
     #[test]
     fn bessel_values() {

@@ -474,3 +474,206 @@ fn wif_d<const D: usize>(
         ),
     }]
 }
+
+/// The drop of [`drop_oscillation`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OscillatingDrop {
+    Fuel,
+    Water,
+    /// Water (φ = 0.23) centred in fuel.
+    WaterInFuel,
+}
+
+/// Free mode-2 oscillation of a 2D fuel, water or water-in-fuel drop in
+/// air (the paper's densities, viscosities and tensions, scaled as in
+/// [`wif_text`]: fuel density 1, air–fuel tension 1, diameter 1, fuel
+/// viscosity 0.081 = the paper's Oh), the frequency and damping the paper
+/// compares between its pure and two-fluid drops (its Figures 11–12).
+///
+/// Protocol of `cases::oscillating_drop`: the stamped drop relaxes for one
+/// time unit at ten times the viscosities, then velocities are zeroed, the
+/// viscosities restored and the mode-2 potential flow of amplitude 3 % is
+/// imposed on the whole drop (a uniform strain inside, which excites
+/// mostly the mode that moves both interfaces of the compound drop in
+/// phase). A damped cosine is fitted to the quadrupole moment of all the
+/// liquid. Checked: the period against the inviscid theory (one interface,
+/// `2π/sqrt(6σ/((ρ_l+ρ_g)R³))`; the compound drop's slow mode,
+/// [`super::capillary_wave::compound_modes_2d`]). The note gives the
+/// damping rate and the weak-damping estimate `4 ν_l/R²` of a free drop.
+/// `visc` scales every viscosity (1: the paper's).
+pub fn drop_oscillation(
+    n: f64,
+    drop: OscillatingDrop,
+    visc: f64,
+    periods: f64,
+    tol: f64,
+) -> Vec<Check> {
+    let o = drop_oscillation_series(n, drop, visc, periods);
+    let (w, beta) = super::cases::fit_damped_oscillation(&o.t, &o.q, 0.6 * o.omega, 1.4 * o.omega);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    vec![Check {
+        case: format!(
+            "{} drop oscillation 2D, {n} per diameter, viscosity x{visc}",
+            o.name
+        ),
+        quantity: "period, mode 2".into(),
+        measured: two_pi / w,
+        expected: two_pi / o.omega,
+        tolerance: tol,
+        note: format!(
+            "inviscid theory; fitted damping {beta:.3} (weak-damping free drop 4 nu/R^2 = {:.3}); {} particles, {} steps",
+            o.weak_damping, o.particles, o.steps
+        ),
+    }]
+}
+
+/// The quadrupole moment of the liquid over time of [`drop_oscillation`]
+/// (time from the imposed flow), with the theory's ω.
+#[derive(Clone, Debug)]
+pub struct OscillationSeries {
+    pub name: &'static str,
+    pub t: Vec<f64>,
+    pub q: Vec<f64>,
+    /// Inviscid ω of the mode (the compound drop's slow one).
+    pub omega: f64,
+    /// 4 ν_l / R² of the (outer) liquid.
+    pub weak_damping: f64,
+    pub particles: usize,
+    pub steps: u64,
+}
+
+/// Runs the protocol of [`drop_oscillation`] and returns the series.
+pub fn drop_oscillation_series(
+    n: f64,
+    drop: OscillatingDrop,
+    visc: f64,
+    periods: f64,
+) -> OscillationSeries {
+    use super::capillary_wave::compound_modes_2d;
+    let phi: f64 = 0.23;
+    let r = 0.5;
+    let (rho_a, rho_w) = (9.95 / 825.0, 1000.0 / 825.0);
+    let mu_f = 0.081;
+    let (mu_a, mu_w) = (mu_f * 3.4e-5 / 2.93e-3, mu_f * 1.0e-3 / 2.93e-3);
+    let (s_af, s_aw, s_fw) = (1.0, 0.07 / 0.028, 0.0263 / 0.028);
+    let rw = r * phi.sqrt();
+    let (omega, nu_l, name) = match drop {
+        OscillatingDrop::Fuel => (
+            (6.0 * s_af / ((1.0 + rho_a) * r * r * r)).sqrt(),
+            mu_f,
+            "fuel",
+        ),
+        OscillatingDrop::Water => (
+            (6.0 * s_aw / ((rho_w + rho_a) * r * r * r)).sqrt(),
+            mu_w / rho_w,
+            "water",
+        ),
+        OscillatingDrop::WaterInFuel => (
+            compound_modes_2d(2, rw, r, [rho_w, 1.0, rho_a], s_fw, s_af).0,
+            mu_f,
+            "water-in-fuel",
+        ),
+    };
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let t_relax = 1.0;
+    let t_end = t_relax + periods * period;
+    let l = 2.5;
+    let c = 0.5 * l;
+    let text = match drop {
+        OscillatingDrop::WaterInFuel => wif_text(2, n, phi, 0.0, t_end),
+        _ => {
+            let (rho, mu, s) = if drop == OscillatingDrop::Fuel {
+                (1.0, mu_f, s_af)
+            } else {
+                (rho_w, mu_w, s_aw)
+            };
+            let header = periodic_header("drop oscillation", 2, [l; 3], 1.0 / n, t_end, "");
+            format!(
+                r#"{header}
+[[fluid]]
+name = "air"
+density = {rho_a:?}
+viscosity = {mu_a:?}
+
+[[fluid]]
+name = "{name}"
+density = {rho:?}
+viscosity = {mu:?}
+
+[surface_tension]
+"air-{name}" = {s:?}
+
+[initial]
+fluid = "air"
+
+[[region]]
+fluid = "{name}"
+shape = "sphere"
+center = [{c:?}, {c:?}]
+radius = {r:?}
+"#
+            )
+        }
+    };
+    let mut sim = setup::<2>(&text, "drop oscillation");
+    for m in sim.model.mu.iter_mut() {
+        *m *= visc;
+    }
+    let mu0 = sim.model.mu.clone();
+    for m in sim.model.mu.iter_mut() {
+        *m *= 10.0;
+    }
+    sim.run_until(t_relax)
+        .unwrap_or_else(|e| panic!("{name} drop oscillation failed while relaxing: {e}"));
+    sim.model.mu = mu0;
+    let a = 0.5 * 0.03 * omega;
+    let b = -a * r.powi(4);
+    for i in 0..sim.p.n_owned {
+        let (x, y) = (sim.p.x[i][0] - c, sim.p.x[i][1] - c);
+        let r2 = x * x + y * y;
+        sim.p.v[i] = if r2 < r * r {
+            [2.0 * a * x, -2.0 * a * y]
+        } else {
+            let inv = 1.0 / (r2 * r2 * r2);
+            [
+                -2.0 * b * (x * x * x - 3.0 * x * y * y) * inv,
+                2.0 * b * (y * y * y - 3.0 * x * x * y) * inv,
+            ]
+        };
+    }
+    // quadrupole moment of all the liquid about its centre of mass
+    let quad = |sim: &Simulation<2>| {
+        let p = &sim.p;
+        let liquid = |i: usize| p.phase[i] > 0 && p.is_fluid(i);
+        let (mut mx, mut my, mut mt) = (0.0, 0.0, 0.0);
+        for i in (0..p.n_owned).filter(|&i| liquid(i)) {
+            mx += p.m[i] * p.x[i][0];
+            my += p.m[i] * p.x[i][1];
+            mt += p.m[i];
+        }
+        let (cx, cy) = (mx / mt, my / mt);
+        (0..p.n_owned)
+            .filter(|&i| liquid(i))
+            .map(|i| p.m[i] * ((p.x[i][0] - cx).powi(2) - (p.x[i][1] - cy).powi(2)))
+            .sum::<f64>()
+    };
+    let t0 = sim.t;
+    let (mut ts, mut qs) = (Vec::new(), Vec::new());
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("{name} drop oscillation failed: {e}"));
+        if sim.step.is_multiple_of(4) {
+            ts.push(sim.t - t0);
+            qs.push(quad(&sim));
+        }
+    }
+    OscillationSeries {
+        name,
+        t: ts,
+        q: qs,
+        omega,
+        weak_damping: 4.0 * visc * nu_l / (r * r),
+        particles: sim.p.n_owned,
+        steps: sim.step,
+    }
+}
