@@ -119,6 +119,8 @@ fn boundary_cases(
     ));
     out.extend(walls::open_channel(2, n_open, 2.0, 10.0));
     out.extend(walls::drop_through_outlet());
+    progress("a vortex through the outlet");
+    out.extend(walls::vortex_through_outlet(30, 3.0, 0.05));
     out
 }
 
@@ -128,6 +130,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
     let mut out = Vec::new();
     progress("kernel consistency");
     out.extend(cases::kernel_consistency());
+    progress("liquid fragments of one and two particles");
+    for size in [1, 2] {
+        out.extend(cases::lone_particle(size, 0.01));
+    }
     if quick {
         progress("Taylor-Green 2D, 50x50");
         out.extend(cases::taylor_green(50, 0.5, 0.02));
@@ -184,6 +190,15 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         for off in [None, Some(2.0)] {
             progress("water-in-fuel drop at rest 2D");
             out.extend(contact::wif_at_rest(2, 30.0, off, 3.0, 0));
+        }
+        use contact::OscillatingDrop::*;
+        for (d, visc, tol) in [
+            (Fuel, 1.0, 0.05),
+            (Water, 1.0, 0.05),
+            (WaterInFuel, 0.1, 0.06),
+        ] {
+            progress(&format!("{d:?} drop oscillation 2D, 30 per diameter"));
+            out.extend(contact::drop_oscillation(30.0, d, visc, 3.0, tol));
         }
     }
     out
