@@ -35,7 +35,7 @@ fn fuel_engulfs_water_in_air_2d() {
 }
 
 #[test]
-#[ignore = "3D engulfing, 20 per diameter, ~100k particles: ~10 minutes on 2 cores"]
+#[ignore = "3D engulfing, 20 per diameter, 96k particles, 60 min on 2 shared cores; FAILS: the water-air contact stalls at 0.45-0.50 of its initial value from t = 3 on (issue 5 open)"]
 fn fuel_engulfs_water_in_air_3d() {
     assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
 }
