@@ -148,13 +148,7 @@ impl<const D: usize> Simulation<D> {
             dt_floor: 0.0,
             density_bound: 0.5,
         };
-        s.search
-            .rebuild(&mut s.p, &s.domain)
-            .map_err(|e| SimError::Search {
-                t: 0.0,
-                step: 0,
-                source: e,
-            })?;
+        s.rebuild_search()?;
         s.evaluate();
         let (dt, lim) = integrate::stable_dt(&s.p, &s.model, &s.ctl);
         s.dt = dt;
@@ -187,13 +181,7 @@ impl<const D: usize> Simulation<D> {
             self.p.clear_halo();
             self.open
                 .apply_pending(&mut self.p, &self.model, self.t + dt);
-            self.search
-                .rebuild(&mut self.p, &self.domain)
-                .map_err(|e| SimError::Search {
-                    t: self.t,
-                    step: self.step,
-                    source: e,
-                })?;
+            self.rebuild_search()?;
         } else {
             self.p.refresh_halo(HaloFields::Kinematics);
         }
@@ -241,19 +229,24 @@ impl<const D: usize> Simulation<D> {
     /// re-evaluates the state and the time step at the current time.
     pub fn rebuild_and_evaluate(&mut self) -> Result<(), SimError> {
         self.p.clear_halo();
-        self.search
-            .rebuild(&mut self.p, &self.domain)
-            .map_err(|e| SimError::Search {
-                t: self.t,
-                step: self.step,
-                source: e,
-            })?;
+        self.rebuild_search()?;
         self.t_eval = self.t;
         self.evaluate();
         let (dt, lim) = integrate::stable_dt(&self.p, &self.model, &self.ctl);
         self.dt = dt;
         self.dt_limit = lim;
         Ok(())
+    }
+
+    /// Sorts the particles and rebuilds the neighbour list (halo cleared).
+    fn rebuild_search(&mut self) -> Result<(), SimError> {
+        self.search
+            .rebuild(&mut self.p, &self.domain)
+            .map_err(|e| SimError::Search {
+                t: self.t,
+                step: self.step,
+                source: e,
+            })
     }
 
     /// Evaluates ρ, p, the boundary values, normals and accelerations at

@@ -121,8 +121,13 @@
 //! included) has no normals, and a particle sees no interface towards a
 //! fluid with fewer than [`FRAGMENT`] particles in its support: the
 //! fragment moves with pressure and viscosity alone, which conserve
-//! momentum. Resolved interfaces are untouched (a particle next to a flat
-//! interface has ~20 of each fluid in its 2D support).
+//! momentum. Resolved interfaces change little: a particle next to a flat
+//! interface has ~20 of each fluid in its 2D support, and only gas
+//! particles at the edge of the support band lose a (weak) normal. The
+//! static drops are unchanged to 1e-3 (2D, 30 per diameter); the
+//! oscillating drop at density ratio 83 rings 0.5 % slower (period
+//! 0.9325 → 0.9371, viscous theory 0.9160) and its damping moved from
+//! 0.195 to 0.154 (theory 0.163).
 //!
 //! **Force (10).** `F_i = −σ_ak κ_i n_i^k V_i` (force density −σκ∇C times
 //! the particle volume). Both sides of an interface are pushed towards its

@@ -358,30 +358,7 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
     let box_d = 2.5;
     let text = drop_case_text("oscillating drop", 2, ppd, ratio, box_d, mu_l, t_end, None);
     let mut sim = setup::<2>(&text, "oscillating drop");
-    let mu0 = sim.model.mu.clone();
-    for m in sim.model.mu.iter_mut() {
-        *m *= 10.0;
-    }
-    sim.run_until(t_relax)
-        .unwrap_or_else(|e| panic!("oscillating drop failed while relaxing: {e}"));
-    sim.model.mu = mu0;
-    let c = 0.5 * box_d;
-    let a = 0.5 * 0.03 * omega;
-    let b = -a * r.powi(4);
-    for i in 0..sim.p.n_owned {
-        let (x, y) = (sim.p.x[i][0] - c, sim.p.x[i][1] - c);
-        let r2 = x * x + y * y;
-        sim.p.v[i] = if r2 < r * r {
-            [2.0 * a * x, -2.0 * a * y]
-        } else {
-            // u − i v = −2 b z⁻³, z⁻³ = conj(z)³ / |z|⁶
-            let inv = 1.0 / (r2 * r2 * r2);
-            [
-                -2.0 * b * (x * x * x - 3.0 * x * y * y) * inv,
-                2.0 * b * (y * y * y - 3.0 * x * x * y) * inv,
-            ]
-        };
-    }
+    relax_and_impose_mode2(&mut sim, t_relax, 0.5 * box_d, r, omega, "oscillating drop");
     let t0 = sim.t;
     let (mut ts, mut qs) = (Vec::new(), Vec::new());
     while sim.t < t_end * (1.0 - 1e-12) {
@@ -411,6 +388,45 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
             sim.step
         ),
     }]
+}
+
+/// The protocol of the oscillating drops (see [`oscillating_drop`]): the
+/// drop of radius `r` centred at (c, c) relaxes until `t_relax` at ten
+/// times its viscosities; then the viscosities are restored and the mode-2
+/// potential flow of deformation amplitude 3 % at frequency `omega` is
+/// imposed: inside `φ = a r² cos 2θ`, outside `φ = −a R⁴ r⁻² cos 2θ`,
+/// `a = ε ω / 2`.
+pub(crate) fn relax_and_impose_mode2(
+    sim: &mut Simulation<2>,
+    t_relax: f64,
+    c: f64,
+    r: f64,
+    omega: f64,
+    name: &str,
+) {
+    let mu0 = sim.model.mu.clone();
+    for m in sim.model.mu.iter_mut() {
+        *m *= 10.0;
+    }
+    sim.run_until(t_relax)
+        .unwrap_or_else(|e| panic!("{name} failed while relaxing: {e}"));
+    sim.model.mu = mu0;
+    let a = 0.5 * 0.03 * omega;
+    let b = -a * r.powi(4);
+    for i in 0..sim.p.n_owned {
+        let (x, y) = (sim.p.x[i][0] - c, sim.p.x[i][1] - c);
+        let r2 = x * x + y * y;
+        sim.p.v[i] = if r2 < r * r {
+            [2.0 * a * x, -2.0 * a * y]
+        } else {
+            // u − i v = −2 b z⁻³, z⁻³ = conj(z)³ / |z|⁶
+            let inv = 1.0 / (r2 * r2 * r2);
+            [
+                -2.0 * b * (x * x * x - 3.0 * x * y * y) * inv,
+                2.0 * b * (y * y * y - 3.0 * x * x * y) * inv,
+            ]
+        };
+    }
 }
 
 /// Text of the 2D Taylor–Green case on the unit square, U = 1, Re = 1/ν.

@@ -619,28 +619,14 @@ radius = {r:?}
     for m in sim.model.mu.iter_mut() {
         *m *= visc;
     }
-    let mu0 = sim.model.mu.clone();
-    for m in sim.model.mu.iter_mut() {
-        *m *= 10.0;
-    }
-    sim.run_until(t_relax)
-        .unwrap_or_else(|e| panic!("{name} drop oscillation failed while relaxing: {e}"));
-    sim.model.mu = mu0;
-    let a = 0.5 * 0.03 * omega;
-    let b = -a * r.powi(4);
-    for i in 0..sim.p.n_owned {
-        let (x, y) = (sim.p.x[i][0] - c, sim.p.x[i][1] - c);
-        let r2 = x * x + y * y;
-        sim.p.v[i] = if r2 < r * r {
-            [2.0 * a * x, -2.0 * a * y]
-        } else {
-            let inv = 1.0 / (r2 * r2 * r2);
-            [
-                -2.0 * b * (x * x * x - 3.0 * x * y * y) * inv,
-                2.0 * b * (y * y * y - 3.0 * x * x * y) * inv,
-            ]
-        };
-    }
+    super::cases::relax_and_impose_mode2(
+        &mut sim,
+        t_relax,
+        c,
+        r,
+        omega,
+        &format!("{name} drop oscillation"),
+    );
     // quadrupole moment of all the liquid about its centre of mass
     let quad = |sim: &Simulation<2>| {
         let p = &sim.p;
