@@ -47,7 +47,7 @@ fn static_drop_3d_regression() {
 }
 
 #[test]
-#[ignore = "acceptance, long: ratio 1 took 20 min (measured +1.1 %); ratio 83 ~3 h on 2 cores, not yet run at this size (+1.0 % at 20 per diameter)"]
+#[ignore = "acceptance, long: ratio 1 took 20 min (measured +1.1 %); ratio 83 1.9 h on 2 shared cores (measured +0.54 %, Ca 5.0e-3)"]
 fn static_drop_3d_acceptance() {
     let mut c = cases::static_drop(3, 30.0, 1.0, 0.03);
     c.extend(cases::static_drop(3, 30.0, 83.0, 0.03));
