@@ -35,7 +35,7 @@ fn fuel_engulfs_water_in_air_2d() {
 }
 
 #[test]
-#[ignore = "3D engulfing, 20 per diameter, 96k particles, 60 min on 2 shared cores; FAILS: the water-air contact stalls at 0.45-0.50 of its initial value from t = 3 on (issue 5 open)"]
+#[ignore = "3D engulfing, 20 per diameter, 96k particles, 19 min on 2 cores; FAILS narrowly: the water-air contact falls to 0.059 of its initial 456 particles by t = 4.4 and stays there (5 % asked); 20 of the 27 left are stray water particles shed when the film closed (issue 5 open)"]
 fn fuel_engulfs_water_in_air_3d() {
     assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
 }

@@ -147,13 +147,25 @@ fn contact_line(
     if !c.numerics.contact_line.unwrap_or(true) {
         return t;
     }
+    // in the per-fluid form a spreading triple (no triangle) gets no
+    // correction: the negative tension of the spreading fluid drives its
+    // film, and imposing the limiting angles stalls it (surface.rs docs)
+    let per_fluid = phase_sigma(c, sigma).is_some();
     let nf = c.fluid.len();
     for a in 0..nf {
         for b in 0..nf {
             for d in 0..nf {
                 let set = sigma[a][b] > 0.0 && sigma[a][d] > 0.0 && sigma[b][d] > 0.0;
                 if a != b && a != d && b != d && set {
-                    t[a][b][d] = crate::physics::neumann::angle_inside(sigma, a, b, d);
+                    let ang = crate::physics::neumann::neumann_angles(
+                        sigma[a][b],
+                        sigma[a][d],
+                        sigma[b][d],
+                    );
+                    if per_fluid && ang.spreading.is_some() {
+                        continue;
+                    }
+                    t[a][b][d] = ang.theta[0];
                 }
             }
         }

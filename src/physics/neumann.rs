@@ -18,11 +18,11 @@
 //! 2|3) lowers the energy, so fluid 2 spreads over and engulfs fluid 3 and
 //! no contact line is stable. The limit of the triangle as S_2 → 0⁺ is
 //! θ_2 = 0, θ_1 = θ_3 = π (a film of zero angle); that limit is what
-//! [`neumann_angles`] returns, flagged with the spreading fluid, so that
-//! the normal correction drives the film instead of holding an invented
-//! angle.
-
-use crate::particles::MAX_PHASES;
+//! [`neumann_angles`] returns, flagged with the spreading fluid. The
+//! normal correction (`physics::surface`) never holds an invented angle
+//! there: the pairwise form imposes this limit, which drives the film; the
+//! per-fluid form leaves such a line uncorrected, since the spreading
+//! fluid's negative per-fluid tension already drives its film.
 
 /// The angles inside each of three fluids at their common contact line.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,13 +66,6 @@ pub fn neumann_angles(s12: f64, s13: f64, s23: f64) -> NeumannAngles {
         theta,
         spreading: None,
     }
-}
-
-/// The Neumann angle inside fluid `a` at the line where it meets `b` and
-/// `c`, from the pair-tension table `sigma[i][j]` (the limiting angle 0 or
-/// π when some fluid of the three spreads, see [`neumann_angles`]).
-pub fn angle_inside(sigma: &[[f64; MAX_PHASES]; MAX_PHASES], a: usize, b: usize, c: usize) -> f64 {
-    neumann_angles(sigma[a][b], sigma[a][c], sigma[b][c]).theta[0]
 }
 
 #[cfg(test)]

@@ -81,10 +81,13 @@
 //! (the plane normal to the contact line) to that angle; the better
 //! supported one is kept. Curvature and force then follow as everywhere
 //! else, so the corrected normals bend the interfaces near the line until
-//! they meet at the Neumann angles. Where no triangle exists the limiting
-//! angles (0 inside the spreading fluid, π in the others) are imposed:
-//! they pull the spreading fluid's two interfaces parallel, i.e. drive the
-//! film over the third fluid instead of holding a contact line.
+//! they meet at the Neumann angles. Where no triangle exists, the
+//! pairwise form imposes the limiting angles (0 inside the spreading
+//! fluid, π in the others): they pull the spreading fluid's two interfaces
+//! parallel, i.e. drive the film over the third fluid instead of holding a
+//! contact line. The per-fluid form (below) imposes nothing there: its
+//! negative tension of the spreading fluid is the drive, and the limiting
+//! angles only hinder it (measured below).
 //!
 //! **Per-fluid form with three fluids** (default; `numerics.surface_form =
 //! "pairwise"` for the form above). The three pair tensions are split
@@ -105,6 +108,15 @@
 //! correction stalls with 40 % of the water–air contact left (31 % at 45
 //! per diameter), pairwise without it at 60 %; the per-fluid form engulfs
 //! the water completely (0 % from t ≈ 3), with or without the correction.
+//! At lower resolution the limiting angles stall the per-fluid film too
+//! (fraction of the water–air contact left at t = 6, with → without them):
+//! 2D, 20 per diameter 21 % → 0; 2D, 16 per diameter 6.7 % → 0; 3D, 16 per
+//! diameter, at t = 3: 65 % → 41 %; 3D, 20 per diameter: 45–50 % → 5.9 %.
+//! The rotated normals also broke the balance of the per-fluid forces:
+//! the 3D compound drop swam away from its water (its centroid moved
+//! 0.8 d in three time units, against 0.15 d without them, most of it
+//! while the drops merged). So the per-fluid form corrects only the
+//! triples that have a Neumann triangle.
 //! On the 2D lens (24 per diameter) both forms with the correction are
 //! within 3 % of the Neumann angles (pairwise 0.2–0.6 %, per-fluid
 //! 0.7–2.9 %); without it pairwise misses by up to 6.5 % on equal
