@@ -35,7 +35,7 @@ fn fuel_engulfs_water_in_air_2d() {
 }
 
 #[test]
-#[ignore = "3D engulfing, 20 per diameter, 96k particles, 19 min on 2 cores; FAILS narrowly: the water-air contact falls to 0.059 of its initial 456 particles by t = 4.4 and stays there (5 % asked); 20 of the 27 left are stray water particles shed when the film closed (issue 5 open)"]
+#[ignore = "3D engulfing, 20 per diameter, 96k particles, 19 min on 2 cores; FAILS narrowly: the water-air contact falls to 0.059 of its initial 456 particles by t = 4.4 and stays there (5 % asked); 20 of the 27 left are stray water particles shed when the film closed; at 24/d (40 min) 0.052 at t = 4.2, 0.043 at t = 6, 8 strays (issue 5 open)"]
 fn fuel_engulfs_water_in_air_3d() {
     assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
 }
