@@ -35,6 +35,15 @@ fn fuel_engulfs_water_in_air_2d() {
 }
 
 #[test]
+fn fuel_engulfs_water_in_air_2d_at_20_per_diameter() {
+    // the water drop 12 particles across: imposing the limiting angles at
+    // the line (no Neumann triangle) stalled the film here (24 % of the
+    // contact left over the last third); the per-fluid drive alone covers
+    // the water (0 from t = 4)
+    assert_checks(&contact::engulf(2, 20.0, 0.6, 6.0, 0.05, true));
+}
+
+#[test]
 #[ignore = "3D engulfing, 20 per diameter, 96k particles, 19 min on 2 cores; FAILS narrowly: the water-air contact falls to 0.059 of its initial 456 particles by t = 4.4 and stays there (5 % asked); 20 of the 27 left are stray water particles shed when the film closed; at 24/d (40 min) 0.052 at t = 4.2, 0.043 at t = 6, 8 strays (issue 5 open)"]
 fn fuel_engulfs_water_in_air_3d() {
     assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
