@@ -59,7 +59,7 @@ fn water_in_fuel_at_rest_keeps_its_water_inside() {
 }
 
 #[test]
-#[ignore = "three 2D drops at 30 per diameter, ~15 min on 2 cores; the numbers are in docs/results/water-in-fuel-2d"]
+#[ignore = "three 2D drops at 30 per diameter, 5 min on 2 cores; the numbers are in docs/results/water-in-fuel-2d"]
 fn fuel_water_and_water_in_fuel_drops_ring_at_their_frequencies() {
     use contact::OscillatingDrop::*;
     // mode-2 period against the inviscid theory: fuel and water at the
