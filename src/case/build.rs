@@ -87,6 +87,7 @@ pub fn model(c: &Case) -> Model {
             }
         }
     }
+    let phase_sigma = phase_sigma(c, &sigma);
     let mut body_force = [0.0; 3];
     if let Some(g) = &n.body_force {
         body_force[..g.len()].copy_from_slice(g);
@@ -109,8 +110,8 @@ pub fn model(c: &Case) -> Model {
         wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
         wetting: wetting(c),
         wetting_band: dx,
-        contact_line: Box::new(contact_line(c, &sigma)),
-        phase_sigma: phase_sigma(c, &sigma),
+        contact_line: Box::new(contact_line(c, &sigma, phase_sigma.is_some())),
+        phase_sigma,
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
             .pressure_form
@@ -138,10 +139,12 @@ fn phase_sigma(c: &Case, sigma: &[[f64; MAX_PHASES]; MAX_PHASES]) -> Option<[f64
 }
 
 /// The Neumann angles of every triple of distinct fluids with all three
-/// tensions set (NaN elsewhere, or everywhere when the correction is off).
+/// tensions set (NaN elsewhere, or everywhere when the correction is off;
+/// with `per_fluid`, NaN also for a triple without a Neumann triangle).
 fn contact_line(
     c: &Case,
     sigma: &[[f64; MAX_PHASES]; MAX_PHASES],
+    per_fluid: bool,
 ) -> [[[f64; MAX_PHASES]; MAX_PHASES]; MAX_PHASES] {
     let mut t = [[[f64::NAN; MAX_PHASES]; MAX_PHASES]; MAX_PHASES];
     if !c.numerics.contact_line.unwrap_or(true) {
@@ -150,7 +153,6 @@ fn contact_line(
     // in the per-fluid form a spreading triple (no triangle) gets no
     // correction: the negative tension of the spreading fluid drives its
     // film, and imposing the limiting angles stalls it (surface.rs docs)
-    let per_fluid = phase_sigma(c, sigma).is_some();
     let nf = c.fluid.len();
     for a in 0..nf {
         for b in 0..nf {
