@@ -20,6 +20,11 @@ pub struct BenchResult {
     pub threads: usize,
     /// Neighbour-list rebuilds during set-up, warm-up and the timed steps.
     pub rebuilds: u64,
+    /// Of those, the rebuilds during the timed steps.
+    pub timed_rebuilds: u64,
+    /// The Verlet skin at the end, as a fraction of the kernel support
+    /// (adaptive, see `neighbors::skin`).
+    pub skin_fraction: f64,
     /// Wall time of one rebuild.
     pub rebuild_seconds: f64,
     /// Wall time of the density, normal and force passes.
@@ -60,6 +65,7 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     use std::sync::atomic::Ordering::Relaxed;
     comm.barrier();
     let (e0, r0) = (EXCHANGE_NS.load(Relaxed), REBUILD_COMM_NS.load(Relaxed));
+    let rebuilds0 = sim.search.rebuilds;
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
         sim.step(None)?;
@@ -81,6 +87,8 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     ];
     comm.max_f64(&mut g);
     let rebuilds = sim.search.rebuilds;
+    let timed_rebuilds = rebuilds - rebuilds0;
+    let skin_fraction = sim.search.skin / sim.search.support;
     // cost of one neighbour-list rebuild (sort, halo, list), for judging the skin
     let t1 = std::time::Instant::now();
     for _ in 0..3 {
@@ -118,6 +126,8 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         halo_share: g[0],
         ghosts_per_particle: g[1],
         rebuilds,
+        timed_rebuilds,
+        skin_fraction,
         rebuild_seconds,
         pass_seconds: passes,
         list_entries,

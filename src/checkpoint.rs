@@ -1,7 +1,7 @@
 //! Checkpoints: the whole dynamic state of a run in one versioned binary
 //! file with a checksum, written atomically, the last N kept.
 //!
-//! # File format (version 2, little-endian)
+//! # File format (version 3, little-endian)
 //!
 //! | bytes | content |
 //! |---|---|
@@ -36,7 +36,8 @@
 //! 0, which writes the one file) and is resumed, on any number of ranks or
 //! serially, with a fresh list (the same state, summed in another order:
 //! within 1e-9 of the uninterrupted run rather than bit for bit). Version 2
-//! added that flag.
+//! added that flag, version 3 the adaptive skin's width and the list's age
+//! before it (see [`crate::neighbors::skin`]).
 //!
 //! # Files
 //!
@@ -50,7 +51,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"DSPHCKPT";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8;
 
 /// FNV-1a 64 of `bytes`.

@@ -621,7 +621,14 @@ fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
                 r.pass_seconds[2],
                 r.seconds / r.steps as f64
             );
-            println!("neighbour_list_rebuilds: {}", r.rebuilds);
+            println!(
+                "neighbour_list_rebuilds: {} ({} in the timed steps)",
+                r.rebuilds, r.timed_rebuilds
+            );
+            println!(
+                "verlet_skin: {:.3} of the kernel support at the end (adaptive unless numerics.adaptive_skin=false)",
+                r.skin_fraction
+            );
             println!(
                 "seconds_per_rebuild: {:.3} ({:.1} steps)",
                 r.rebuild_seconds,

@@ -3,6 +3,7 @@
 
 use crate::boundary::{OpenBoundaries, Walls};
 use crate::integrate::{self, DtControl, DtLimit};
+use crate::neighbors::skin::Decision;
 use crate::neighbors::{Domain, NeighborSearch, SearchError};
 use crate::particles::{HaloFields, Particles, is_wall};
 use crate::physics::{self, Model};
@@ -116,17 +117,24 @@ pub struct Simulation<const D: usize> {
 
 impl<const D: usize> Simulation<D> {
     /// Sets up neighbours, evaluates the initial forces and the first dt.
-    /// `skin` is the Verlet skin (absolute length).
+    /// `skin` is the Verlet skin (absolute length); with `adaptive_skin`
+    /// the largest the adaptive skin takes (see [`crate::neighbors::skin`]).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         p: Particles<D>,
         model: Model,
         domain: Domain<D>,
         ctl: DtControl,
         skin: f64,
+        adaptive_skin: bool,
         walls: Walls<D>,
         open: OpenBoundaries<D>,
     ) -> Result<Self, SimError> {
-        let search = NeighborSearch::new(model.kernel.support, skin);
+        let search = if adaptive_skin {
+            NeighborSearch::adaptive(model.kernel.support, skin)
+        } else {
+            NeighborSearch::new(model.kernel.support, skin)
+        };
         let mut model = model;
         model.walls = walls.states_at(0.0);
         let mut s = Simulation {
@@ -177,7 +185,8 @@ impl<const D: usize> Simulation<D> {
             self.model.walls = self.walls.states_at(self.t + dt);
         }
         self.open.transfer(&mut self.p, self.t + dt, dt);
-        if self.search.needs_rebuild(&self.p) {
+        if let Decision::Rebuild(skin) = self.search.check(&self.p, dt) {
+            self.search.skin = skin;
             self.p.clear_halo();
             self.open
                 .apply_pending(&mut self.p, &self.model, self.t + dt);
@@ -353,10 +362,14 @@ impl<const D: usize> Simulation<D> {
             }
             all.save_owned(e);
             e.vecs(&all.x);
+            e.f64(self.search.skin);
+            e.u64(self.search.age());
             e.bool(false);
         } else {
             self.p.save_owned(e);
             e.vecs(self.search.reference_positions());
+            e.f64(self.search.skin);
+            e.u64(self.search.age());
             e.bool(true);
         }
     }
@@ -435,6 +448,13 @@ impl<const D: usize> Simulation<D> {
                 "reference positions for every particle".into(),
             ));
         }
+        // the adaptive skin's state (version 3)
+        let skin = d.f64()?;
+        let age = d.u64()?;
+        if !(skin > 0.0 && skin.is_finite()) {
+            return Err(CheckpointError::Payload(format!("a skin of {skin}")));
+        }
+        self.search.set_state(skin, 0);
         // written by a serial run: the list as it was (bit for bit); by
         // a parallel one, or read by several ranks: rebuilt
         let exact = d.bool()?;
@@ -444,6 +464,7 @@ impl<const D: usize> Simulation<D> {
             self.search
                 .rebuild_as_at(&mut self.p, &self.domain, x_ref)
                 .map_err(|e| CheckpointError::Payload(e.to_string()))?;
+            self.search.set_state(skin, age);
         } else {
             let keep: Vec<u32> = (0..p.n_owned as u32)
                 .filter(|&i| i as usize % comm.size() == comm.rank())

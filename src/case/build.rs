@@ -684,6 +684,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         dom,
         ctl,
         skin,
+        c.numerics.adaptive_skin.unwrap_or(true),
         walls::<D>(c),
         OpenBoundaries::new(open, next_id),
     )

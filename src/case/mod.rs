@@ -551,9 +551,14 @@ pub struct Numerics {
     /// Acoustic Courant number (default 0.25).
     #[serde(default)]
     pub cfl: Option<f64>,
-    /// Verlet skin as a fraction of the kernel support (default 0.15).
+    /// Verlet skin as a fraction of the kernel support (default 0.15); with
+    /// `adaptive_skin` the widest skin.
     #[serde(default)]
     pub skin: Option<f64>,
+    /// Narrow the skin while the particles move slowly (default true), see
+    /// `neighbors::skin`.
+    #[serde(default)]
+    pub adaptive_skin: Option<bool>,
     #[serde(default)]
     pub viscosity_mean: Option<ViscosityMean>,
     /// Pressure-gradient form: "density-weighted" (default) or "colagrossi"
@@ -1524,6 +1529,7 @@ impl Case {
         n.cfl.get_or_insert(0.25);
         n.shifting.get_or_insert(2.0);
         n.skin.get_or_insert(0.15);
+        n.adaptive_skin.get_or_insert(true);
         n.viscosity_mean.get_or_insert(ViscosityMean::Arithmetic);
         n.pressure_form
             .get_or_insert(crate::physics::PressureForm::DensityWeighted);

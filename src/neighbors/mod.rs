@@ -8,17 +8,22 @@
 //! a CSR neighbour list of radius `support + skin` is built for every owned
 //! particle (itself excluded), scanning cells of half that radius (the 5^D
 //! block less the cells wholly out of range). The list stays valid while no particle has
-//! moved more than `skin / 2` since the rebuild; [`NeighborSearch::needs_rebuild`]
-//! checks that. The pair loops then scan ~1.3× the true neighbours instead
-//! of all 3^D cells' candidates.
+//! moved more than `skin / 2` since the rebuild; [`NeighborSearch::check`]
+//! checks that after every step. The pair loops then scan ~1.3× the true
+//! neighbours instead of all 3^D cells' candidates. The skin adapts to the
+//! flow ([`skin`]): narrow while the particles creep, up to the case's
+//! `numerics.skin` when they move fast.
 //!
 //! Everything is deterministic: the order of neighbours depends only on the
 //! particle positions, never on the thread count.
+
+pub mod skin;
 
 use crate::particles::{HaloFields, Particles};
 use crate::simd::{Lanes, Portable, W};
 use crate::vector::norm2;
 use rayon::prelude::*;
+use skin::{Decision, SkinControl};
 
 /// The simulation box, which axes are periodic and which faces are
 /// symmetry planes (`mirror[k][0]` at lo, `mirror[k][1]` at hi).
@@ -275,6 +280,8 @@ pub struct NeighborSearch<const D: usize> {
     /// Positions of the owned particles at the last rebuild.
     x_ref: Vec<[f64; D]>,
     pub rebuilds: u64,
+    /// The adaptive skin ([`skin`]); None: `skin` stays as set.
+    pub control: Option<SkinControl>,
 }
 
 impl<const D: usize> NeighborSearch<D> {
@@ -286,24 +293,71 @@ impl<const D: usize> NeighborSearch<D> {
             near: NeighborList::default(),
             x_ref: Vec::new(),
             rebuilds: 0,
+            control: None,
+        }
+    }
+
+    /// A search whose skin adapts to the flow between `0.02 support` and
+    /// `max_skin` (see [`skin`]); it starts at `max_skin`.
+    pub fn adaptive(support: f64, max_skin: f64) -> Self {
+        let mut s = Self::new(support, max_skin);
+        s.control = Some(SkinControl::new(support, max_skin));
+        s
+    }
+
+    /// Steps since the last rebuild (counted by [`check`](Self::check)).
+    pub fn age(&self) -> u64 {
+        self.control.map_or(0, |c| c.age)
+    }
+
+    /// Puts back the skin and list age a checkpoint recorded.
+    pub fn set_state(&mut self, skin: f64, age: u64) {
+        self.skin = skin;
+        if let Some(c) = self.control.as_mut() {
+            c.age = age;
+        }
+    }
+
+    /// After a step of size `dt`: whether to rebuild, and with which skin
+    /// (the skin in use unless adaptive). The list must be rebuilt when
+    /// some particle moved more than skin/2 since the last rebuild (or the
+    /// particle count changed); the adaptive skin may also ask for an
+    /// early rebuild with a narrower skin. A collective call.
+    pub fn check(&mut self, p: &Particles<D>, dt: f64) -> Decision {
+        let n = p.n_owned;
+        let counted = self.x_ref.len() == n;
+        let (d2, v2) = if counted {
+            p.x[..n]
+                .par_iter()
+                .zip(self.x_ref.par_iter())
+                .zip(p.v[..n].par_iter())
+                .map(|((x, x0), v)| (norm2(&crate::vector::sub(x, x0)), norm2(v)))
+                .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)))
+        } else {
+            (f64::INFINITY, 0.0)
+        };
+        // every rank decides alike
+        let comm = crate::parallel::world();
+        let mut m = [d2, v2, if counted { 0.0 } else { 1.0 }];
+        comm.max_f64(&mut m);
+        let expired = m[2] > 0.0 || m[0] > 0.25 * self.skin * self.skin;
+        match self.control.as_mut() {
+            None => {
+                if expired {
+                    Decision::Rebuild(self.skin)
+                } else {
+                    Decision::Keep
+                }
+            }
+            Some(c) => {
+                let disp = if m[2] > 0.0 { 0.0 } else { m[0].sqrt() };
+                c.after_step(self.skin, disp, m[1].sqrt() * dt, expired, D)
+            }
         }
     }
 
     pub fn radius(&self) -> f64 {
         self.support + self.skin
-    }
-
-    /// True when some particle moved more than skin/2 since the last rebuild
-    /// (or the particle count changed).
-    pub fn needs_rebuild(&self, p: &Particles<D>) -> bool {
-        let lim = 0.25 * self.skin * self.skin;
-        let local = self.x_ref.len() != p.n_owned
-            || p.x[..p.n_owned]
-                .par_iter()
-                .zip(self.x_ref.par_iter())
-                .any(|(x, x0)| norm2(&crate::vector::sub(x, x0)) > lim);
-        // every rank rebuilds when one must
-        crate::parallel::world().any(local)
     }
 
     /// The owned positions at the last rebuild (the list was built from
@@ -457,6 +511,9 @@ impl<const D: usize> NeighborSearch<D> {
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x[..n]);
         self.rebuilds += 1;
+        if let Some(c) = self.control.as_mut() {
+            c.age = 0;
+        }
         Ok(())
     }
 }
