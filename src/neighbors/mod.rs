@@ -111,6 +111,9 @@ struct ListChunk {
     /// `offsets[k]..offsets[k+1]` indexes `idx` for particle `chunk·LIST_CHUNK + k`.
     offsets: Vec<u32>,
     idx: Vec<u32>,
+    /// Per particle of the chunk: every entry carries the particle's own
+    /// tag (see [`NeighborList::mark_pure`]); empty: not marked.
+    pure: Vec<bool>,
 }
 
 /// Owned particles per list chunk (a power of two).
@@ -122,6 +125,32 @@ impl NeighborList {
         let c = &self.chunks[i / LIST_CHUNK];
         let k = i % LIST_CHUNK;
         &c.idx[c.offsets[k] as usize..c.offsets[k + 1] as usize]
+    }
+
+    /// Whether every entry of owned particle i is a fluid particle of i's
+    /// own fluid, as marked at the rebuild ([`mark_pure`](Self::mark_pure));
+    /// false when not marked.
+    #[inline]
+    pub fn is_pure(&self, i: usize) -> bool {
+        let c = &self.chunks[i / LIST_CHUNK];
+        c.pure.get(i % LIST_CHUNK).copied().unwrap_or(false)
+    }
+
+    /// Marks the owned particles whose entries all carry their own `tag`
+    /// (phase | wall bit, `physics::forces::particle_tags`): a particle of
+    /// the bulk, with no other fluid and no wall in its list. Phases and
+    /// kinds change only at rebuilds, so the marks hold until the next one,
+    /// and a sub-list ([`par_filter`](Self::par_filter)) inherits them.
+    pub fn mark_pure(&mut self, tag: &[i32]) {
+        self.chunks.par_iter_mut().enumerate().for_each(|(c, ch)| {
+            let count = ch.offsets.len().saturating_sub(1);
+            ch.pure.clear();
+            for k in 0..count {
+                let t = tag[c * LIST_CHUNK + k];
+                let l = &ch.idx[ch.offsets[k] as usize..ch.offsets[k + 1] as usize];
+                ch.pure.push(l.iter().all(|&j| tag[j as usize] == t));
+            }
+        });
     }
 
     /// Total number of entries (pairs i → j).
@@ -179,6 +208,9 @@ impl NeighborList {
             .for_each(|(c, ((src, dst), item))| {
                 dst.offsets.clear();
                 dst.offsets.push(0);
+                // a sub-list of a pure list is pure
+                dst.pure.clear();
+                dst.pure.extend_from_slice(&src.pure);
                 let count = src.offsets.len().saturating_sub(1);
                 let mut w = ChunkWriter { dst, len: 0 };
                 f(c * LIST_CHUNK, ChunkReader { src }, &mut w, item);
@@ -508,6 +540,8 @@ impl<const D: usize> NeighborSearch<D> {
         }
         // 6. bucket everything and build the list
         build_list(&mut self.list, &p.x, n, radius, &p.id)?;
+        self.list
+            .mark_pure(&crate::physics::forces::particle_tags(&p.kind, &p.phase));
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x[..n]);
         self.rebuilds += 1;

@@ -11,7 +11,12 @@
 //! of the lanes and added one by one ([`wall_pair`]), the curvature sums
 //! of interface particles run in a second, scalar loop over the same list.
 //! The list is the density pass's within-support list, so no entry of the
-//! Verlet skin is visited. Measured on the 3D bench (27 000 particles, one
+//! Verlet skin is visited. A particle of the bulk, whose list holds only
+//! fluid of its own phase (marked at the rebuild,
+//! [`NeighborList::is_pure`]), takes a variant of the lane loop without
+//! the tag and μ̃ gathers and the sum towards other phases: the same bits
+//! (checked on the default case's history.csv), 12 % off the force pass
+//! of the 3D bench. Measured on the 3D bench (27 000 particles, one
 //! thread, all in the same minute): 1.3–1.5 µs per particle with AVX-512
 //! lanes, 2.1 µs with the portable lanes, 3.9 µs for the scalar loop over
 //! the whole Verlet list it replaced. Building the phase and wall masks
@@ -146,15 +151,22 @@ pub fn force_pass_with<const D: usize>(
             };
             // SAFETY: the CPU has the lanes' instructions (asserted above) and
             // every list entry indexes the particle arrays (check_bounds)
+            // the bulk: no other fluid, no wall among the neighbours
+            let is_pure = nl.is_pure(i);
             let sums = unsafe {
                 #[cfg(target_arch = "x86_64")]
-                if avx {
-                    pair_sums_avx512(&ctx, &pc, list)
-                } else {
-                    pair_sums::<Portable, D>(&ctx, &pc, list)
+                match (avx, is_pure) {
+                    (true, true) => pair_sums_avx512::<D, true>(&ctx, &pc, list),
+                    (true, false) => pair_sums_avx512::<D, false>(&ctx, &pc, list),
+                    (false, true) => pair_sums::<Portable, D, true>(&ctx, &pc, list),
+                    (false, false) => pair_sums::<Portable, D, false>(&ctx, &pc, list),
                 }
                 #[cfg(not(target_arch = "x86_64"))]
-                pair_sums::<Portable, D>(&ctx, &pc, list)
+                if is_pure {
+                    pair_sums::<Portable, D, true>(&ctx, &pc, list)
+                } else {
+                    pair_sums::<Portable, D, false>(&ctx, &pc, list)
+                }
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
             // curvature sums for each interface of i
@@ -316,7 +328,7 @@ struct PairSums<const D: usize> {
 /// `V` must be usable on this CPU and every entry of `list` must index the
 /// arrays of `ctx` (all of one length).
 #[inline(always)]
-unsafe fn pair_sums<V: Lanes, const D: usize>(
+unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     list: &[u32],
@@ -345,13 +357,22 @@ unsafe fn pair_sums<V: Lanes, const D: usize>(
             // the end (masked out)
             let (ids, valid) = crate::simd::block(blk, &mut pad, i as u32);
             let idx = V::load_idx(ids);
-            let tag = V::gather_i32(tagb, idx);
-            let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-            let phj = V::idx_and(tag, PHASE_TAG);
-            let fluid = valid & !wall;
-            let other = !V::idx_eq(phj, pc.phi as i32);
-            // μ̃ of each lane's pair of phases
-            let mu = V::gather_at(pc.mu_row.as_ptr(), phj);
+            // μ̃ of each lane's pair of phases; a pure particle's
+            // neighbours are all fluid of its own phase
+            let (wall, fluid, other, mu) = if PURE {
+                (0u8, valid, 0u8, V::splat(pc.mu_row[pc.phi]))
+            } else {
+                let tag = V::gather_i32(tagb, idx);
+                let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+                let phj = V::idx_and(tag, PHASE_TAG);
+                let other = !V::idx_eq(phj, pc.phi as i32);
+                (
+                    wall,
+                    valid & !wall,
+                    other,
+                    V::gather_at(pc.mu_row.as_ptr(), phj),
+                )
+            };
             let mut d = [zero; D];
             let mut dv = [zero; D];
             let mut r2 = zero;
@@ -387,7 +408,9 @@ unsafe fn pair_sums<V: Lanes, const D: usize>(
                 .keep(fluid);
             for c in 0..D {
                 gc[c] = gc[c].add(g.mul(d[c]));
-                cg[c] = cg[c].add(fo.mul(d[c]));
+                if !PURE {
+                    cg[c] = cg[c].add(fo.mul(d[c]));
+                }
                 f[c] = f[c].sub(sp.mul(d[c])).add(sv.mul(dv[c]));
             }
             any_wall |= wall;
@@ -446,11 +469,11 @@ fn wall_pair<const D: usize>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,popcnt")]
-unsafe fn pair_sums_avx512<const D: usize>(
+unsafe fn pair_sums_avx512<const D: usize, const PURE: bool>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     list: &[u32],
 ) -> PairSums<D> {
     // SAFETY: passed on from the caller
-    unsafe { pair_sums::<crate::simd::Avx512, D>(ctx, pc, list) }
+    unsafe { pair_sums::<crate::simd::Avx512, D, PURE>(ctx, pc, list) }
 }

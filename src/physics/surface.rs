@@ -169,7 +169,9 @@ pub const NORMAL_EPS: f64 = 0.01;
 /// docs ("Fragments").
 pub const FRAGMENT: usize = 3;
 
-/// Computes the colour-gradient normals (9) of every owned particle.
+/// Computes the colour-gradient normals (9) of every owned particle. A
+/// particle of the bulk (its list holds only fluid of its own phase,
+/// [`NeighborList::is_pure`]) has none and skips its list.
 pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
     let n = p.n_owned;
     let np = p.nphase;
@@ -213,6 +215,16 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             let mut gw = [0.0; D];
             let mut phi_w = 0.0;
             let mut nearest = (f64::INFINITY, 0u8);
+            // the bulk (no other fluid, no wall in the list): no colour
+            // gradient, nothing to scan
+            if fluid_i && nl.is_pure(i) {
+                for q in 0..np {
+                    nrm[q] = [0.0; D];
+                    mag[q] = 0.0;
+                    cfr[q] = 0.0;
+                }
+                return;
+            }
             // only neighbours of another phase or walls contribute: they
             // are picked eight at a time (the bulk skips its whole list)
             let list: &[u32] = if fluid_i { nl.of(i) } else { &[] };
