@@ -44,6 +44,8 @@ pub trait Lanes: Copy {
     unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx;
     /// Bit l set where `idx[l] == v`.
     unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8;
+    /// `a[l]` where bit l of `m` is set, else `b[l]`.
+    unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx;
     /// Writes the lanes of `idx` whose bit is set in `m`, in lane order,
     /// to the front of `out`; returns how many.
     unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize;
@@ -106,6 +108,10 @@ impl Lanes for Portable {
             m |= ((idx[l] == v) as u8) << l;
         }
         m
+    }
+    #[inline(always)]
+    unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
+        std::array::from_fn(|l| if m >> l & 1 == 1 { a[l] } else { b[l] })
     }
     #[inline(always)]
     unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
@@ -228,6 +234,13 @@ mod x86 {
         unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
             let e = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(v));
             _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
+            let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+            let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
+            _mm256_blendv_epi8(b, a, on)
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx2,popcnt")]
@@ -464,7 +477,7 @@ mod tests {
         let idx = [3, 0, 39, 7, 7, 12, 1, 20];
         let run = |f: &dyn Fn() -> Vec<u64>| f();
         let portable = run(&|| unsafe { ops::<Portable>(a, b, &base, &idx) });
-        assert_eq!(portable.len(), 8 * 12 + 3 + 3 + 12 + 1);
+        assert_eq!(portable.len(), 8 * 12 + 3 + 3 + 12 + 1 + 8);
         // a few values by hand
         let p = unsafe { Portable::from_array(a) };
         assert_eq!(
@@ -524,6 +537,9 @@ mod tests {
                 out.extend(o[..k].iter().map(|&v| v as u64));
             }
             out.push(V::idx_eq(V::idx_and(g, 3), 1) as u64);
+            let mut o = [0u32; W];
+            V::compress(V::idx_select(0b0110_1001, g, iv), 0xff, &mut o);
+            out.extend(o.iter().map(|&v| v as u64));
             let bits = |f: f64| if f.is_nan() { 1 } else { f.to_bits() };
             out.push(bits(x.sum()));
             out.push(bits(y.sum()));

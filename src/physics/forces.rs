@@ -9,7 +9,9 @@
 //! a per-particle tag holding the phase and a wall bit; the viscosity
 //! pair μ̃ is gathered from phase i's row). Wall neighbours are masked out
 //! of the lanes and added one by one ([`wall_pair`]), the curvature sums
-//! of interface particles run in a second, scalar loop over the same list.
+//! of interface particles run in a second lane loop over the same list
+//! ([`curvature_sums`]; it replaced a scalar loop: 10 % off the force pass
+//! of the 3D bench, the default case's kinetic energy within 7e-13).
 //! The list is the density pass's within-support list, so no entry of the
 //! Verlet skin is visited. A particle of the bulk, whose list holds only
 //! fluid of its own phase (marked at the rebuild,
@@ -125,7 +127,6 @@ pub fn force_pass_with<const D: usize>(
                 *dom_i = 255;
                 return;
             }
-            let xi = x[i];
             let (voli, pi, phi) = (vol[i], pr[i], phase[i] as usize);
             let rhoi = rho[i];
             let mu_row = &mu_pair[phi];
@@ -170,46 +171,26 @@ pub fn force_pass_with<const D: usize>(
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
             // curvature sums for each interface of i
-            let mut num = [0.0; MAX_PHASES];
-            let mut den = [0.0; MAX_PHASES];
-            for &j in list.iter().filter(|_| iface) {
-                let j = j as usize;
-                if is_wall(kind[j]) {
-                    continue;
-                }
-                let phj = phase[j] as usize;
-                let d = sub(&xi, &x[j]);
-                let r2 = norm2(&d);
-                let fk = k.f_r2(r2);
-                let volj = vol[j];
-                for q in 0..np {
-                    if nmag[i * np + q] == 0.0 {
-                        continue;
-                    }
-                    // oriented neighbour normal of the (phi | q) interface;
-                    // in the per-fluid form the gradient of colour q itself
-                    let (sign, idx) = if per_fluid || phj == phi {
-                        (1.0, j * np + q)
-                    } else if phj == q {
-                        (-1.0, j * np + phi)
+            let (num, den) = if iface {
+                let cc = CurvCtx {
+                    normal,
+                    nmag,
+                    per_fluid,
+                };
+                // SAFETY: as for the pair sums above
+                unsafe {
+                    #[cfg(target_arch = "x86_64")]
+                    if avx {
+                        curvature_sums_avx512(&ctx, &cc, &pc, list)
                     } else {
-                        continue;
-                    };
-                    if nmag[idx] == 0.0 {
-                        continue;
+                        curvature_sums::<Portable, D>(&ctx, &cc, &pc, list)
                     }
-                    let ni = &normal[i * np + q];
-                    let nj = &normal[idx];
-                    let mut diff = [0.0; D];
-                    for c in 0..D {
-                        diff[c] = ni[c] - sign * nj[c];
-                    }
-                    num[q] += dot(&diff, &d) * fk * volj;
-                    // tangential part of |r| |∇W| V_j (see surface.rs)
-                    let rn = dot(&d, ni);
-                    den[q] += fk.abs() * (r2 - rn * rn) * volj;
+                    #[cfg(not(target_arch = "x86_64"))]
+                    curvature_sums::<Portable, D>(&ctx, &cc, &pc, list)
                 }
-            }
+            } else {
+                ([0.0; MAX_PHASES], [0.0; MAX_PHASES])
+            };
             let mut best = 0.0;
             *curv_i = 0.0;
             *dom_i = 255;
@@ -431,6 +412,114 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
             a_wall,
         }
     }
+}
+
+/// What the curvature sums read besides [`Ctx`]: the normals and their
+/// magnitudes of the normal pass, `np` per particle.
+struct CurvCtx<'a, const D: usize> {
+    normal: &'a [[f64; D]],
+    nmag: &'a [f64],
+    per_fluid: bool,
+}
+
+/// The curvature sums (10) of interface particle i, for each interface q
+/// of i (`nmag[i][q] > 0`): `num[q] = Σ_j (n_i − s n_j)·x_ij F_ij V_j` and
+/// `den[q] = Σ_j |F_ij| (r² − (x_ij·n_i)²) V_j` (the tangential part, see
+/// `surface.rs`), over the fluid neighbours with a normal of that
+/// interface: n_j of colour q (s = 1) where j is of i's phase or the
+/// per-fluid form is used, else n_j of colour phi_i (s = −1) where j is of
+/// phase q. Eight neighbours at a time; walls are masked out.
+///
+/// # Safety
+/// As [`pair_sums`]; `normal` and `nmag` hold `np` entries per particle of
+/// `ctx`.
+#[inline(always)]
+unsafe fn curvature_sums<V: Lanes, const D: usize>(
+    ctx: &Ctx<'_, D>,
+    cc: &CurvCtx<'_, D>,
+    pc: &PairCtx<'_>,
+    list: &[u32],
+) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) {
+    let (i, phi, np) = (pc.i, pc.phi, ctx.np);
+    let xi = ctx.x[i];
+    let xb = ctx.x.as_ptr() as *const f64;
+    let nb = cc.normal.as_ptr() as *const f64;
+    let magb = cc.nmag.as_ptr();
+    let (volb, tagb) = (ctx.vol.as_ptr(), ctx.tag.as_ptr());
+    let active: [bool; MAX_PHASES] = std::array::from_fn(|q| q < np && cc.nmag[i * np + q] != 0.0);
+    unsafe {
+        let zero = V::splat(0.0);
+        let one = V::splat(1.0);
+        let mut num = [zero; MAX_PHASES];
+        let mut den = [zero; MAX_PHASES];
+        let mut pad = [0; W];
+        for blk in list.chunks(W) {
+            let (ids, valid) = crate::simd::block(blk, &mut pad, i as u32);
+            let idx = V::load_idx(ids);
+            let tag = V::gather_i32(tagb, idx);
+            let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+            let phj = V::idx_and(tag, PHASE_TAG);
+            let fluid = valid & !wall;
+            let mut d = [zero; D];
+            let mut r2 = zero;
+            for c in 0..D {
+                let ic = V::idx_scale(idx, D as i32, c as i32);
+                d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
+                r2 = r2.add(d[c].mul(d[c]));
+            }
+            let fk = ctx.kernel.f_lanes(r2);
+            let volj = V::gather_at(volb, idx);
+            let fv = fk.mul(volj);
+            let afv = fk.max0().add(zero.sub(fk).max0()).mul(volj);
+            let same = V::idx_eq(phj, phi as i32);
+            for q in 0..np {
+                if !active[q] {
+                    continue;
+                }
+                // lanes reading n_j of colour q (a) or of colour phi (b)
+                let a = fluid & if cc.per_fluid { 0xff } else { same };
+                let b = fluid & !a & V::idx_eq(phj, q as i32);
+                let nidx = V::idx_select(
+                    a,
+                    V::idx_scale(idx, np as i32, q as i32),
+                    V::idx_scale(idx, np as i32, phi as i32),
+                );
+                let magj = V::gather_at(magb, nidx);
+                let m = (a | b) & zero.lt(magj);
+                if m == 0 {
+                    continue;
+                }
+                let sign = one.keep(a).sub(one.keep(b));
+                let ni = &cc.normal[i * np + q];
+                let mut dn = zero;
+                let mut rn = zero;
+                for c in 0..D {
+                    let nj = V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32));
+                    let diff = V::splat(ni[c]).sub(sign.mul(nj));
+                    dn = dn.add(diff.mul(d[c]));
+                    rn = rn.add(d[c].mul(V::splat(ni[c])));
+                }
+                num[q] = num[q].add(dn.mul(fv).keep(m));
+                den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
+            }
+        }
+        (
+            std::array::from_fn(|q| num[q].sum()),
+            std::array::from_fn(|q| den[q].sum()),
+        )
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,popcnt")]
+unsafe fn curvature_sums_avx512<const D: usize>(
+    ctx: &Ctx<'_, D>,
+    cc: &CurvCtx<'_, D>,
+    pc: &PairCtx<'_>,
+    list: &[u32],
+) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) {
+    // SAFETY: passed on from the caller
+    unsafe { curvature_sums::<crate::simd::Avx512, D>(ctx, cc, pc, list) }
 }
 
 /// A wall neighbour j of fluid particle i: its extrapolated pressure and
