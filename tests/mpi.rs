@@ -402,8 +402,9 @@ fn droplet_experiment_in_3d_on_1_to_4_ranks_matches_the_serial_run() {
 fn empty_boxes_keep_their_ranks_working() {
     // 8 ranks on a box 1.1 wide with a list radius of 0.29: after two
     // bisections the boxes (0.55) are too narrow to cut again, so four of
-    // the eight ranks get an empty box
-    let text = dropsph::verify::cases::drop_case_text(
+    // the eight ranks get an empty box (the skin fixed at its widest: the
+    // adaptive one narrows the radius and lets the boxes be cut again)
+    let mut text = dropsph::verify::cases::drop_case_text(
         "drop2",
         2,
         16.0,
@@ -413,6 +414,7 @@ fn empty_boxes_keep_their_ranks_working() {
         0.4,
         Some((2, 0.1)),
     );
+    text.push_str("\n[numerics]\nadaptive_skin = false\n");
     let dir = tmp("empty");
     let case = dir.join("case.toml");
     std::fs::write(&case, text).unwrap();
