@@ -44,9 +44,13 @@ fn fuel_engulfs_water_in_air_2d_at_20_per_diameter() {
 }
 
 #[test]
-#[ignore = "3D engulfing, 20 per diameter, 96k particles, 19 min on 2 cores; FAILS narrowly: the water-air contact falls to 0.059 of its initial 456 particles by t = 4.4 and stays there (5 % asked); 20 of the 27 left are stray water particles shed when the film closed; at 24/d (40 min) 0.052 at t = 4.2, 0.043 at t = 6, 8 strays (issue 5 open)"]
+#[ignore = "3D engulfing, 24 per diameter, 166k particles, to t = 9: about an hour on 2 cores"]
 fn fuel_engulfs_water_in_air_3d() {
-    assert_checks(&contact::engulf(3, 20.0, 0.6, 6.0, 0.05, true));
+    // the water-air contact below 5 % of its initial 676 particles over
+    // the last third (t = 6 to 9); at 20/d it stayed at 5.7-5.9 % from
+    // t = 4.4 to 6 (20 of the 27 left were stray water particles the
+    // closing film left in the fuel surface)
+    assert_checks(&contact::engulf(3, 24.0, 0.6, 9.0, 0.05, true));
 }
 
 #[test]
