@@ -150,10 +150,10 @@ pub fn force_pass_with<const D: usize>(
                 mu_row,
                 lj_d,
             };
-            // SAFETY: the CPU has the lanes' instructions (asserted above) and
-            // every list entry indexes the particle arrays (check_bounds)
             // the bulk: no other fluid, no wall among the neighbours
             let is_pure = nl.is_pure(i);
+            // SAFETY: the CPU has the lanes' instructions (asserted above) and
+            // every list entry indexes the particle arrays (check_bounds)
             let sums = unsafe {
                 #[cfg(target_arch = "x86_64")]
                 match (avx, is_pure) {
