@@ -392,6 +392,39 @@ pub fn block<'a>(blk: &'a [u32], pad: &'a mut [u32; W], fill: u32) -> (&'a [u32;
     }
 }
 
+/// Runs `$body` with `$ids: &[u32; W]` and `$valid: u8` bound for every
+/// block of [`W`] entries of `$list`, in list order: every full block read
+/// in place with `valid = 0xff`, then the short last block (if any) padded
+/// with `$fill`, with the mask of its real lanes.
+///
+/// A macro, not a function taking a closure: a closure is not inlined into
+/// a generic helper compiled without the caller's target features (25×
+/// slower on the 3D bench). The padding is copied before the loop, so no
+/// call (`memcpy`) sits among the loop's lane sums and they stay in
+/// registers, and the full blocks' body is compiled with its mask known
+/// (a `chunks(W)` loop with [`block`] inside kept the force sums in stack
+/// memory).
+#[macro_export]
+macro_rules! for_blocks {
+    ($list:expr, $fill:expr, |$ids:ident, $valid:ident| $body:block) => {{
+        let list: &[u32] = $list;
+        let full = list.len() - list.len() % $crate::simd::W;
+        let (head, tail) = list.split_at(full);
+        let mut pad = [$fill; $crate::simd::W];
+        pad[..tail.len()].copy_from_slice(tail);
+        for blk in head.chunks_exact($crate::simd::W) {
+            let $ids: &[u32; $crate::simd::W] = blk.try_into().expect("a block of W entries");
+            let $valid: u8 = 0xff;
+            $body
+        }
+        if !tail.is_empty() {
+            let $ids: &[u32; $crate::simd::W] = &pad;
+            let $valid: u8 = (1u8 << tail.len()) - 1;
+            $body
+        }
+    }};
+}
+
 /// Calls `f(j)` for every entry j of `list` whose `tag[j]` differs from
 /// `value`, in list order, testing eight entries at a time (so a loop that
 /// acts only on, say, neighbours of another phase does not branch on

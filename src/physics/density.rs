@@ -15,7 +15,7 @@ use super::Model;
 use crate::kernel::Kernel;
 use crate::neighbors::{ChunkWriter, LIST_CHUNK, NeighborList};
 use crate::particles::{FLUID, Particles};
-use crate::simd::{Lanes, Portable, W};
+use crate::simd::{Lanes, Portable};
 use rayon::prelude::*;
 
 pub fn density_pass<const D: usize>(
@@ -109,11 +109,10 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
     dst.begin(list.len());
     unsafe {
         let mut acc = V::splat(0.0);
-        let mut pad = [0; W];
-        for blk in list.chunks(W) {
-            // a short last block reads entry 0 in the lanes past the end
-            // (masked out)
-            let (ids, valid) = crate::simd::block(blk, &mut pad, blk[0]);
+        // a short last block reads entry 0 in the lanes past the end
+        // (masked out)
+        let fill = list.first().copied().unwrap_or(0);
+        crate::for_blocks!(list, fill, |ids, valid| {
             let idx = V::load_idx(ids);
             let mut r2 = V::splat(0.0);
             for c in 0..D {
@@ -125,7 +124,7 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
             acc = acc.add(w.keep(valid));
             let k = V::compress(idx, within & valid, dst.room());
             dst.advance(k);
-        }
+        });
         dst.end();
         acc.sum()
     }

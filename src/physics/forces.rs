@@ -30,7 +30,7 @@ use super::{Model, pressure, viscosity};
 use crate::boundary::walls;
 use crate::neighbors::NeighborList;
 use crate::particles::{FLUID, MAX_PHASES, Particles, is_wall};
-use crate::simd::{Lanes, Portable, W};
+use crate::simd::{Lanes, Portable};
 use crate::vector::{axpy, dot, norm2, sub};
 use rayon::prelude::*;
 
@@ -332,11 +332,9 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
         let (voli, pi, rhoi) = (V::splat(pc.voli), V::splat(pc.pi), V::splat(pc.rhoi));
         let eta2 = V::splat(ctx.eta2);
         let mut any_wall = 0u8;
-        let mut pad = [0; W];
-        for blk in list.chunks(W) {
-            // a short last block reads particle i itself in the lanes past
-            // the end (masked out)
-            let (ids, valid) = crate::simd::block(blk, &mut pad, i as u32);
+        // a short last block reads particle i itself in the lanes past the
+        // end (masked out)
+        crate::for_blocks!(list, i as u32, |ids, valid| {
             let idx = V::load_idx(ids);
             // μ̃ of each lane's pair of phases; a pure particle's
             // neighbours are all fluid of its own phase
@@ -395,7 +393,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 f[c] = f[c].sub(sp.mul(d[c])).add(sv.mul(dv[c]));
             }
             any_wall |= wall;
-        }
+        });
         // wall neighbours after the lanes (a call inside the lane loop
         // would make the compiler keep the lane sums in memory)
         if any_wall != 0 {
@@ -452,9 +450,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
         let one = V::splat(1.0);
         let mut num = [zero; MAX_PHASES];
         let mut den = [zero; MAX_PHASES];
-        let mut pad = [0; W];
-        for blk in list.chunks(W) {
-            let (ids, valid) = crate::simd::block(blk, &mut pad, i as u32);
+        crate::for_blocks!(list, i as u32, |ids, valid| {
             let idx = V::load_idx(ids);
             let tag = V::gather_i32(tagb, idx);
             let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
@@ -502,7 +498,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
                 num[q] = num[q].add(dn.mul(fv).keep(m));
                 den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
             }
-        }
+        });
         (
             std::array::from_fn(|q| num[q].sum()),
             std::array::from_fn(|q| den[q].sum()),
