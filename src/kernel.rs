@@ -191,7 +191,8 @@ impl Kernel {
     /// or by `r/h < support/h` (the test inside `w_r2` and
     /// [`f_r2`](Self::f_r2); the two can differ by rounding at the
     /// support's edge). Pairs outside the mask add exactly zero everywhere.
-    /// The lane arithmetic is that of [`w`](Self::w).
+    /// The lane arithmetic is that of [`w`](Self::w) with fused
+    /// multiply-adds in the polynomial (see [`crate::simd`]).
     ///
     /// # Safety
     /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
@@ -204,9 +205,9 @@ impl Kernel {
             let one = V::splat(1.0);
             let w = match self.kind {
                 KernelKind::Wendland => {
-                    let t = one.sub(V::splat(0.5).mul(q)).max0();
+                    let t = q.mul_add(V::splat(-0.5), one).max0();
                     let t2 = t.mul(t);
-                    let p = t2.mul(t2).mul(V::splat(2.0).mul(q).add(one));
+                    let p = t2.mul(t2).mul(q.mul_add(V::splat(2.0), one));
                     V::splat(self.alpha).mul(p)
                 }
                 KernelKind::Quintic => {
@@ -226,7 +227,8 @@ impl Kernel {
         }
     }
 
-    /// [`f_r2`](Self::f_r2) on eight lanes (see [`crate::simd`]).
+    /// [`f_r2`](Self::f_r2) on eight lanes (see [`crate::simd`]; `1 − q/2`
+    /// by a fused multiply-add).
     ///
     /// # Safety
     /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
@@ -237,7 +239,7 @@ impl Kernel {
             let one = V::splat(1.0);
             match self.kind {
                 KernelKind::Wendland => {
-                    let t = one.sub(V::splat(0.5).mul(q)).max0();
+                    let t = q.mul_add(V::splat(-0.5), one).max0();
                     let c = -5.0 * self.alpha * self.inv_h * self.inv_h;
                     V::splat(c).mul(t.mul(t).mul(t))
                 }

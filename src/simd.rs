@@ -6,11 +6,23 @@
 //! at a time: lane l accumulates entries l, l+8, l+16, … and the lanes are
 //! summed in a fixed order at the end ([`Lanes::sum`]). Every lane
 //! operation is a correctly rounded IEEE operation (add, sub, mul, div,
-//! sqrt; no fused multiply-add, no approximate reciprocal), so the portable
-//! [`Portable`] and the AVX-512 [`Avx512`] versions agree bit for bit and a
-//! run's results do not depend on which one the CPU gets. The choice is
-//! made once at run time ([`Impl::chosen`]); `DROPSPH_NO_SIMD=1` forces the
-//! portable one. The default build stays portable (no `target-cpu`).
+//! sqrt, and the fused multiply-add [`Lanes::mul_add`], rounded once; no
+//! approximate reciprocal), so the portable [`Portable`] and the AVX-512
+//! [`Avx512`] versions agree bit for bit and a run's results do not depend
+//! on which one the CPU gets. The choice is made once at run time
+//! ([`Impl::chosen`]); `DROPSPH_NO_SIMD=1` forces the portable one. The
+//! default build stays portable (no `target-cpu`); on x86-64 the portable
+//! loops run compiled for AVX2 + FMA where the CPU has them
+//! ([`Impl::Fma`]), since without FMA a fused multiply-add is a libm call.
+//!
+//! The fused multiply-adds (the squared distance, the kernel polynomial,
+//! the pair sums of the force pass) took the force pass of the 3D bench
+//! from 0.0771 to 0.0635 s and the density pass from 0.0300 to 0.0281 s
+//! (64 000 particles, one thread, the fastest of 4–5 runs alternating
+//! with the build before). Factoring the per-particle constants (f_unit,
+//! V_i, μ) out of the pair sums, which needs three more lane sums, and
+//! one division for both 1/(ρ_i+ρ_j) and 1/(r²+η²) were both slower
+//! (0.074 s, and 8 %).
 //!
 //! Measured (3D bench, 27 000 particles, one thread, the same minute):
 //! a whole step 0.164 s with the scalar loops before, 0.118 s with the
@@ -57,6 +69,8 @@ pub trait Lanes: Copy {
     unsafe fn add(self, o: Self) -> Self;
     unsafe fn sub(self, o: Self) -> Self;
     unsafe fn mul(self, o: Self) -> Self;
+    /// `self * b + c`, rounded once (fused multiply-add).
+    unsafe fn mul_add(self, b: Self, c: Self) -> Self;
     unsafe fn div(self, o: Self) -> Self;
     unsafe fn sqrt(self) -> Self;
     /// `x` where `x > 0`, else `+0` (also for NaN).
@@ -152,6 +166,10 @@ impl Lanes for Portable {
     #[inline(always)]
     unsafe fn mul(self, o: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l] * o.0[l]))
+    }
+    #[inline(always)]
+    unsafe fn mul_add(self, b: Self, c: Self) -> Self {
+        Portable(std::array::from_fn(|l| self.0[l].mul_add(b.0[l], c.0[l])))
     }
     #[inline(always)]
     unsafe fn div(self, o: Self) -> Self {
@@ -303,6 +321,11 @@ mod x86 {
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx2,popcnt")]
+        unsafe fn mul_add(self, b: Self, c: Self) -> Self {
+            Avx512(_mm512_fmadd_pd(self.0, b.0, c.0))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx2,popcnt")]
         unsafe fn div(self, o: Self) -> Self {
             Avx512(_mm512_div_pd(self.0, o.0))
         }
@@ -334,28 +357,53 @@ mod x86 {
 /// Which [`Lanes`] type the loops use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Impl {
+    /// [`Portable`] lanes compiled for the build's baseline CPU. On x86-64
+    /// without FMA its [`Lanes::mul_add`] is libm's `fma` (correctly
+    /// rounded, so the same bits, but a call per lane).
     Portable,
+    /// [`Portable`] lanes compiled for AVX2 and FMA (x86-64 only): the
+    /// same source and bits, `mul_add` one instruction.
+    Fma,
     Avx512,
 }
 
 impl Impl {
     /// The implementation of this run: [`Impl::Avx512`] when the CPU has
-    /// AVX-512F and AVX2 and `DROPSPH_NO_SIMD` is not set. Read once.
+    /// AVX-512F and AVX2, else [`Impl::Fma`] when it has AVX2 and FMA, else
+    /// [`Impl::Portable`]. `DROPSPH_NO_SIMD` set skips [`Impl::Avx512`]
+    /// (the portable loops, compiled for FMA where the CPU has it). Read
+    /// once.
     pub fn chosen() -> Impl {
         static CHOICE: std::sync::OnceLock<Impl> = std::sync::OnceLock::new();
         *CHOICE.get_or_init(|| {
             if Impl::Avx512.available() && std::env::var_os("DROPSPH_NO_SIMD").is_none() {
                 Impl::Avx512
+            } else if Impl::Fma.available() {
+                Impl::Fma
             } else {
                 Impl::Portable
             }
         })
     }
 
+    /// Every implementation this CPU can run, [`Impl::Portable`] first.
+    pub fn all_available() -> Vec<Impl> {
+        [Impl::Portable, Impl::Fma, Impl::Avx512]
+            .into_iter()
+            .filter(|i| i.available())
+            .collect()
+    }
+
     /// Whether this CPU can run it.
     pub fn available(self) -> bool {
         match self {
             Impl::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Impl::Fma => {
+                std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Impl::Fma => false,
             #[cfg(target_arch = "x86_64")]
             Impl::Avx512 => {
                 std::is_x86_feature_detected!("avx512f")
@@ -370,6 +418,7 @@ impl Impl {
     pub fn name(self) -> &'static str {
         match self {
             Impl::Portable => "portable",
+            Impl::Fma => "portable+fma",
             Impl::Avx512 => "avx512",
         }
     }

@@ -216,10 +216,7 @@ fn lane_implementations_agree_bit_for_bit() {
         for _ in 0..5 {
             sim.step(None).unwrap();
         }
-        let impls: Vec<Impl> = [Impl::Portable, Impl::Avx512]
-            .into_iter()
-            .filter(|i| i.available())
-            .collect();
+        let impls = Impl::all_available();
         let mut out = Vec::new();
         for &lanes in &impls {
             let mut p = sim.p.clone();

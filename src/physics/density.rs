@@ -52,7 +52,7 @@ pub fn density_pass_with<const D: usize>(
     // the lane loops read x[j] unchecked: every list entry indexes the
     // particle arrays (checked once per rebuild, see NeighborList::check)
     nl.check_bounds(x.len());
-    let avx = lanes == crate::simd::Impl::Avx512;
+    use crate::simd::Impl;
     assert!(
         lanes.available(),
         "lane implementation {} on this CPU",
@@ -70,14 +70,13 @@ pub fn density_pass_with<const D: usize>(
             // SAFETY: the CPU has the lanes' instructions (asserted above) and
             // every index is in bounds (check_bounds above)
             let s = unsafe {
-                #[cfg(target_arch = "x86_64")]
-                if avx {
-                    kernel_sum_avx512(&k, &x[i], x, list, dst)
-                } else {
-                    kernel_sum::<Portable, D>(&k, &x[i], x, list, dst)
+                match lanes {
+                    #[cfg(target_arch = "x86_64")]
+                    Impl::Avx512 => kernel_sum_avx512(&k, &x[i], x, list, dst),
+                    #[cfg(target_arch = "x86_64")]
+                    Impl::Fma => kernel_sum_fma(&k, &x[i], x, list, dst),
+                    _ => kernel_sum::<Portable, D>(&k, &x[i], x, list, dst),
                 }
-                #[cfg(not(target_arch = "x86_64"))]
-                kernel_sum::<Portable, D>(&k, &x[i], x, list, dst)
             };
             if kind[i] != FLUID {
                 // wall particles keep their lattice volume; their pressure
@@ -141,4 +140,17 @@ unsafe fn kernel_sum_avx512<const D: usize>(
 ) -> f64 {
     // SAFETY: passed on from the caller
     unsafe { kernel_sum::<crate::simd::Avx512, D>(k, xi, x, list, dst) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn kernel_sum_fma<const D: usize>(
+    k: &Kernel,
+    xi: &[f64; D],
+    x: &[[f64; D]],
+    list: &[u32],
+    dst: &mut ChunkWriter<'_>,
+) -> f64 {
+    // SAFETY: passed on from the caller
+    unsafe { kernel_sum::<Portable, D>(k, xi, x, list, dst) }
 }

@@ -99,7 +99,7 @@ pub fn force_pass_with<const D: usize>(
     ] {
         assert_eq!(len, x.len(), "particle arrays of one length");
     }
-    let avx = lanes == crate::simd::Impl::Avx512;
+    use crate::simd::Impl;
     assert!(
         lanes.available(),
         "lane implementation {} on this CPU",
@@ -155,18 +155,17 @@ pub fn force_pass_with<const D: usize>(
             // SAFETY: the CPU has the lanes' instructions (asserted above) and
             // every list entry indexes the particle arrays (check_bounds)
             let sums = unsafe {
-                #[cfg(target_arch = "x86_64")]
-                match (avx, is_pure) {
-                    (true, true) => pair_sums_avx512::<D, true>(&ctx, &pc, list),
-                    (true, false) => pair_sums_avx512::<D, false>(&ctx, &pc, list),
-                    (false, true) => pair_sums::<Portable, D, true>(&ctx, &pc, list),
-                    (false, false) => pair_sums::<Portable, D, false>(&ctx, &pc, list),
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                if is_pure {
-                    pair_sums::<Portable, D, true>(&ctx, &pc, list)
-                } else {
-                    pair_sums::<Portable, D, false>(&ctx, &pc, list)
+                match (lanes, is_pure) {
+                    #[cfg(target_arch = "x86_64")]
+                    (Impl::Avx512, true) => pair_sums_avx512::<D, true>(&ctx, &pc, list),
+                    #[cfg(target_arch = "x86_64")]
+                    (Impl::Avx512, false) => pair_sums_avx512::<D, false>(&ctx, &pc, list),
+                    #[cfg(target_arch = "x86_64")]
+                    (Impl::Fma, true) => pair_sums_fma::<D, true>(&ctx, &pc, list),
+                    #[cfg(target_arch = "x86_64")]
+                    (Impl::Fma, false) => pair_sums_fma::<D, false>(&ctx, &pc, list),
+                    (_, true) => pair_sums::<Portable, D, true>(&ctx, &pc, list),
+                    (_, false) => pair_sums::<Portable, D, false>(&ctx, &pc, list),
                 }
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
@@ -179,14 +178,13 @@ pub fn force_pass_with<const D: usize>(
                 };
                 // SAFETY: as for the pair sums above
                 unsafe {
-                    #[cfg(target_arch = "x86_64")]
-                    if avx {
-                        curvature_sums_avx512(&ctx, &cc, &pc, list)
-                    } else {
-                        curvature_sums::<Portable, D>(&ctx, &cc, &pc, list)
+                    match lanes {
+                        #[cfg(target_arch = "x86_64")]
+                        Impl::Avx512 => curvature_sums_avx512(&ctx, &cc, &pc, list),
+                        #[cfg(target_arch = "x86_64")]
+                        Impl::Fma => curvature_sums_fma(&ctx, &cc, &pc, list),
+                        _ => curvature_sums::<Portable, D>(&ctx, &cc, &pc, list),
                     }
-                    #[cfg(not(target_arch = "x86_64"))]
-                    curvature_sums::<Portable, D>(&ctx, &cc, &pc, list)
                 }
             } else {
                 ([0.0; MAX_PHASES], [0.0; MAX_PHASES])
@@ -359,7 +357,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 let ic = V::idx_scale(idx, D as i32, c as i32);
                 d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
                 dv[c] = V::splat(vi[c]).sub(V::gather_at(vb, ic));
-                r2 = r2.add(d[c].mul(d[c]));
+                r2 = d[c].mul_add(d[c], r2);
             }
             let fk = ctx.kernel.f_lanes(r2).keep(valid);
             let volj = V::gather_at(volb, idx);
@@ -372,8 +370,8 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 pressure::PressureForm::Colagrossi => voli.mul(volj).mul(pi.add(prj)).mul(fk),
                 pressure::PressureForm::DensityWeighted => {
                     let rhoj = V::gather_at(rhob, idx);
-                    let pt = rhoj.mul(pi).add(rhoi.mul(prj)).div(rhoi.add(rhoj));
-                    voli.mul(voli).add(volj.mul(volj)).mul(pt).mul(fk)
+                    let pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                    volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
                 }
             }
             .keep(fluid);
@@ -386,11 +384,11 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 .div(r2.add(eta2))
                 .keep(fluid);
             for c in 0..D {
-                gc[c] = gc[c].add(g.mul(d[c]));
+                gc[c] = g.mul_add(d[c], gc[c]);
                 if !PURE {
-                    cg[c] = cg[c].add(fo.mul(d[c]));
+                    cg[c] = fo.mul_add(d[c], cg[c]);
                 }
-                f[c] = f[c].sub(sp.mul(d[c])).add(sv.mul(dv[c]));
+                f[c] = sv.mul_add(dv[c], zero.sub(sp).mul_add(d[c], f[c]));
             }
             any_wall |= wall;
         });
@@ -561,4 +559,27 @@ unsafe fn pair_sums_avx512<const D: usize, const PURE: bool>(
 ) -> PairSums<D> {
     // SAFETY: passed on from the caller
     unsafe { pair_sums::<crate::simd::Avx512, D, PURE>(ctx, pc, list) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn pair_sums_fma<const D: usize, const PURE: bool>(
+    ctx: &Ctx<'_, D>,
+    pc: &PairCtx<'_>,
+    list: &[u32],
+) -> PairSums<D> {
+    // SAFETY: passed on from the caller
+    unsafe { pair_sums::<Portable, D, PURE>(ctx, pc, list) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn curvature_sums_fma<const D: usize>(
+    ctx: &Ctx<'_, D>,
+    cc: &CurvCtx<'_, D>,
+    pc: &PairCtx<'_>,
+    list: &[u32],
+) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) {
+    // SAFETY: passed on from the caller
+    unsafe { curvature_sums::<Portable, D>(ctx, cc, pc, list) }
 }
