@@ -227,7 +227,7 @@ fn lane_implementations_agree_bit_for_bit() {
                 dropsph::boundary::walls::wall_pass(&mut p, &near, &sim.model);
                 p.refresh_halo(HaloFields::Wall);
             }
-            surface::normal_pass(&mut p, &near, &sim.model);
+            surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
             p.refresh_halo(HaloFields::Normals);
             forces::force_pass_with(&mut p, &near, &sim.model, lanes);
             let n = p.n_owned;
@@ -235,6 +235,9 @@ fn lane_implementations_agree_bit_for_bit() {
                 .iter()
                 .chain(p.a[..n].iter().flatten())
                 .chain(p.curv[..n].iter())
+                .chain(p.normal[..n * p.nphase].iter().flatten())
+                .chain(p.nmag[..n * p.nphase].iter())
+                .chain(p.cfrac[..n * p.nphase].iter())
                 .map(|f| f.to_bits())
                 .collect();
             out.push((bits, near.entries()));

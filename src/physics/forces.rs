@@ -245,7 +245,7 @@ pub fn force_pass_with<const D: usize>(
 /// Bit of a particle's tag that marks a wall particle.
 pub(crate) const WALL_TAG: i32 = 0x100;
 /// Bits of a particle's tag that hold its phase.
-const PHASE_TAG: i32 = 0xff;
+pub(crate) const PHASE_TAG: i32 = 0xff;
 
 /// Each particle's phase | [`WALL_TAG`] for walls, as i32 for gathering
 /// (a wall particle's phase is clamped below [`MAX_PHASES`]: it is
@@ -459,7 +459,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
             for c in 0..D {
                 let ic = V::idx_scale(idx, D as i32, c as i32);
                 d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
-                r2 = r2.add(d[c].mul(d[c]));
+                r2 = d[c].mul_add(d[c], r2);
             }
             let fk = ctx.kernel.f_lanes(r2);
             let volj = V::gather_at(volb, idx);
@@ -490,8 +490,8 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
                 for c in 0..D {
                     let nj = V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32));
                     let diff = V::splat(ni[c]).sub(sign.mul(nj));
-                    dn = dn.add(diff.mul(d[c]));
-                    rn = rn.add(d[c].mul(V::splat(ni[c])));
+                    dn = diff.mul_add(d[c], dn);
+                    rn = d[c].mul_add(V::splat(ni[c]), rn);
                 }
                 num[q] = num[q].add(dn.mul(fv).keep(m));
                 den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));

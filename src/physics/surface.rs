@@ -148,8 +148,10 @@
 //! conserved only to discretisation accuracy (reported by the tests).
 
 use super::Model;
+use super::forces::{PHASE_TAG, WALL_TAG};
 use crate::neighbors::NeighborList;
-use crate::particles::Particles;
+use crate::particles::{MAX_PHASES, Particles};
+use crate::simd::Lanes;
 use crate::vector::{axpy, dot, norm2, scale, sub};
 use rayon::prelude::*;
 
@@ -173,6 +175,17 @@ pub const FRAGMENT: usize = 3;
 /// particle of the bulk (its list holds only fluid of its own phase,
 /// [`NeighborList::is_pure`]) has none and skips its list.
 pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    normal_pass_with(p, nl, model, crate::simd::Impl::chosen());
+}
+
+/// [`normal_pass`] with a given lane implementation (all give the same
+/// bits; tests compare them).
+pub fn normal_pass_with<const D: usize>(
+    p: &mut Particles<D>,
+    nl: &NeighborList,
+    model: &Model,
+    lanes: crate::simd::Impl,
+) {
     let n = p.n_owned;
     let np = p.nphase;
     let k = model.kernel;
@@ -192,7 +205,22 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
     let (x, vol, rho, phase, kind) = (&p.x, &p.vol, &p.rho, &p.phase, &p.kind);
     let tag = &super::forces::particle_tags(kind, phase);
     nl.check_bounds(x.len());
-    let lanes = crate::simd::Impl::chosen();
+    for len in [vol.len(), rho.len(), tag.len()] {
+        assert_eq!(len, x.len(), "particle arrays of one length");
+    }
+    assert!(
+        lanes.available(),
+        "lane implementation {} on this CPU",
+        lanes.name()
+    );
+    let ctx = ColourCtx {
+        x,
+        vol,
+        rho,
+        tag,
+        kernel: k,
+        np,
+    };
     p.normal[..n * np]
         .par_chunks_mut(np)
         .zip(p.nmag[..n * np].par_chunks_mut(np))
@@ -200,10 +228,8 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
         .enumerate()
         .with_min_len(256)
         .for_each(|(i, ((nrm, mag), cfr))| {
-            let mut acc = [[0.0; D]; crate::particles::MAX_PHASES];
-            let mut col = [0.0; crate::particles::MAX_PHASES];
             let xi = x[i];
-            let (vi, ri, ai) = (vol[i], rho[i], phase[i]);
+            let (vi, ai) = (vol[i], phase[i]);
             let vi2 = vi * vi;
             // walls have no colour (and wall particles no normal)
             let mut any = false;
@@ -233,27 +259,39 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
             // neighbours of each fluid in the support, and the entries of
             // other fluids or walls (the rest of the within-support list
             // is this particle's own fluid)
-            let mut count = [0u32; crate::particles::MAX_PHASES];
-            let mut differing = 0usize;
-            unsafe {
-                crate::simd::for_each_differing(lanes, list, tag, ai as i32, |j| {
-                    differing += 1;
-                    let aj = phase[j];
-                    let wall_j = crate::particles::is_wall(kind[j]);
-                    if wall_j && !wetting {
-                        return;
-                    }
-                    if aj == ai && !wall_j {
-                        return;
+            // the fluid neighbours of other phases in lanes
+            // SAFETY: the CPU has the lanes' instructions (asserted above)
+            // and every entry indexes the particle arrays (check_bounds)
+            let sums = unsafe {
+                use crate::simd::Impl;
+                match lanes {
+                    #[cfg(target_arch = "x86_64")]
+                    Impl::Avx512 => colour_sums_avx512(&ctx, i, list),
+                    #[cfg(target_arch = "x86_64")]
+                    Impl::Fma => colour_sums_fma(&ctx, i, list),
+                    _ => colour_sums::<crate::simd::Portable, D>(&ctx, i, list),
+                }
+            };
+            let mut acc = sums.acc;
+            let mut col = sums.col;
+            let count = sums.count;
+            let differing = sums.differing;
+            any |= sums.any;
+            // wall neighbours (wetting) one by one
+            if wetting && sums.any_wall {
+                for &j in list {
+                    let j = j as usize;
+                    if !crate::particles::is_wall(kind[j]) {
+                        continue;
                     }
                     let d = sub(&xi, &x[j]);
                     let r2 = norm2(&d);
                     if r2 >= k.support2 {
-                        return;
+                        continue;
                     }
                     let r = r2.sqrt();
                     let f = k.f(r);
-                    if wall_j {
+                    {
                         axpy(&mut gw, vol[j] * f, &d);
                         if r2 < nearest.0 {
                             nearest = (r2, kind[j]);
@@ -271,19 +309,9 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                                 any = true;
                             }
                         }
-                        return;
                     }
-                    if f == 0.0 {
-                        return;
-                    }
-                    let vj = vol[j];
-                    let c = (vi2 + vj * vj) * ri / (ri + rho[j]) * f;
-                    axpy(&mut acc[aj as usize], c, &d);
-                    col[aj as usize] += vj * k.w(r);
-                    count[aj as usize] += 1;
-                    any = true;
-                })
-            };
+                }
+            }
             // fragments below the resolution carry no interface: a side
             // with fewer than FRAGMENT particles of its fluid in the
             // support (this one included) has no normal (see module docs)
@@ -353,6 +381,149 @@ pub fn normal_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, mode
                 }
             }
         });
+}
+
+/// What the colour sums read of all particles.
+struct ColourCtx<'a, const D: usize> {
+    x: &'a [[f64; D]],
+    vol: &'a [f64],
+    rho: &'a [f64],
+    /// Phase | wall bit per particle (`forces::particle_tags`).
+    tag: &'a [i32],
+    kernel: crate::kernel::Kernel,
+    np: usize,
+}
+
+/// The colour-gradient sums (9) of fluid particle i over its fluid
+/// neighbours of other phases, per phase q: `acc[q] = Σ_j (V_i² + V_j²)
+/// ρ_i/(ρ_i+ρ_j) F_ij x_ij`, `col[q] = Σ_j V_j W_ij` and the count of
+/// those neighbours within the support; `differing` counts the entries of
+/// another phase or of a wall (the FRAGMENT rule), `any_wall` whether a
+/// wall entry was met (walls are added by the caller).
+struct ColourSums<const D: usize> {
+    acc: [[f64; D]; MAX_PHASES],
+    col: [f64; MAX_PHASES],
+    count: [u32; MAX_PHASES],
+    differing: usize,
+    any: bool,
+    any_wall: bool,
+}
+
+/// [`ColourSums`] of particle i over `list`, eight entries at a time (see
+/// [`crate::simd`]); a block with no entry of another phase is skipped
+/// after the tag gather. Measured on the 3D bench (64 000 particles, one
+/// thread, the fastest of 4 runs alternating): the normal pass 0.0109 →
+/// 0.0076 s against the scalar loop over the differing entries it
+/// replaced. Wall neighbours stay scalar (they need the wall colour and the
+/// nearest wall).
+///
+/// # Safety
+/// `V` must be usable on this CPU and every entry of `list` must index the
+/// arrays of `ctx` (all of one length).
+#[inline(always)]
+unsafe fn colour_sums<V: Lanes, const D: usize>(
+    ctx: &ColourCtx<'_, D>,
+    i: usize,
+    list: &[u32],
+) -> ColourSums<D> {
+    let k = &ctx.kernel;
+    let xi = ctx.x[i];
+    let xb = ctx.x.as_ptr() as *const f64;
+    let (volb, rhob, tagb) = (ctx.vol.as_ptr(), ctx.rho.as_ptr(), ctx.tag.as_ptr());
+    let own_tag = ctx.tag[i];
+    let np = ctx.np;
+    let mut count = [0u32; MAX_PHASES];
+    let mut differing = 0usize;
+    let mut any_wall = 0u8;
+    unsafe {
+        let zero = V::splat(0.0);
+        let mut acc = [[zero; D]; MAX_PHASES];
+        let mut col = [zero; MAX_PHASES];
+        let vi = V::splat(ctx.vol[i]);
+        let vi2 = vi.mul(vi);
+        let ri = V::splat(ctx.rho[i]);
+        let support2 = V::splat(k.support2);
+        crate::for_blocks!(list, i as u32, |ids, valid| {
+            let idx = V::load_idx(ids);
+            let tag = V::gather_i32(tagb, idx);
+            let differ = !V::idx_eq(tag, own_tag) & valid;
+            if differ != 0 {
+                differing += differ.count_ones() as usize;
+                let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+                any_wall |= wall & differ;
+                let mut d = [zero; D];
+                let mut r2 = zero;
+                for c in 0..D {
+                    let ic = V::idx_scale(idx, D as i32, c as i32);
+                    d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
+                    r2 = d[c].mul_add(d[c], r2);
+                }
+                let f = k.f_lanes(r2);
+                // within the support and F ≠ 0 (F ≤ 0 everywhere)
+                let fluid = differ & !wall & r2.lt(support2) & f.lt(zero);
+                if fluid != 0 {
+                    let (w, _) = k.w_lanes(r2);
+                    let volj = V::gather_at(volb, idx);
+                    let rhoj = V::gather_at(rhob, idx);
+                    let c = volj.mul_add(volj, vi2).mul(ri).div(ri.add(rhoj)).mul(f);
+                    let vw = volj.mul(w);
+                    let phj = V::idx_and(tag, PHASE_TAG);
+                    for q in 0..np {
+                        let m = fluid & V::idx_eq(phj, q as i32);
+                        if m == 0 {
+                            continue;
+                        }
+                        let cq = c.keep(m);
+                        for a in 0..D {
+                            acc[q][a] = cq.mul_add(d[a], acc[q][a]);
+                        }
+                        col[q] = col[q].add(vw.keep(m));
+                        count[q] += m.count_ones();
+                    }
+                }
+            }
+        });
+        let mut any = false;
+        let mut out_acc = [[0.0; D]; MAX_PHASES];
+        let mut out_col = [0.0; MAX_PHASES];
+        for q in 0..np {
+            if count[q] > 0 {
+                any = true;
+                out_acc[q] = std::array::from_fn(|a| acc[q][a].sum());
+                out_col[q] = col[q].sum();
+            }
+        }
+        ColourSums {
+            acc: out_acc,
+            col: out_col,
+            count,
+            differing,
+            any,
+            any_wall: any_wall != 0,
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,popcnt")]
+unsafe fn colour_sums_avx512<const D: usize>(
+    ctx: &ColourCtx<'_, D>,
+    i: usize,
+    list: &[u32],
+) -> ColourSums<D> {
+    // SAFETY: passed on from the caller
+    unsafe { colour_sums::<crate::simd::Avx512, D>(ctx, i, list) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn colour_sums_fma<const D: usize>(
+    ctx: &ColourCtx<'_, D>,
+    i: usize,
+    list: &[u32],
+) -> ColourSums<D> {
+    // SAFETY: passed on from the caller
+    unsafe { colour_sums::<crate::simd::Portable, D>(ctx, i, list) }
 }
 
 /// The three-fluid contact-line correction (see the module docs): when
