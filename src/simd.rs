@@ -46,6 +46,9 @@ pub trait Lanes: Copy {
     type Idx: Copy;
     /// Eight list entries from memory.
     unsafe fn load_idx(p: &[u32; W]) -> Self::Idx;
+    /// The entries of `p` (fewer than [`W`]) in the first lanes, `fill` in
+    /// the others.
+    unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx;
     /// `idx[l] * m + c` (the index of component c of a `[f64; m]`).
     unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx;
     /// `base[idx[l]]` for every lane.
@@ -96,6 +99,10 @@ impl Lanes for Portable {
     #[inline(always)]
     unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
         std::array::from_fn(|l| p[l] as i32)
+    }
+    #[inline(always)]
+    unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx {
+        std::array::from_fn(|l| p.get(l).copied().unwrap_or(fill) as i32)
     }
     #[inline(always)]
     unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
@@ -210,20 +217,30 @@ mod x86 {
     use super::{Lanes, W};
     use std::arch::x86_64::*;
 
-    /// One AVX-512 register (needs AVX-512F and AVX2).
+    /// One AVX-512 register (needs AVX-512F, AVX-512VL and AVX2).
     #[derive(Clone, Copy, Debug)]
     pub struct Avx512(__m512d);
 
     impl Lanes for Avx512 {
         type Idx = __m256i;
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
             // SAFETY: an unaligned load of eight u32
             unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
+        unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx {
+            let m = ((1u32 << p.len().min(W)) - 1) as u8;
+            // SAFETY: a masked load reads only the lanes of the mask, all
+            // within `p`
+            unsafe {
+                _mm256_mask_loadu_epi32(_mm256_set1_epi32(fill as i32), m, p.as_ptr() as *const i32)
+            }
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
             _mm256_add_epi32(
                 _mm256_mullo_epi32(idx, _mm256_set1_epi32(m)),
@@ -231,37 +248,37 @@ mod x86 {
             )
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe { Avx512(_mm512_i32gather_pd::<8>(idx, base)) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe { _mm256_i32gather_epi32::<4>(base, idx) }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
             _mm256_and_si256(idx, _mm256_set1_epi32(m))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
             let e = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(v));
             _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
             let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
             let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
             _mm256_blendv_epi8(b, a, on)
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
             // the kept lanes to the front of a 512-bit register (the upper
             // half of the 16 i32 lanes is unused), then one store
@@ -277,18 +294,18 @@ mod x86 {
             m.count_ones() as usize
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn splat(v: f64) -> Self {
             Avx512(_mm512_set1_pd(v))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn from_array(a: [f64; W]) -> Self {
             // SAFETY: an unaligned load of eight f64
             Avx512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn to_array(self) -> [f64; W] {
             let mut a = [0.0; W];
             // SAFETY: an unaligned store of eight f64
@@ -296,7 +313,7 @@ mod x86 {
             a
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
@@ -305,49 +322,49 @@ mod x86 {
             }
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn add(self, o: Self) -> Self {
             Avx512(_mm512_add_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn sub(self, o: Self) -> Self {
             Avx512(_mm512_sub_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn mul(self, o: Self) -> Self {
             Avx512(_mm512_mul_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn mul_add(self, b: Self, c: Self) -> Self {
             Avx512(_mm512_fmadd_pd(self.0, b.0, c.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn div(self, o: Self) -> Self {
             Avx512(_mm512_div_pd(self.0, o.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn sqrt(self) -> Self {
             Avx512(_mm512_sqrt_pd(self.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn max0(self) -> Self {
             // x > 0 (ordered: false for NaN) keeps x, else +0
             let m = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, _mm512_setzero_pd());
             Avx512(_mm512_maskz_mov_pd(m, self.0))
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn lt(self, o: Self) -> u8 {
             _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)
         }
         #[inline]
-        #[target_feature(enable = "avx512f,avx2,popcnt")]
+        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn keep(self, m: u8) -> Self {
             Avx512(_mm512_maskz_mov_pd(m, self.0))
         }
@@ -369,7 +386,7 @@ pub enum Impl {
 
 impl Impl {
     /// The implementation of this run: [`Impl::Avx512`] when the CPU has
-    /// AVX-512F and AVX2, else [`Impl::Fma`] when it has AVX2 and FMA, else
+    /// AVX-512F, AVX-512VL and AVX2, else [`Impl::Fma`] when it has AVX2 and FMA, else
     /// [`Impl::Portable`]. `DROPSPH_NO_SIMD` set skips [`Impl::Avx512`]
     /// (the portable loops, compiled for FMA where the CPU has it). Read
     /// once.
@@ -407,6 +424,7 @@ impl Impl {
             #[cfg(target_arch = "x86_64")]
             Impl::Avx512 => {
                 std::is_x86_feature_detected!("avx512f")
+                    && std::is_x86_feature_detected!("avx512vl")
                     && std::is_x86_feature_detected!("avx2")
                     && std::is_x86_feature_detected!("popcnt")
             }
@@ -424,133 +442,105 @@ impl Impl {
     }
 }
 
-/// One block of up to [`W`] list entries as a full array, read in place
-/// when it is full (a vector load then reads the list's own memory) and
-/// copied into `pad` after `fill` otherwise; with the mask of the real
-/// lanes. `blk` must not be empty.
-#[inline(always)]
-pub fn block<'a>(blk: &'a [u32], pad: &'a mut [u32; W], fill: u32) -> (&'a [u32; W], u8) {
-    match blk.try_into() {
-        Ok(b) => (b, 0xff),
-        Err(_) => {
-            let n = blk.len();
-            *pad = [fill; W];
-            pad[..n].copy_from_slice(blk);
-            (pad, (1u8 << n) - 1)
-        }
-    }
-}
-
-/// Runs `$body` with `$ids: &[u32; W]` and `$valid: u8` bound for every
-/// block of [`W`] entries of `$list`, in list order: every full block read
-/// in place with `valid = 0xff`, then the short last block (if any) padded
-/// with `$fill`, with the mask of its real lanes.
+/// Runs `$body` with `$idx` (the entries as a `$V::Idx`) and `$valid: u8`
+/// bound for every block of [`W`] entries of `$list`, in list order: every
+/// full block read in place with `valid = 0xff`, then the short last block
+/// (if any) by [`Lanes::load_idx_tail`], `$fill` in the lanes past the
+/// end, with the mask of its real lanes.
 ///
 /// A macro, not a function taking a closure: a closure is not inlined into
 /// a generic helper compiled without the caller's target features (25×
-/// slower on the 3D bench). The padding is copied before the loop, so no
-/// call (`memcpy`) sits among the loop's lane sums and they stay in
-/// registers, and the full blocks' body is compiled with its mask known
-/// (a `chunks(W)` loop with [`block`] inside kept the force sums in stack
-/// memory).
+/// slower on the 3D bench). The full blocks' body is compiled with its mask
+/// known, and no call sits among the loop's lane sums, so they stay in
+/// registers: a `chunks(W)` loop that copied a short block into a padded
+/// array (`memcpy`) kept the force sums in stack memory (density pass
+/// 2.1 → 1.7 ns per pair), and copying the last block before the loop
+/// still cost a `memcpy` call per list; the masked load took the force
+/// pass from 0.0647 to 0.0555 s and the normal pass from 0.0083 to
+/// 0.0066 s (64 000 particles, one thread, the fastest of 4 runs
+/// alternating).
+///
+/// # Safety
+/// Expands to calls of `$V`'s [`Lanes`] methods: use it inside an `unsafe`
+/// block where `$V` is usable on this CPU.
 #[macro_export]
 macro_rules! for_blocks {
-    ($list:expr, $fill:expr, |$ids:ident, $valid:ident| $body:block) => {{
+    ($V:ty, $list:expr, $fill:expr, |$idx:ident, $valid:ident| $body:block) => {{
         let list: &[u32] = $list;
         let full = list.len() - list.len() % $crate::simd::W;
         let (head, tail) = list.split_at(full);
-        let mut pad = [$fill; $crate::simd::W];
-        pad[..tail.len()].copy_from_slice(tail);
         for blk in head.chunks_exact($crate::simd::W) {
-            let $ids: &[u32; $crate::simd::W] = blk.try_into().expect("a block of W entries");
+            let $idx = <$V as $crate::simd::Lanes>::load_idx(
+                blk.try_into().expect("a block of W entries"),
+            );
             let $valid: u8 = 0xff;
             $body
         }
         if !tail.is_empty() {
-            let $ids: &[u32; $crate::simd::W] = &pad;
+            let $idx = <$V as $crate::simd::Lanes>::load_idx_tail(tail, $fill);
             let $valid: u8 = (1u8 << tail.len()) - 1;
             $body
         }
     }};
 }
 
-/// Calls `f(j)` for every entry j of `list` whose `tag[j]` differs from
-/// `value`, in list order, testing eight entries at a time (so a loop that
-/// acts only on, say, neighbours of another phase does not branch on
-/// every entry).
-///
-/// # Safety
-/// Every entry of `list` must index `tag`.
-#[inline(always)]
-pub unsafe fn for_each_differing(
-    lanes: Impl,
-    list: &[u32],
-    tag: &[i32],
-    value: i32,
-    mut f: impl FnMut(usize),
-) {
-    #[inline(always)]
-    unsafe fn body<V: Lanes>(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
-        let mut pad = [0; W];
-        for blk in list.chunks(W) {
-            let (ids, valid) = block(blk, &mut pad, blk[0]);
-            // SAFETY: passed on from the caller
-            let same = unsafe { V::idx_eq(V::gather_i32(tag.as_ptr(), V::load_idx(ids)), value) };
-            let mut m = !same & valid;
-            while m != 0 {
-                let l = m.trailing_zeros() as usize;
-                f(blk[l] as usize);
-                m &= m - 1;
-            }
-        }
-    }
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx2,popcnt")]
-    unsafe fn avx512(list: &[u32], tag: &[i32], value: i32, f: &mut impl FnMut(usize)) {
-        // SAFETY: passed on from the caller
-        unsafe { body::<Avx512>(list, tag, value, f) }
-    }
-    assert!(
-        lanes.available(),
-        "lane implementation {} on this CPU",
-        lanes.name()
-    );
-    // SAFETY: the CPU has the lanes' instructions (asserted); the indices
-    // are the caller's promise
-    unsafe {
-        #[cfg(target_arch = "x86_64")]
-        if lanes == Impl::Avx512 {
-            return avx512(list, tag, value, &mut f);
-        }
-        body::<Portable>(list, tag, value, &mut f)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Every operation, on awkward values, lane by lane: the AVX-512 type
-    /// (where the CPU has it) gives the same bits as the portable one.
+    /// The blocks of lists of every length up to 3 W + 1: entries in list
+    /// order, the fill past the end, the mask of the real lanes.
     #[test]
-    fn differing_entries_in_list_order() {
-        let tag: Vec<i32> = (0..50).map(|k| (k % 3 == 0) as i32).collect();
-        let list: Vec<u32> = (0..23).map(|k| (k * 7 % 50) as u32).collect();
-        let want: Vec<usize> = list
-            .iter()
-            .map(|&j| j as usize)
-            .filter(|&j| tag[j] != 1)
-            .collect();
-        for lanes in [Impl::Portable, Impl::Avx512] {
-            if !lanes.available() {
-                continue;
+    fn blocks_cover_the_list_with_the_fill_past_its_end() {
+        let list: Vec<u32> = (0..(3 * W as u32 + 1)).map(|k| 1000 + 7 * k).collect();
+        for lanes in Impl::all_available() {
+            for n in 0..=list.len() {
+                let l = &list[..n];
+                let got = unsafe {
+                    match lanes {
+                        #[cfg(target_arch = "x86_64")]
+                        Impl::Avx512 => blocks_avx512(l),
+                        _ => blocks::<Portable>(l),
+                    }
+                };
+                let mut want = Vec::new();
+                for (b, blk) in l.chunks(W).enumerate() {
+                    for k in 0..W {
+                        let e = blk.get(k).copied().unwrap_or(99);
+                        want.push((b, e, k < blk.len()));
+                    }
+                }
+                assert_eq!(got, want, "{} entries, {}", n, lanes.name());
             }
-            let mut got = Vec::new();
-            unsafe { for_each_differing(lanes, &list, &tag, 1, |j| got.push(j)) };
-            assert_eq!(got, want, "{}", lanes.name());
         }
     }
 
+    unsafe fn blocks<V: Lanes>(l: &[u32]) -> Vec<(usize, u32, bool)> {
+        let mut out = Vec::new();
+        let mut b = 0;
+        // SAFETY: the caller's CPU runs V
+        unsafe {
+            crate::for_blocks!(V, l, 99, |idx, valid| {
+                let mut o = [0u32; W];
+                V::compress(idx, 0xff, &mut o);
+                for (k, &e) in o.iter().enumerate() {
+                    out.push((b, e, valid >> k & 1 == 1));
+                }
+                b += 1;
+            });
+        }
+        assert_eq!(b, l.len().div_ceil(W));
+        out
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
+    unsafe fn blocks_avx512(l: &[u32]) -> Vec<(usize, u32, bool)> {
+        unsafe { blocks::<Avx512>(l) }
+    }
+
+    /// Every operation, on awkward values, lane by lane: the AVX-512 type
+    /// (where the CPU has it) gives the same bits as the portable one.
     #[test]
     fn implementations_agree_bit_for_bit() {
         let a = [1.0, -2.5, 0.0, -0.0, 3e-300, 7.0, f64::NAN, 1e300];
@@ -559,7 +549,7 @@ mod tests {
         let idx = [3, 0, 39, 7, 7, 12, 1, 20];
         let run = |f: &dyn Fn() -> Vec<u64>| f();
         let portable = run(&|| unsafe { ops::<Portable>(a, b, &base, &idx) });
-        assert_eq!(portable.len(), 8 * 12 + 3 + 3 + 12 + 1 + 8);
+        assert_eq!(portable.len(), 8 * 14 + 3 + 3 + 12 + 1 + 8);
         // a few values by hand
         let p = unsafe { Portable::from_array(a) };
         assert_eq!(
@@ -599,6 +589,8 @@ mod tests {
                 V::gather_at(base.as_ptr(), V::idx_scale(V::load_idx(&uidx), 2, 1)),
                 x.mul(y).add(x).sqrt().max0(),
                 y.div(x).sub(y),
+                x.mul_add(y, V::splat(1e-17)),
+                y.mul_add(y, x),
             ] {
                 // a NaN's sign and payload are not specified (the compiler
                 // folds constants to +NaN, x86 makes −NaN): any NaN is one

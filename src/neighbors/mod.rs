@@ -822,7 +822,7 @@ impl<const D: usize> CellScan<'_, D> {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,popcnt")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
 unsafe fn scan_chunk_avx512<const D: usize>(
     scan: &CellScan<'_, D>,
     i0: usize,

@@ -111,8 +111,7 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
         // a short last block reads entry 0 in the lanes past the end
         // (masked out)
         let fill = list.first().copied().unwrap_or(0);
-        crate::for_blocks!(list, fill, |ids, valid| {
-            let idx = V::load_idx(ids);
+        crate::for_blocks!(V, list, fill, |idx, valid| {
             let mut r2 = V::splat(0.0);
             for c in 0..D {
                 let ic = V::idx_scale(idx, D as i32, c as i32);
@@ -130,7 +129,7 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,popcnt")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
 unsafe fn kernel_sum_avx512<const D: usize>(
     k: &Kernel,
     xi: &[f64; D],

@@ -332,8 +332,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
         let mut any_wall = 0u8;
         // a short last block reads particle i itself in the lanes past the
         // end (masked out)
-        crate::for_blocks!(list, i as u32, |ids, valid| {
-            let idx = V::load_idx(ids);
+        crate::for_blocks!(V, list, i as u32, |idx, valid| {
             // μ̃ of each lane's pair of phases; a pure particle's
             // neighbours are all fluid of its own phase
             let (wall, fluid, other, mu) = if PURE {
@@ -448,8 +447,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
         let one = V::splat(1.0);
         let mut num = [zero; MAX_PHASES];
         let mut den = [zero; MAX_PHASES];
-        crate::for_blocks!(list, i as u32, |ids, valid| {
-            let idx = V::load_idx(ids);
+        crate::for_blocks!(V, list, i as u32, |idx, valid| {
             let tag = V::gather_i32(tagb, idx);
             let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
             let phj = V::idx_and(tag, PHASE_TAG);
@@ -505,7 +503,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,popcnt")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
 unsafe fn curvature_sums_avx512<const D: usize>(
     ctx: &Ctx<'_, D>,
     cc: &CurvCtx<'_, D>,
@@ -551,7 +549,7 @@ fn wall_pair<const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,popcnt")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
 unsafe fn pair_sums_avx512<const D: usize, const PURE: bool>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,

@@ -443,8 +443,7 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
         let vi2 = vi.mul(vi);
         let ri = V::splat(ctx.rho[i]);
         let support2 = V::splat(k.support2);
-        crate::for_blocks!(list, i as u32, |ids, valid| {
-            let idx = V::load_idx(ids);
+        crate::for_blocks!(V, list, i as u32, |idx, valid| {
             let tag = V::gather_i32(tagb, idx);
             let differ = !V::idx_eq(tag, own_tag) & valid;
             if differ != 0 {
@@ -505,7 +504,7 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,popcnt")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
 unsafe fn colour_sums_avx512<const D: usize>(
     ctx: &ColourCtx<'_, D>,
     i: usize,
