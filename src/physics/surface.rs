@@ -254,14 +254,12 @@ pub fn normal_pass_with<const D: usize>(
             // only neighbours of another phase or walls contribute: they
             // are picked eight at a time (the bulk skips its whole list)
             let list: &[u32] = if fluid_i { nl.of(i) } else { &[] };
-            // SAFETY: every entry indexes the particle arrays (checked
-            // above), tags included
-            // neighbours of each fluid in the support, and the entries of
-            // other fluids or walls (the rest of the within-support list
-            // is this particle's own fluid)
-            // the fluid neighbours of other phases in lanes
+            // the fluid neighbours of other phases in lanes, with the
+            // count of entries of other fluids or walls (the rest of the
+            // within-support list is this particle's own fluid)
             // SAFETY: the CPU has the lanes' instructions (asserted above)
-            // and every entry indexes the particle arrays (check_bounds)
+            // and every entry indexes the particle arrays (check_bounds),
+            // tags included
             let sums = unsafe {
                 use crate::simd::Impl;
                 match lanes {
@@ -291,23 +289,21 @@ pub fn normal_pass_with<const D: usize>(
                     }
                     let r = r2.sqrt();
                     let f = k.f(r);
-                    {
-                        axpy(&mut gw, vol[j] * f, &d);
-                        if r2 < nearest.0 {
-                            nearest = (r2, kind[j]);
-                        }
-                        // the colour extrapolated into the wall (wall pass)
-                        let vj = vol[j];
-                        let c = (vi2 + vj * vj) * 0.5 * f;
-                        let w = k.w(r);
-                        phi_w += vj * w;
-                        for q in 0..np {
-                            let cw = wcol[j * np + q];
-                            if q != ai as usize && cw > 0.0 {
-                                axpy(&mut acc[q], c * cw, &d);
-                                col[q] += vj * w * cw;
-                                any = true;
-                            }
+                    axpy(&mut gw, vol[j] * f, &d);
+                    if r2 < nearest.0 {
+                        nearest = (r2, kind[j]);
+                    }
+                    // the colour extrapolated into the wall (wall pass)
+                    let vj = vol[j];
+                    let c = (vi2 + vj * vj) * 0.5 * f;
+                    let w = k.w(r);
+                    phi_w += vj * w;
+                    for q in 0..np {
+                        let cw = wcol[j * np + q];
+                        if q != ai as usize && cw > 0.0 {
+                            axpy(&mut acc[q], c * cw, &d);
+                            col[q] += vj * w * cw;
+                            any = true;
                         }
                     }
                 }
