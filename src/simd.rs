@@ -442,31 +442,6 @@ impl Impl {
     }
 }
 
-/// `x_i − x_j` for the particles j in the lanes of `idx` (positions
-/// `[f64; D]` from `base`) and its squared length, summed by fused
-/// multiply-adds.
-///
-/// # Safety
-/// `V` must be usable on this CPU and every index must address a position
-/// at `base`.
-#[inline(always)]
-pub unsafe fn separation<V: Lanes, const D: usize>(
-    xi: &[f64; D],
-    base: *const f64,
-    idx: V::Idx,
-) -> ([V; D], V) {
-    unsafe {
-        let mut r2 = V::splat(0.0);
-        let d: [V; D] = std::array::from_fn(|c| {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            let dc = V::splat(xi[c]).sub(V::gather_at(base, ic));
-            r2 = dc.mul_add(dc, r2);
-            dc
-        });
-        (d, r2)
-    }
-}
-
 /// Runs `$body` with `$idx` (the entries as a `$V::Idx`) and `$valid: u8`
 /// bound for every block of [`W`] entries of `$list`, in list order: every
 /// full block read in place with `valid = 0xff`, then the short last block

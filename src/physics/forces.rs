@@ -452,7 +452,13 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
             let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
             let phj = V::idx_and(tag, PHASE_TAG);
             let fluid = valid & !wall;
-            let (d, r2) = crate::simd::separation::<V, D>(&xi, xb, idx);
+            let mut d = [zero; D];
+            let mut r2 = zero;
+            for c in 0..D {
+                let ic = V::idx_scale(idx, D as i32, c as i32);
+                d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
+                r2 = d[c].mul_add(d[c], r2);
+            }
             let fk = ctx.kernel.f_lanes(r2);
             let volj = V::gather_at(volb, idx);
             let fv = fk.mul(volj);

@@ -446,7 +446,13 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
                 differing += differ.count_ones() as usize;
                 let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
                 any_wall |= wall & differ;
-                let (d, r2) = crate::simd::separation::<V, D>(&xi, xb, idx);
+                let mut d = [zero; D];
+                let mut r2 = zero;
+                for c in 0..D {
+                    let ic = V::idx_scale(idx, D as i32, c as i32);
+                    d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
+                    r2 = d[c].mul_add(d[c], r2);
+                }
                 let f = k.f_lanes(r2);
                 // within the support and F ≠ 0 (F ≤ 0 everywhere)
                 let fluid = differ & !wall & r2.lt(support2) & f.lt(zero);
