@@ -132,3 +132,42 @@ pub fn drift<const D: usize>(p: &mut Particles<D>, dt: f64) {
             }
         });
 }
+
+/// Rigid fluids: every owned particle of a phase with `rigid[phase]` takes
+/// the phase's mass-weighted mean velocity (summed over all ranks). Called
+/// after each kick, it makes the phase translate as one body under the
+/// sum of the forces on its particles (the internal ones cancel pair by
+/// pair), with momentum conserved; no rotation (a drop on the channel's
+/// axis feels no torque by symmetry). A diagnostic: the drop made rigid,
+/// whose drag is compared with a rigid sphere's of wall particles.
+pub fn rigid<const D: usize>(p: &mut Particles<D>, rigid: &[bool; crate::particles::MAX_PHASES]) {
+    let np = p.nphase;
+    if !rigid[..np].iter().any(|&r| r) {
+        return;
+    }
+    let n = p.n_owned;
+    // Σ m v and Σ m per phase, in order (the same bits on any thread count)
+    let mut sums = vec![0.0; np * (D + 1)];
+    for i in 0..n {
+        let ph = p.phase[i] as usize;
+        if p.kind[i] != FLUID || !rigid[ph] {
+            continue;
+        }
+        let s = &mut sums[ph * (D + 1)..(ph + 1) * (D + 1)];
+        for k in 0..D {
+            s[k] += p.m[i] * p.v[i][k];
+        }
+        s[D] += p.m[i];
+    }
+    crate::parallel::world().sum_f64(&mut sums);
+    for i in 0..n {
+        let ph = p.phase[i] as usize;
+        if p.kind[i] != FLUID || !rigid[ph] {
+            continue;
+        }
+        let s = &sums[ph * (D + 1)..(ph + 1) * (D + 1)];
+        if s[D] > 0.0 {
+            p.v[i] = std::array::from_fn(|k| s[k] / s[D]);
+        }
+    }
+}

@@ -165,7 +165,7 @@ pub fn run_report(dir: &Path) -> Result<()> {
          | particles per diameter | {ppd} |\n| aspect ratio at the load | {ar} |\n| volume ratio at the load | {vr} |\n\
          | d_cross,max / d0 | {cm} (at t/t* = {tcm}, t/T = {tcmT}) |\n| Hsiang & Faeth (11) | {hfc} (deviation {dc}) |\n\
          | d_str,min / d0 | {sm} (at t/t* = {tsm}, t/T = {tsmT}) |\n| Hsiang & Faeth (11) | {hfs} (deviation {dsd}) |\n\
-         | drag coefficient (first t*) | {cd} |\n\n{note}\n",
+         | drag coefficient (first t*) | {cd} |\n| drag coefficient, early (fit of u_c over 0.1–0.5 t*) | {cde} |\n\n{note}\n",
         name = r.name,
         we = f("we"),
         oh = f("oh"),
@@ -186,6 +186,7 @@ pub fn run_report(dir: &Path) -> Result<()> {
         hfs = f("hsiang_faeth_d_str_min_over_d0"),
         dsd = f("deviation_d_str_min"),
         cd = f("drag_coefficient"),
+        cde = f("drag_coefficient_early"),
         note = r
             .summary
             .get("note")

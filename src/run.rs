@@ -217,6 +217,17 @@ pub fn history_columns(case: &Case) -> Vec<String> {
     for f in &case.fluid {
         c.push(format!("{}_removed", f.name));
     }
+    // the force on each obstacle: total, pressure and viscous parts
+    for (i, w) in case.wall.iter().enumerate() {
+        if w.face.is_none() {
+            let name = w.name.clone().unwrap_or_else(|| format!("wall{i}"));
+            for part in ["f", "fp", "fv"] {
+                for ax in ["x", "y", "z"] {
+                    c.push(format!("{name}_{part}{ax}"));
+                }
+            }
+        }
+    }
     for f in &case.fluid {
         for q in [
             "volume",
@@ -291,6 +302,14 @@ fn history_row<const D: usize>(sim: &Simulation<D>, prev: &mut FluxMeter) -> Vec
     ];
     for k in 0..sim.p.nphase {
         r.push(st.removed_per_fluid[k] as f64);
+    }
+    for (w, s) in sim.walls.specs.iter().enumerate() {
+        if s.geometry.is_obstacle() {
+            let f = sim.obstacle_force.get(w).copied().unwrap_or_default();
+            r.extend_from_slice(&f.total());
+            r.extend_from_slice(&f.pressure);
+            r.extend_from_slice(&f.viscous);
+        }
     }
     for ph in &d.per_phase {
         r.extend_from_slice(&[ph.volume, ph.mass]);

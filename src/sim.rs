@@ -109,6 +109,10 @@ pub struct Simulation<const D: usize> {
     pub open: OpenBoundaries<D>,
     /// The sudden load, if any.
     pub load: Option<Load<D>>,
+    /// The force of the fluid on each wall at the last evaluation (zero
+    /// for the faces of the domain; index = wall), see
+    /// [`physics::drag`].
+    pub obstacle_force: Vec<physics::drag::BodyForce>,
     /// Time of the state being evaluated.
     t_eval: f64,
     /// Size of the last step.
@@ -143,6 +147,7 @@ impl<const D: usize> Simulation<D> {
             open,
             t_eval: 0.0,
             load: None,
+            obstacle_force: Vec::new(),
             dt_taken: 0.0,
             p,
             model,
@@ -178,6 +183,7 @@ impl<const D: usize> Simulation<D> {
             }
         }
         integrate::kick(&mut self.p, 0.5 * dt);
+        integrate::rigid(&mut self.p, &self.model.rigid);
         integrate::drift(&mut self.p, dt);
         self.domain.reflect(&mut self.p);
         self.wall_crossings += self.walls.enforce(&mut self.p, self.t + dt);
@@ -197,6 +203,7 @@ impl<const D: usize> Simulation<D> {
         self.t_eval = self.t + dt;
         self.evaluate();
         integrate::kick(&mut self.p, 0.5 * dt);
+        integrate::rigid(&mut self.p, &self.model.rigid);
         physics::shifting::shift(&mut self.p, &self.model, dt);
         self.domain.reflect(&mut self.p);
         self.wall_crossings += self.walls.enforce(&mut self.p, self.t + dt);
@@ -266,6 +273,16 @@ impl<const D: usize> Simulation<D> {
         physics::evaluate_with(&mut self.p, &search.list, &mut search.near, model, |p| {
             open.open_pass(p, model, t)
         });
+        let obstacle: Vec<bool> = self
+            .walls
+            .specs
+            .iter()
+            .map(|s| s.geometry.is_obstacle())
+            .collect();
+        if obstacle.iter().any(|&o| o) {
+            self.obstacle_force =
+                physics::drag::obstacle_forces(&self.p, &search.near, model, &obstacle);
+        }
     }
 
     /// The sudden load: once `t` reaches its time, every fluid and buffer

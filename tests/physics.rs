@@ -84,3 +84,11 @@ fn lone_liquid_particle_does_not_propel_itself() {
         assert_checks(&cases::lone_particle(size, 0.01));
     }
 }
+
+#[test]
+#[ignore = "minutes; run with --ignored (issue 18's 3D capillarity at a drop's resolution)"]
+fn oscillating_drop_3d_at_droplet_resolution() {
+    // mode 2 of a 3D drop, density ratio 83, 12 particles per diameter:
+    // period within 10 % of Lamb's inviscid value
+    assert_checks(&cases::oscillating_drop_3d(12.0, 83.0, 2.0, 0.10));
+}

@@ -76,3 +76,10 @@ fn vortex_leaves_through_the_outlet() {
     // outlet) and the fluid count stays within 1 %
     assert_checks(&walls::vortex_through_outlet(30, 3.0, 0.05));
 }
+
+#[test]
+fn stokes_drag_of_a_square_array_of_cylinders() {
+    // Phi = 0.1, 40 across the cell: K = F/(mu U) within 5 % of Sangani &
+    // Acrivos (1982), and the measured force balances the body force
+    assert_checks(&dropsph::verify::drag::cylinder_array(40, 0.1, 0.05));
+}

@@ -1,11 +1,13 @@
 //! Solid walls: fixed dummy particles, no-slip or free-slip, sliding walls,
-//! Lennard-Jones-like repulsion, and the count of wall crossings.
+//! Lennard-Jones-like repulsion, and the count of wall crossings. A wall is
+//! a face of the domain or an obstacle: a box, or a ball (a sphere in 3D, a
+//! circle in 2D) whose drag [`crate::physics::drag`] measures.
 //!
 //! **Dummy particles** (the paper's "fixed pseudo particles placed outside of
 //! the boundary surface"). A wall is filled with particles on the fluid's
 //! initial lattice, in as many layers as the kernel support needs (`⌈2h/dx⌉`
-//! behind a face of the domain; the shell of a box obstacle within one
-//! support of its surface). They take part in every sum of the fluid
+//! behind a face of the domain; the shell of an obstacle within one
+//! support of its surface; a ball's surface is the lattice's staircase). They take part in every sum of the fluid
 //! particles: the summation density (4) sees a complete support at the wall.
 //! Their pressure and velocity follow the generalised wall boundary
 //! condition of Adami, Hu & Adams (2012), eqs. (22)–(28):
@@ -17,6 +19,16 @@
 //! * no-slip: `v_w = 2 u_wall − ṽ_w` with `ṽ_w = Σ_f v_f W_wf / Σ_f W_wf`, so
 //!   the velocity interpolated at the wall surface is the wall's;
 //!   free-slip (`slip = true`): the wall exerts no viscous force.
+//!
+//! An obstacle's particle sums only the fluid on its own side, outside the
+//! tangent plane of the obstacle's nearest surface: a body thinner than two
+//! supports (a sphere of 8 particles across has R = 2h) would otherwise
+//! give its front particles the mean of the stagnation and the wake
+//! pressures. Measured on the impulsively started sphere of
+//! `cases/verify/sphere-droplet-channel.toml` (8 per d, Re 375): with the
+//! two-sided sums the pressure drag over 0.1–0.5 t* was 0.24, 421 particles
+//! crossed into the sphere, and the repulsion carried 1.57 of Cd 1.92
+//! (docs/verification.md).
 //!
 //! With contact angles given (wetting), the pass also extrapolates the
 //! fluids' colour into the wall: `c_w^k = Σ_{f∈k} W_wf / Σ_f W_wf`, stored
@@ -55,7 +67,7 @@
 use crate::neighbors::NeighborList;
 use crate::particles::{FLUID, MAX_PHASES, Particles, is_wall};
 use crate::physics::Model;
-use crate::vector::{norm2, sub};
+use crate::vector::{dot, norm2, sub};
 use rayon::prelude::*;
 
 /// Where a wall is.
@@ -66,35 +78,87 @@ pub enum WallGeometry<const D: usize> {
     Face { axis: usize, upper: bool, pos: f64 },
     /// An obstacle filling the box lo..hi.
     Box { lo: [f64; D], hi: [f64; D] },
+    /// An obstacle filling the ball |x − center| < radius (a sphere in 3D,
+    /// a circle in 2D): the rigid bodies whose drag verifies the gas flow.
+    Ball { center: [f64; D], radius: f64 },
 }
 
 impl<const D: usize> WallGeometry<D> {
-    /// If `x` lies inside the wall: the axis, the surface coordinate and the
-    /// side (`true`: the fluid is at larger coordinates) of the nearest
-    /// surface to mirror it back across.
-    pub fn inside(&self, x: &[f64; D]) -> Option<(usize, f64, bool)> {
+    /// Whether `x` lies inside the wall.
+    pub fn contains(&self, x: &[f64; D]) -> bool {
         match *self {
             WallGeometry::Face { axis, upper, pos } => {
-                let beyond = if upper { x[axis] > pos } else { x[axis] < pos };
-                beyond.then_some((axis, pos, !upper))
+                if upper {
+                    x[axis] > pos
+                } else {
+                    x[axis] < pos
+                }
+            }
+            WallGeometry::Box { lo, hi } => (0..D).all(|k| x[k] > lo[k] && x[k] < hi[k]),
+            WallGeometry::Ball { center, radius } => norm2(&sub(x, &center)) < radius * radius,
+        }
+    }
+
+    /// How far below the surface `x` lies (positive inside the wall).
+    pub fn depth(&self, x: &[f64; D]) -> f64 {
+        match *self {
+            WallGeometry::Face { axis, upper, pos } => {
+                if upper {
+                    x[axis] - pos
+                } else {
+                    pos - x[axis]
+                }
+            }
+            WallGeometry::Box { lo, hi } => (0..D)
+                .map(|k| (x[k] - lo[k]).min(hi[k] - x[k]))
+                .fold(f64::INFINITY, f64::min),
+            WallGeometry::Ball { center, radius } => radius - norm2(&sub(x, &center)).sqrt(),
+        }
+    }
+
+    /// The outward unit normal (into the fluid) and the surface point of
+    /// the surface nearest to `x`, a point inside the wall: the plane to
+    /// mirror a particle that crossed back across.
+    pub fn nearest_surface(&self, x: &[f64; D]) -> ([f64; D], [f64; D]) {
+        let mut n = [0.0; D];
+        let mut s = *x;
+        match *self {
+            WallGeometry::Face { axis, upper, pos } => {
+                n[axis] = if upper { -1.0 } else { 1.0 };
+                s[axis] = pos;
             }
             WallGeometry::Box { lo, hi } => {
-                if (0..D).any(|k| !(x[k] > lo[k] && x[k] < hi[k])) {
-                    return None;
-                }
-                let mut best = (f64::INFINITY, 0, 0.0, false);
+                let mut best = (f64::INFINITY, 0, 0.0, 1.0);
                 for k in 0..D {
                     let (dl, dh) = (x[k] - lo[k], hi[k] - x[k]);
                     if dl < best.0 {
-                        best = (dl, k, lo[k], false);
+                        best = (dl, k, lo[k], -1.0);
                     }
                     if dh < best.0 {
-                        best = (dh, k, hi[k], true);
+                        best = (dh, k, hi[k], 1.0);
                     }
                 }
-                Some((best.1, best.2, best.3))
+                n[best.1] = best.3;
+                s[best.1] = best.2;
+            }
+            WallGeometry::Ball { center, radius } => {
+                let d = sub(x, &center);
+                let r = norm2(&d).sqrt();
+                if r > 0.0 {
+                    n = std::array::from_fn(|k| d[k] / r);
+                } else {
+                    n[0] = 1.0;
+                }
+                s = std::array::from_fn(|k| center[k] + radius * n[k]);
             }
         }
+        (n, s)
+    }
+
+    /// Whether the wall is an obstacle inside the domain (its force on
+    /// the fluid is written to history.csv), not a face of the domain.
+    pub fn is_obstacle(&self) -> bool {
+        !matches!(self, WallGeometry::Face { .. })
     }
 }
 
@@ -121,10 +185,34 @@ impl<const D: usize> WallSpec<D> {
 }
 
 /// What the physics passes need of a wall at the current time.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallState {
     pub velocity: [f64; 3],
     pub slip: bool,
+    /// The geometry in three components (a 2D case's padded), for the
+    /// side of an obstacle a wall particle extrapolates from.
+    pub geometry: WallGeometry<3>,
+}
+
+impl<const D: usize> WallGeometry<D> {
+    /// The same geometry in three components (2D: z = 0 for points, the
+    /// box unbounded in z).
+    pub fn padded(&self) -> WallGeometry<3> {
+        let pad = |a: &[f64; D], fill: f64| -> [f64; 3] {
+            std::array::from_fn(|k| if k < D { a[k] } else { fill })
+        };
+        match *self {
+            WallGeometry::Face { axis, upper, pos } => WallGeometry::Face { axis, upper, pos },
+            WallGeometry::Box { lo, hi } => WallGeometry::Box {
+                lo: pad(&lo, f64::NEG_INFINITY),
+                hi: pad(&hi, f64::INFINITY),
+            },
+            WallGeometry::Ball { center, radius } => WallGeometry::Ball {
+                center: pad(&center, 0.0),
+                radius,
+            },
+        }
+    }
 }
 
 /// All walls of a case.
@@ -145,6 +233,7 @@ impl<const D: usize> Walls<D> {
                 WallState {
                     velocity,
                     slip: s.slip,
+                    geometry: s.geometry.padded(),
                 }
             })
             .collect()
@@ -170,10 +259,17 @@ impl<const D: usize> Walls<D> {
                 }
                 let mut count = 0;
                 for s in specs {
-                    if let Some((k, pos, _)) = s.geometry.inside(x) {
-                        x[k] = 2.0 * pos - x[k];
-                        let vw = s.velocity_at(t)[k];
-                        v[k] = 2.0 * vw - v[k];
+                    if s.geometry.contains(x) {
+                        // mirror across the nearest surface, the normal
+                        // velocity reversed relative to the wall
+                        let (nrm, at) = s.geometry.nearest_surface(x);
+                        let depth = dot(&sub(&at, x), &nrm);
+                        let vw = s.velocity_at(t);
+                        let vn = dot(&sub(v, &vw), &nrm);
+                        for k in 0..D {
+                            x[k] += 2.0 * depth * nrm[k];
+                            v[k] -= 2.0 * vn * nrm[k];
+                        }
                         count += 1;
                     }
                 }
@@ -219,6 +315,12 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
         .map(|i| {
             let state = &model.walls[kind[i] as usize - 1];
             let xi = x[i];
+            // an obstacle's particle extrapolates from the fluid on its own
+            // side only (outside the tangent plane of the nearest surface)
+            let side = state.geometry.is_obstacle().then(|| {
+                let xi3: [f64; 3] = std::array::from_fn(|c| if c < D { xi[c] } else { 0.0 });
+                state.geometry.nearest_surface(&xi3).0
+            });
             let (mut sw, mut sp) = (0.0, 0.0);
             let mut sv = [0.0; D];
             let mut sc = [0.0; MAX_PHASES];
@@ -231,6 +333,11 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
                 let d = sub(&xi, &x[j]);
                 let r2 = norm2(&d);
                 if r2 >= k.support2 {
+                    continue;
+                }
+                if let Some(n) = &side
+                    && (0..D).map(|c| d[c] * n[c]).sum::<f64>() >= 0.0
+                {
                     continue;
                 }
                 let w = k.w_r2(r2);
@@ -282,13 +389,47 @@ mod tests {
     }
 
     #[test]
-    fn box_inside_picks_nearest_face() {
+    fn box_nearest_surface_picks_nearest_face() {
         let g = WallGeometry::<2>::Box {
             lo: [0.0, 0.0],
             hi: [1.0, 2.0],
         };
-        assert_eq!(g.inside(&[0.9, 1.0]), Some((0, 1.0, true)));
-        assert_eq!(g.inside(&[0.5, 0.1]), Some((1, 0.0, false)));
-        assert_eq!(g.inside(&[1.5, 0.1]), None);
+        assert!(g.contains(&[0.9, 1.0]) && !g.contains(&[1.5, 0.1]));
+        assert_eq!(g.nearest_surface(&[0.9, 1.0]), ([1.0, 0.0], [1.0, 1.0]));
+        assert_eq!(g.nearest_surface(&[0.5, 0.1]), ([0.0, -1.0], [0.5, 0.0]));
+        assert!((g.depth(&[0.5, 0.1]) - 0.1).abs() < 1e-15);
+    }
+
+    #[test]
+    fn ball_mirrors_radially() {
+        let g = WallGeometry::<3>::Ball {
+            center: [1.0, 0.0, 0.0],
+            radius: 0.5,
+        };
+        assert!(g.contains(&[1.3, 0.0, 0.0]) && !g.contains(&[1.6, 0.0, 0.0]));
+        let (n, at) = g.nearest_surface(&[1.0, 0.3, 0.0]);
+        assert_eq!(n, [0.0, 1.0, 0.0]);
+        assert_eq!(at, [1.0, 0.5, 0.0]);
+        assert!((g.depth(&[1.0, 0.3, 0.0]) - 0.2).abs() < 1e-15);
+        // a crossed particle comes back as far outside, moving outward
+        let walls = Walls {
+            specs: vec![WallSpec {
+                name: "ball".into(),
+                geometry: g,
+                velocity: [0.0; 3],
+                change: None,
+                slip: false,
+            }],
+        };
+        let mut p = Particles::<3>::new(
+            1,
+            vec![[1.0, 0.45, 0.0]],
+            vec![[0.0, -2.0, 0.0]],
+            vec![1.0],
+            vec![1.0],
+            vec![0],
+        );
+        assert_eq!(walls.enforce(&mut p, 0.0), 1);
+        assert!((p.x[0][1] - 0.55).abs() < 1e-12 && p.v[0] == [0.0, 2.0, 0.0]);
     }
 }

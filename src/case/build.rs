@@ -105,6 +105,7 @@ pub fn model(c: &Case) -> Model {
             .unwrap_or(crate::physics::ViscosityMean::Arithmetic),
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
+        rigid: std::array::from_fn(|k| c.fluid.get(k).is_some_and(|f| f.rigid == Some(true))),
         walls: Vec::new(),
         wall_r0: n.wall_repulsion_distance.unwrap_or(0.75) * dx,
         wall_strength: n.wall_repulsion_strength.unwrap_or(1.0),
@@ -220,9 +221,15 @@ pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
                         c.domain.lo[axis]
                     },
                 },
-                None => WallGeometry::Box {
-                    lo: arr(&w.lo),
-                    hi: arr(&w.hi),
+                None => match (&w.center, w.radius) {
+                    (Some(_), Some(radius)) => WallGeometry::Ball {
+                        center: arr(&w.center),
+                        radius,
+                    },
+                    _ => WallGeometry::Box {
+                        lo: arr(&w.lo),
+                        hi: arr(&w.hi),
+                    },
                 },
             };
             WallSpec {
@@ -520,21 +527,14 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
             next_id += 1;
             continue;
         }
-        let wall_of = behind.map(|(w, _)| w).or_else(|| {
-            walls
-                .specs
-                .iter()
-                .position(|s| s.geometry.inside(&pos).is_some())
-        });
+        let wall_of = behind
+            .map(|(w, _)| w)
+            .or_else(|| walls.specs.iter().position(|s| s.geometry.contains(&pos)));
         if let Some(w) = wall_of {
-            if let WallGeometry::Box { lo: bl, hi: bh } = walls.specs[w].geometry {
-                // only the shell within one support of the box surface
-                let depth = (0..D)
-                    .map(|k| (pos[k] - bl[k]).min(bh[k] - pos[k]))
-                    .fold(f64::INFINITY, f64::min);
-                if depth > support {
-                    continue;
-                }
+            let g = &walls.specs[w].geometry;
+            // of an obstacle only the shell within one support of its surface
+            if g.is_obstacle() && g.depth(&pos) > support {
+                continue;
             }
             let r0 = eos[bg].rho0;
             let vw = walls.specs[w].velocity_at(0.0);

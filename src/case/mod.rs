@@ -328,9 +328,11 @@ impl OpenCase {
     }
 }
 
-/// A solid wall (see `boundary::walls`): either a face of the domain
-/// (`face = "y-"`, the wall fills the layers beyond it) or a box obstacle
-/// (`lo`, `hi`).
+/// A solid wall (see `boundary::walls`): a face of the domain (`face =
+/// "y-"`, the wall fills the layers beyond it), a box obstacle (`lo`,
+/// `hi`) or a ball obstacle, a sphere in 3D and a circle in 2D (`center`,
+/// `radius`). The force the fluid exerts on an obstacle is written to
+/// history.csv (`<name>_fx`, …; see `physics::drag`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallCase {
@@ -344,8 +346,14 @@ pub struct WallCase {
     pub lo: Option<Vec<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub hi: Option<Vec<f64>>,
+    /// Centre [m] of a ball obstacle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<Vec<f64>>,
+    /// Radius [m] of a ball obstacle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
     /// Wall velocity [m/s] (default zero); a face wall may only slide along
-    /// itself, a box wall is fixed.
+    /// itself, an obstacle is fixed.
     #[serde(default)]
     pub velocity: Option<Vec<f64>>,
     /// Time [s] from which the wall moves at `change_velocity`.
@@ -391,8 +399,31 @@ impl WallCase {
 
     fn validate(&self, i: usize, d: usize, fluids: &[&str]) -> Result<(), String> {
         let key = |k: &str| format!("wall[{i}].{k}");
+        let ball = self.center.is_some() || self.radius.is_some();
         match (&self.face, &self.lo, &self.hi) {
-            (Some(f), None, None) => {
+            (None, None, None) if ball => {
+                let Some(c) = &self.center else {
+                    return Err(format!(
+                        "table `wall[{i}]`: a ball obstacle needs `center` as well as `radius`"
+                    ));
+                };
+                vec_len(&key("center"), c, d)?;
+                match self.radius {
+                    Some(r) if r > 0.0 && r.is_finite() => {}
+                    Some(r) => {
+                        return Err(format!(
+                            "key `{}`: must be a positive length [m] (got {r})",
+                            key("radius")
+                        ));
+                    }
+                    None => {
+                        return Err(format!(
+                            "table `wall[{i}]`: a ball obstacle needs `radius` as well as `center`"
+                        ));
+                    }
+                }
+            }
+            (Some(f), None, None) if !ball => {
                 let ok = parse_face(f).is_some_and(|(a, _)| a < d);
                 if !ok {
                     let allowed = if d == 2 {
@@ -406,7 +437,7 @@ impl WallCase {
                     ));
                 }
             }
-            (None, Some(lo), Some(hi)) => {
+            (None, Some(lo), Some(hi)) if !ball => {
                 vec_len(&key("lo"), lo, d)?;
                 vec_len(&key("hi"), hi, d)?;
                 if (0..d).any(|k| !(hi[k] > lo[k])) {
@@ -419,7 +450,7 @@ impl WallCase {
             }
             _ => {
                 return Err(format!(
-                    "table `wall[{i}]`: give either `face` (a face of the domain) or both `lo` and `hi` (a box obstacle)"
+                    "table `wall[{i}]`: give one of `face` (a face of the domain), both `lo` and `hi` (a box obstacle) or both `center` and `radius` (a ball obstacle)"
                 ));
             }
         }
@@ -439,7 +470,7 @@ impl WallCase {
                 }
                 None if v.iter().any(|x| *x != 0.0) => {
                     return Err(format!(
-                        "key `{}`: box walls are fixed; the velocity must be zero",
+                        "key `{}`: obstacles are fixed; the velocity must be zero",
                         key(k)
                     ));
                 }
@@ -627,6 +658,11 @@ pub struct Fluid {
     /// Artificial sound speed c [m/s] (default: the sound-speed rule).
     #[serde(default)]
     pub sound_speed: Option<f64>,
+    /// Move all particles of this fluid as one rigid body in translation
+    /// (default false): a drop that cannot deform, whose drag is compared
+    /// with a rigid sphere's (see `integrate::rigid`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid: Option<bool>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

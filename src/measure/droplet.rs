@@ -246,6 +246,23 @@ pub fn rotation_rate<const D: usize>(
     if j > 0.0 { l / j } else { f64::NAN }
 }
 
+/// The fit window of the early drag coefficient, in t* after the load.
+pub const EARLY_DRAG_WINDOW: [f64; 2] = [0.1, 0.5];
+
+/// `factor · slope/(1 − ū)²` of a straight-line fit of (t/t*, u_c/u0)
+/// samples, ū their mean velocity; NaN with fewer than three samples.
+pub fn early_drag(samples: &[(f64, f64)], factor: f64) -> f64 {
+    let k = samples.len() as f64;
+    if k < 3.0 {
+        return f64::NAN;
+    }
+    let mt = samples.iter().map(|e| e.0).sum::<f64>() / k;
+    let mu = samples.iter().map(|e| e.1).sum::<f64>() / k;
+    let cov: f64 = samples.iter().map(|e| (e.0 - mt) * (e.1 - mu)).sum();
+    let var: f64 = samples.iter().map(|e| (e.0 - mt).powi(2)).sum();
+    factor * (cov / var) / (1.0 - mu).powi(2)
+}
+
 /// What `summary.json` holds.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
@@ -274,6 +291,13 @@ pub struct Summary {
     /// Drag coefficient from the centroid's acceleration over the first t*
     /// after the load (3D: sphere, 2D: cylinder per unit depth).
     pub drag_coefficient: f64,
+    /// Early drag coefficient: a straight-line fit of u_c/u0 against t/t*
+    /// over `early_drag_window_tstar` after the load, `Cd = (4/3)
+    /// sqrt(ρl/ρg) slope/(1 − ū)²` (2D: π/2 for 4/3), ū the mean of u_c/u0
+    /// over the window: the drag before the drop has deformed much, to
+    /// compare with a rigid sphere's.
+    pub drag_coefficient_early: f64,
+    pub early_drag_window_tstar: [f64; 2],
     /// Whether the maximum was reached before the run ended (a maximum at
     /// the last sample may be no maximum).
     pub cross_max_is_interior: bool,
@@ -511,6 +535,19 @@ impl DropletMonitor {
             std::f64::consts::PI * self.rho_l * self.d0 * a / (2.0 * self.rho_g * u_rel * u_rel)
         };
         let (aspect, vol) = self.at_load.unwrap_or((f64::NAN, f64::NAN));
+        let window = EARLY_DRAG_WINDOW;
+        let samples: Vec<(f64, f64)> = self
+            .early
+            .iter()
+            .map(|&(t, u)| (t / n.tstar, u / self.u0))
+            .filter(|&(t, _)| t >= window[0] - 1e-9 && t <= window[1] + 1e-9)
+            .collect();
+        let shape = if self.dim == 3 {
+            4.0 / 3.0
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
+        let cd_early = early_drag(&samples, shape * (self.rho_l / self.rho_g).sqrt());
         Summary {
             dim: self.dim,
             we: n.we,
@@ -535,6 +572,8 @@ impl DropletMonitor {
             deviation_d_cross_max: cmax / hf_c - 1.0,
             deviation_d_str_min: smin / hf_s - 1.0,
             drag_coefficient: cd,
+            drag_coefficient_early: cd_early,
+            early_drag_window_tstar: window,
             cross_max_is_interior: tc < self.last_t * 0.98,
             note: if self.dim == 2 {
                 "2D: a planar drop is a liquid cylinder; Hsiang & Faeth (11) is a 3D law and is given for reference only".into()

@@ -64,12 +64,7 @@ pub fn force_pass_with<const D: usize>(
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
     // combined viscosity of every pair of phases, looked up in the loop
-    let mut mu_pair = [[0.0; MAX_PHASES]; MAX_PHASES];
-    for a in 0..np {
-        for b in 0..np {
-            mu_pair[a][b] = model.visc_mean.combine(model.mu[a], model.mu[b]);
-        }
-    }
+    let mu_pair = mu_pairs(model, np);
     let tag = particle_tags(kind, phase);
     let ctx = Ctx {
         tag: &tag,
@@ -260,7 +255,7 @@ pub(crate) fn particle_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
 }
 
 /// What the pair loop reads of all particles.
-struct Ctx<'a, const D: usize> {
+pub(crate) struct Ctx<'a, const D: usize> {
     /// Phase | [`WALL_TAG`] per particle, for gathering.
     tag: &'a [i32],
     x: &'a [[f64; D]],
@@ -278,15 +273,49 @@ struct Ctx<'a, const D: usize> {
     r0: f64,
 }
 
+impl<'a, const D: usize> Ctx<'a, D> {
+    /// The context of the particle arrays of `p`; `tag` from
+    /// [`particle_tags`] (empty where only wall pairs are summed).
+    pub(crate) fn new(p: &'a Particles<D>, model: &'a Model, tag: &'a [i32]) -> Self {
+        Ctx {
+            tag,
+            x: &p.x,
+            v: &p.v,
+            vol: &p.vol,
+            pr: &p.p,
+            rho: &p.rho,
+            kind: &p.kind,
+            pwall: &p.pwall,
+            np: p.nphase,
+            kernel: model.kernel,
+            eta2: model.eta2,
+            form: model.pressure_form,
+            walls: &model.walls,
+            r0: model.wall_r0,
+        }
+    }
+}
+
+/// The combined viscosity μ̃ of every pair of phases.
+pub(crate) fn mu_pairs(model: &Model, np: usize) -> [[f64; MAX_PHASES]; MAX_PHASES] {
+    let mut mu_pair = [[0.0; MAX_PHASES]; MAX_PHASES];
+    for a in 0..np {
+        for b in 0..np {
+            mu_pair[a][b] = model.visc_mean.combine(model.mu[a], model.mu[b]);
+        }
+    }
+    mu_pair
+}
+
 /// What the pair loop needs of particle i.
-struct PairCtx<'a> {
-    i: usize,
-    phi: usize,
-    voli: f64,
-    pi: f64,
-    rhoi: f64,
-    mu_row: &'a [f64; MAX_PHASES],
-    lj_d: f64,
+pub(crate) struct PairCtx<'a> {
+    pub i: usize,
+    pub phi: usize,
+    pub voli: f64,
+    pub pi: f64,
+    pub rhoi: f64,
+    pub mu_row: &'a [f64; MAX_PHASES],
+    pub lj_d: f64,
 }
 
 /// The pair sums of particle i: Σ of the pressure and viscous forces f,
@@ -514,16 +543,22 @@ unsafe fn curvature_sums_avx512<const D: usize>(
     unsafe { curvature_sums::<crate::simd::Avx512, D>(ctx, cc, pc, list) }
 }
 
-/// A wall neighbour j of fluid particle i: its extrapolated pressure and
-/// velocity, the fluid's density (boundary::walls), and the repulsion.
-#[inline(never)]
-fn wall_pair<const D: usize>(
+/// The terms of a wall neighbour j on fluid particle i: the pressure and
+/// viscous forces (its extrapolated pressure and velocity, the fluid's
+/// density; boundary::walls) and the repulsion's acceleration.
+pub(crate) struct WallTerms<const D: usize> {
+    pub pressure: [f64; D],
+    pub viscous: [f64; D],
+    pub repulsion: [f64; D],
+}
+
+/// [`WallTerms`] of wall neighbour j of fluid particle i.
+#[inline(always)]
+pub(crate) fn wall_terms<const D: usize>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     j: usize,
-    f: &mut [f64; D],
-    a_wall: &mut [f64; D],
-) {
+) -> WallTerms<D> {
     let (i, phi, np) = (pc.i, pc.phi, ctx.np);
     let d = sub(&ctx.x[i], &ctx.x[j]);
     let r2 = norm2(&d);
@@ -539,13 +574,43 @@ fn wall_pair<const D: usize>(
         pc.rhoi,
         fk,
     );
-    axpy(f, sp, &d);
-    if !ctx.walls[ctx.kind[j] as usize - 1].slip {
+    let viscous = if !ctx.walls[ctx.kind[j] as usize - 1].slip {
         let sv = viscosity::pair_coefficient(pc.voli, volj, pc.mu_row[phi], fk, r2, ctx.eta2);
         let dv = sub(&ctx.v[i], &ctx.v[j]);
-        axpy(f, sv, &dv);
+        std::array::from_fn(|c| sv * dv[c])
+    } else {
+        [0.0; D]
+    };
+    let rep = walls::repulsion(r2, ctx.r0, pc.lj_d);
+    WallTerms {
+        pressure: std::array::from_fn(|c| sp * d[c]),
+        viscous,
+        repulsion: std::array::from_fn(|c| rep * d[c]),
     }
-    axpy(a_wall, walls::repulsion(r2, ctx.r0, pc.lj_d), &d);
+}
+
+/// A wall neighbour j of fluid particle i, added to its force f and its
+/// wall acceleration (see [`wall_terms`]).
+#[inline(never)]
+fn wall_pair<const D: usize>(
+    ctx: &Ctx<'_, D>,
+    pc: &PairCtx<'_>,
+    j: usize,
+    f: &mut [f64; D],
+    a_wall: &mut [f64; D],
+) {
+    let t = wall_terms(ctx, pc, j);
+    for c in 0..D {
+        f[c] += t.pressure[c];
+    }
+    if !ctx.walls[ctx.kind[j] as usize - 1].slip {
+        for c in 0..D {
+            f[c] += t.viscous[c];
+        }
+    }
+    for c in 0..D {
+        a_wall[c] += t.repulsion[c];
+    }
 }
 
 #[cfg(target_arch = "x86_64")]

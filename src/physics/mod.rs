@@ -1,9 +1,11 @@
 //! The physics of weakly compressible multiphase SPH, one module per term:
 //! [`eos`] (7), [`density`] (4), [`pressure`] (5), [`viscosity`] (6),
 //! [`surface`] (8)–(10) with the three-fluid contact line of [`neumann`];
-//! [`forces`] runs (5), (6) and (10) in one gather pass.
+//! [`forces`] runs (5), (6) and (10) in one gather pass; [`drag`] sums the
+//! force of the fluid on each obstacle.
 
 pub mod density;
+pub mod drag;
 pub mod eos;
 pub mod forces;
 pub mod neumann;
@@ -43,6 +45,9 @@ pub struct Model {
     pub surface_tension: bool,
     /// Coefficient A of particle shifting (0 = off), see [`shifting`].
     pub shifting: f64,
+    /// Phases that move as one rigid body (not shifted), see
+    /// [`crate::integrate::rigid`].
+    pub rigid: [bool; MAX_PHASES],
     /// The walls at the current time (index = particle kind − 1), see
     /// [`crate::boundary::walls`].
     pub walls: Vec<crate::boundary::WallState>,

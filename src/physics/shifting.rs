@@ -16,7 +16,8 @@
 //! spurious velocities of Ca = 0.4; with this D, 2e-3.
 //! Within a kernel support of another phase only the part of the shift
 //! tangential to the direction of that phase is applied, so shifting never moves particles across
-//! an interface. Mass, momentum and the particle set are untouched.
+//! an interface. Mass, momentum and the particle set are untouched. A rigid
+//! fluid ([`crate::integrate::rigid`]) is not shifted.
 
 use super::Model;
 use crate::particles::Particles;
@@ -34,13 +35,14 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
     // the slowest sound speed: shifting acts at the same rate per unit of
     // simulated time whatever the time step (a light, fast phase shrinks dt)
     let c_ref = model.eos.iter().map(|e| e.c).fold(f64::INFINITY, f64::min);
-    let (gc, dir, kind) = (&p.grad_c, &p.iface_dir, &p.kind);
+    let (gc, dir, kind, phase) = (&p.grad_c, &p.iface_dir, &p.kind, &p.phase);
+    let rigid = &model.rigid;
     p.x[..n]
         .par_iter_mut()
         .enumerate()
         .with_min_len(1024)
         .for_each(|(i, x)| {
-            if kind[i] != crate::particles::FLUID {
+            if kind[i] != crate::particles::FLUID || rigid[phase[i] as usize] {
                 return;
             }
             let coef = -a * h * c_ref * dt;

@@ -390,6 +390,84 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
     }]
 }
 
+/// Mode-2 oscillation of a 3D drop (Lamb: `ω² = 24 σ / ((3ρ_i + 2ρ_o)
+/// R³)`), R = 0.5, σ = 1, ρ_i = 1, μ_l = 0.01, in a box of 2.5 d: the
+/// same protocol as [`oscillating_drop`] with the axisymmetric mode about
+/// x imposed (inside `φ = a (x² − (y² + z²)/2)`, outside `φ = b (3x² −
+/// r²)/(2 r⁵)`, `b = −2 a R⁵/3`, deformation amplitude 3 %). The check is
+/// the period against the inviscid value (the viscous correction at μ =
+/// 0.01 is about +2 % in 2D); it tells whether the capillary restoring
+/// force of a 3D interface is right at a drop's resolution.
+pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Check> {
+    let r = 0.5;
+    let (rho_i, rho_o) = (1.0, 1.0 / ratio);
+    let omega = (24.0 / ((3.0 * rho_i + 2.0 * rho_o) * r * r * r)).sqrt();
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let t_relax = 1.0;
+    let t_end = t_relax + periods * period;
+    let mu_l = 0.01;
+    let box_d = 2.5;
+    let c = 0.5 * box_d;
+    let text = drop_case_text(
+        "oscillating drop 3D",
+        3,
+        ppd,
+        ratio,
+        box_d,
+        mu_l,
+        t_end,
+        None,
+    );
+    let mut sim = setup::<3>(&text, "oscillating drop 3D");
+    let mu0 = sim.model.mu.clone();
+    for m in sim.model.mu.iter_mut() {
+        *m *= 10.0;
+    }
+    sim.run_until(t_relax)
+        .unwrap_or_else(|e| panic!("oscillating drop 3D failed while relaxing: {e}"));
+    sim.model.mu = mu0;
+    let a = 0.5 * 0.03 * omega;
+    let b = -2.0 * a * r.powi(5) / 3.0;
+    for i in 0..sim.p.n_owned {
+        let d: [f64; 3] = std::array::from_fn(|k| sim.p.x[i][k] - c);
+        let r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        sim.p.v[i] = if r2 < r * r {
+            [2.0 * a * d[0], -a * d[1], -a * d[2]]
+        } else {
+            let (r5, r7) = (r2 * r2 * r2.sqrt(), r2 * r2 * r2 * r2.sqrt());
+            let x2 = d[0] * d[0];
+            [
+                0.5 * b * (9.0 * d[0] / r5 - 15.0 * x2 * d[0] / r7),
+                0.5 * b * (3.0 * d[1] / r5 - 15.0 * x2 * d[1] / r7),
+                0.5 * b * (3.0 * d[2] / r5 - 15.0 * x2 * d[2] / r7),
+            ]
+        };
+    }
+    let t0 = sim.t;
+    let (mut ts, mut qs) = (Vec::new(), Vec::new());
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("oscillating drop 3D failed: {e}"));
+        if sim.step.is_multiple_of(4) {
+            ts.push(sim.t - t0);
+            qs.push(quadrupole(&sim, 1));
+        }
+    }
+    let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.5 * omega, 1.5 * omega);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    vec![Check {
+        case: format!("oscillating drop 3D ppd {ppd} ratio {ratio}"),
+        quantity: "period, mode 2".into(),
+        measured: two_pi / w,
+        expected: period,
+        tolerance: tol,
+        note: format!(
+            "inviscid (Lamb); fitted damping {beta:.3}; {} particles, {} steps",
+            sim.p.n_owned, sim.step
+        ),
+    }]
+}
+
 /// The protocol of the oscillating drops (see [`oscillating_drop`]): the
 /// drop of radius `r` centred at (c, c) relaxes until `t_relax` at ten
 /// times its viscosities; then the viscosities are restored and the mode-2

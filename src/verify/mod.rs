@@ -14,6 +14,7 @@
 pub mod capillary_wave;
 pub mod cases;
 pub mod contact;
+pub mod drag;
 pub mod droplet;
 pub mod geometry;
 pub mod walls;
