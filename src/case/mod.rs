@@ -590,6 +590,8 @@ pub struct Numerics {
     /// `neighbors::skin`.
     #[serde(default)]
     pub adaptive_skin: Option<bool>,
+    /// How the viscosities of two fluids combine in (6): "arithmetic"
+    /// (default, the paper's) or "harmonic", see `physics::viscosity`.
     #[serde(default)]
     pub viscosity_mean: Option<ViscosityMean>,
     /// Pressure-gradient form: "density-weighted" (default) or "colagrossi"

@@ -24,8 +24,9 @@
 //! wall's staircase, and the drag then drifts (A = 2, 40 across: K +3 % at
 //! t = 0.6, +12 % at t = 1.5). Without it K still creeps up by about 1 %
 //! per 0.2 viscous times after t = 0.3, alike at 20, 40 and 80 across
-//! (−4.9 %, −1.8 %, 0.0 % against the series at t = 0.3; docs/verification.md);
-//! its cause is not found yet.
+//! (−4.9 %, −1.8 %, 0.0 % against the series at t = 0.3; at t = 0.4, 40
+//! across: −1.4 %, the force balance 1.3e-3; docs/verification.md); its
+//! cause is not found yet.
 
 use super::Check;
 use super::cases::setup;
