@@ -468,18 +468,6 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
     }]
 }
 
-/// [`relax_and_impose_mode2`] for diagnostics outside the crate.
-#[doc(hidden)]
-pub fn relax_and_impose_mode2_pub(
-    sim: &mut Simulation<2>,
-    t_relax: f64,
-    c: f64,
-    r: f64,
-    omega: f64,
-) {
-    relax_and_impose_mode2(sim, t_relax, c, r, omega, "diagnostic");
-}
-
 /// The protocol of the oscillating drops (see [`oscillating_drop`]): the
 /// drop of radius `r` centred at (c, c) relaxes until `t_relax` at ten
 /// times its viscosities; then the viscosities are restored and the mode-2
