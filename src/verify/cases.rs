@@ -359,16 +359,7 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
     let text = drop_case_text("oscillating drop", 2, ppd, ratio, box_d, mu_l, t_end, None);
     let mut sim = setup::<2>(&text, "oscillating drop");
     relax_and_impose_mode2(&mut sim, t_relax, 0.5 * box_d, r, omega, "oscillating drop");
-    let t0 = sim.t;
-    let (mut ts, mut qs) = (Vec::new(), Vec::new());
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("oscillating drop failed: {e}"));
-        if sim.step.is_multiple_of(4) {
-            ts.push(sim.t - t0);
-            qs.push(quadrupole(&sim, 1));
-        }
-    }
+    let (ts, qs) = sample_quadrupole(&mut sim, t_end, "oscillating drop");
     let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.6 * omega, 1.4 * omega);
     let (w_visc, beta_visc) =
         super::capillary_wave::viscous_mode_2d(2, r, rho_i, mu_l, rho_o, mu_l / ratio, 1.0)
@@ -419,13 +410,7 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
         None,
     );
     let mut sim = setup::<3>(&text, "oscillating drop 3D");
-    let mu0 = sim.model.mu.clone();
-    for m in sim.model.mu.iter_mut() {
-        *m *= 10.0;
-    }
-    sim.run_until(t_relax)
-        .unwrap_or_else(|e| panic!("oscillating drop 3D failed while relaxing: {e}"));
-    sim.model.mu = mu0;
+    relax_viscous(&mut sim, t_relax, "oscillating drop 3D");
     let a = 0.5 * 0.03 * omega;
     let b = -2.0 * a * r.powi(5) / 3.0;
     for i in 0..sim.p.n_owned {
@@ -443,16 +428,7 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
             ]
         };
     }
-    let t0 = sim.t;
-    let (mut ts, mut qs) = (Vec::new(), Vec::new());
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("oscillating drop 3D failed: {e}"));
-        if sim.step.is_multiple_of(4) {
-            ts.push(sim.t - t0);
-            qs.push(quadrupole(&sim, 1));
-        }
-    }
+    let (ts, qs) = sample_quadrupole(&mut sim, t_end, "oscillating drop 3D");
     let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.5 * omega, 1.5 * omega);
     let two_pi = 2.0 * std::f64::consts::PI;
     vec![Check {
@@ -466,6 +442,38 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
             sim.p.n_owned, sim.step
         ),
     }]
+}
+
+/// Runs to `t_relax` at ten times the case's viscosities (the stamp's
+/// spurious currents die out), then restores them.
+fn relax_viscous<const D: usize>(sim: &mut Simulation<D>, t_relax: f64, name: &str) {
+    let mu0 = sim.model.mu.clone();
+    for m in sim.model.mu.iter_mut() {
+        *m *= 10.0;
+    }
+    sim.run_until(t_relax)
+        .unwrap_or_else(|e| panic!("{name} failed while relaxing: {e}"));
+    sim.model.mu = mu0;
+}
+
+/// Runs to `t_end`, sampling the liquid's [`quadrupole`] every fourth
+/// step: (time since the start, moment).
+fn sample_quadrupole<const D: usize>(
+    sim: &mut Simulation<D>,
+    t_end: f64,
+    name: &str,
+) -> (Vec<f64>, Vec<f64>) {
+    let t0 = sim.t;
+    let (mut ts, mut qs) = (Vec::new(), Vec::new());
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("{name} failed: {e}"));
+        if sim.step.is_multiple_of(4) {
+            ts.push(sim.t - t0);
+            qs.push(quadrupole(sim, 1));
+        }
+    }
+    (ts, qs)
 }
 
 /// The protocol of the oscillating drops (see [`oscillating_drop`]): the
@@ -482,13 +490,7 @@ pub(crate) fn relax_and_impose_mode2(
     omega: f64,
     name: &str,
 ) {
-    let mu0 = sim.model.mu.clone();
-    for m in sim.model.mu.iter_mut() {
-        *m *= 10.0;
-    }
-    sim.run_until(t_relax)
-        .unwrap_or_else(|e| panic!("{name} failed while relaxing: {e}"));
-    sim.model.mu = mu0;
+    relax_viscous(sim, t_relax, name);
     let a = 0.5 * 0.03 * omega;
     let b = -a * r.powi(4);
     for i in 0..sim.p.n_owned {
