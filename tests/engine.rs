@@ -268,3 +268,21 @@ fn lane_implementations_agree_bit_for_bit() {
         );
     }
 }
+
+#[test]
+fn bad_ball_obstacles_are_refused_with_the_key() {
+    let good = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, 0.1, None)
+        + "\n[[wall]]\nname = \"ball\"\ncenter = [0.4, 0.4]\nradius = 0.1\n";
+    Case::parse(&good, "t.toml", &[]).unwrap();
+    let e = refusal(&good, &["wall.0.center=[2.5, 0.4]"]);
+    assert!(
+        e.contains("wall[0].center") && e.contains("in the domain"),
+        "{e}"
+    );
+    let e = refusal(&good, &["wall.0.radius=-0.1"]);
+    assert!(e.contains("wall[0].radius"), "{e}");
+    let e = refusal(&good.replace("radius = 0.1\n", ""), &[]);
+    assert!(e.contains("wall[0]") && e.contains("radius"), "{e}");
+    let e = refusal(&good, &["wall.0.face=\"y-\""]);
+    assert!(e.contains("wall[0]"), "{e}");
+}

@@ -1041,6 +1041,15 @@ impl Case {
         for (i, w) in self.wall.iter().enumerate() {
             let names: Vec<&str> = self.fluid.iter().map(|f| f.name.as_str()).collect();
             w.validate(i, d, &names)?;
+            if let Some(c) = &w.center
+                && let Some(k) =
+                    (0..d).find(|&k| !(c[k] >= self.domain.lo[k] && c[k] <= self.domain.hi[k]))
+            {
+                return Err(format!(
+                    "key `wall[{i}].center`: the ball's centre must lie in the domain (axis {k}: {} outside {} … {})",
+                    c[k], self.domain.lo[k], self.domain.hi[k]
+                ));
+            }
             if let Some((a, up)) = w.face() {
                 if let Some(j) = self.wall[..i]
                     .iter()
