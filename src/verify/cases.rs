@@ -359,7 +359,7 @@ pub fn oscillating_drop(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<Che
     let text = drop_case_text("oscillating drop", 2, ppd, ratio, box_d, mu_l, t_end, None);
     let mut sim = setup::<2>(&text, "oscillating drop");
     relax_and_impose_mode2(&mut sim, t_relax, 0.5 * box_d, r, omega, "oscillating drop");
-    let (ts, qs) = sample_quadrupole(&mut sim, t_end, "oscillating drop");
+    let (ts, qs) = sample_moment(&mut sim, t_end, "oscillating drop", |s| quadrupole(s, 1));
     let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.6 * omega, 1.4 * omega);
     let (w_visc, beta_visc) =
         super::capillary_wave::viscous_mode_2d(2, r, rho_i, mu_l, rho_o, mu_l / ratio, 1.0)
@@ -428,7 +428,7 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
             ]
         };
     }
-    let (ts, qs) = sample_quadrupole(&mut sim, t_end, "oscillating drop 3D");
+    let (ts, qs) = sample_moment(&mut sim, t_end, "oscillating drop 3D", |s| quadrupole(s, 1));
     let (w, beta) = fit_damped_oscillation(&ts, &qs, 0.5 * omega, 1.5 * omega);
     let two_pi = 2.0 * std::f64::consts::PI;
     vec![Check {
@@ -456,12 +456,13 @@ fn relax_viscous<const D: usize>(sim: &mut Simulation<D>, t_relax: f64, name: &s
     sim.model.mu = mu0;
 }
 
-/// Runs to `t_end`, sampling the liquid's [`quadrupole`] every fourth
-/// step: (time since the start, moment).
-fn sample_quadrupole<const D: usize>(
+/// Runs to `t_end`, sampling `moment` (e.g. the liquid's [`quadrupole`])
+/// every fourth step: (time since the start, moment).
+pub(crate) fn sample_moment<const D: usize>(
     sim: &mut Simulation<D>,
     t_end: f64,
     name: &str,
+    moment: impl Fn(&Simulation<D>) -> f64,
 ) -> (Vec<f64>, Vec<f64>) {
     let t0 = sim.t;
     let (mut ts, mut qs) = (Vec::new(), Vec::new());
@@ -470,7 +471,7 @@ fn sample_quadrupole<const D: usize>(
             .unwrap_or_else(|e| panic!("{name} failed: {e}"));
         if sim.step.is_multiple_of(4) {
             ts.push(sim.t - t0);
-            qs.push(quadrupole(sim, 1));
+            qs.push(moment(sim));
         }
     }
     (ts, qs)

@@ -643,16 +643,8 @@ radius = {r:?}
             .map(|i| p.m[i] * ((p.x[i][0] - cx).powi(2) - (p.x[i][1] - cy).powi(2)))
             .sum::<f64>()
     };
-    let t0 = sim.t;
-    let (mut ts, mut qs) = (Vec::new(), Vec::new());
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("{name} drop oscillation failed: {e}"));
-        if sim.step.is_multiple_of(4) {
-            ts.push(sim.t - t0);
-            qs.push(quad(&sim));
-        }
-    }
+    let (ts, qs) =
+        super::cases::sample_moment(&mut sim, t_end, &format!("{name} drop oscillation"), quad);
     OscillationSeries {
         name,
         t: ts,
