@@ -82,6 +82,10 @@ pub struct Particles<const D: usize> {
     /// phase k alone (`i * nphase + k`), which a fluid particle of phase k
     /// sees (see [`crate::boundary::walls`]); unused for fluid particles.
     pub pwall: Vec<f64>,
+    /// Fluid particles next to another fluid: the Shepard mean pressure of
+    /// their own fluid in their support (see [`crate::physics::pressure`]);
+    /// written each evaluation before the force pass, empty when unused.
+    pub p_own: Vec<f64>,
     /// Curvature of the particle's strongest interface (for output).
     pub curv: Vec<f64>,
     /// Index of the strongest interface's other phase (for output), or 255.
@@ -142,6 +146,7 @@ impl<const D: usize> Particles<D> {
             nmag: vec![0.0; n * nphase],
             cfrac: vec![0.0; n * nphase],
             pwall: vec![0.0; n * nphase],
+            p_own: Vec::new(),
             curv: vec![0.0; n],
             dominant: vec![255; n],
             grad_c: vec![[0.0; D]; n],
@@ -313,6 +318,7 @@ impl<const D: usize> Particles<D> {
             normal: pick(&self.normal, &flat),
             nmag: pick(&self.nmag, &flat),
             cfrac: pick(&self.cfrac, &flat),
+            p_own: Vec::new(),
             pwall: pick(&self.pwall, &flat),
             curv: pick(&self.curv, idx),
             dominant: pick(&self.dominant, idx),
@@ -425,6 +431,9 @@ impl<const D: usize> Particles<D> {
                         self.normal[g * np + q] = flip(&self.normal[s * np + q], mask);
                         self.nmag[g * np + q] = self.nmag[s * np + q];
                     }
+                    if !self.p_own.is_empty() {
+                        self.p_own[g] = self.p_own[s];
+                    }
                 }
             }
         }
@@ -519,6 +528,7 @@ impl<const D: usize> Particles<D> {
             normal: d.vecs()?,
             nmag: d.f64s()?,
             cfrac: d.f64s()?,
+            p_own: Vec::new(),
             pwall: d.f64s()?,
             curv: d.f64s()?,
             dominant: d.bytes()?,

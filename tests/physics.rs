@@ -92,3 +92,14 @@ fn oscillating_drop_3d_at_droplet_resolution() {
     // period within 10 % of Lamb's inviscid value
     assert_checks(&cases::oscillating_drop_3d(12.0, 83.0, 2.0, 0.10));
 }
+
+#[test]
+fn flat_interface_at_rest_stays_at_rest() {
+    // Density ratio 83, σ = 1, velocity noise 1e-6 on the lattice: the
+    // kinetic energy after one time unit must not exceed the initial one
+    // (an unforced fluid at rest). Measured with the default forms: see
+    // the note printed by the check; with the density-weighted pressure
+    // and the harmonic viscosity mean the first gas layer oscillates
+    // along the normal and the energy grows by orders of magnitude.
+    assert_checks(&cases::flat_interface_at_rest(1.0));
+}

@@ -102,7 +102,7 @@ pub fn model(c: &Case) -> Model {
         eta2: 0.01 * dx * dx,
         visc_mean: n
             .viscosity_mean
-            .unwrap_or(crate::physics::ViscosityMean::Arithmetic),
+            .unwrap_or(crate::physics::ViscosityMean::Interface),
         body_force,
         shifting: n.shifting.unwrap_or(0.0),
         rigid: std::array::from_fn(|k| c.fluid.get(k).is_some_and(|f| f.rigid == Some(true))),
@@ -116,7 +116,7 @@ pub fn model(c: &Case) -> Model {
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n
             .pressure_form
-            .unwrap_or(crate::physics::PressureForm::DensityWeighted),
+            .unwrap_or(crate::physics::PressureForm::Split),
     }
 }
 

@@ -590,11 +590,14 @@ pub struct Numerics {
     /// `neighbors::skin`.
     #[serde(default)]
     pub adaptive_skin: Option<bool>,
-    /// How the viscosities of two fluids combine in (6): "arithmetic"
-    /// (default, the paper's) or "harmonic", see `physics::viscosity`.
+    /// How the viscosities of two fluids combine in (6): "interface"
+    /// (default: harmonic for shear, arithmetic for the relative velocity
+    /// along the interface normal), "harmonic" or "arithmetic" (the
+    /// paper's), see `physics::viscosity`.
     #[serde(default)]
     pub viscosity_mean: Option<ViscosityMean>,
-    /// Pressure-gradient form: "density-weighted" (default) or "colagrossi"
+    /// Pressure-gradient form: "split" (default: density-weighted smooth
+    /// pressures, shared fluctuations), "density-weighted" or "colagrossi"
     /// (the paper's eq. 5), see `physics::pressure`.
     #[serde(default)]
     pub pressure_form: Option<crate::physics::PressureForm>,
@@ -1577,9 +1580,9 @@ impl Case {
         n.shifting.get_or_insert(2.0);
         n.skin.get_or_insert(0.15);
         n.adaptive_skin.get_or_insert(true);
-        n.viscosity_mean.get_or_insert(ViscosityMean::Arithmetic);
+        n.viscosity_mean.get_or_insert(ViscosityMean::Interface);
         n.pressure_form
-            .get_or_insert(crate::physics::PressureForm::DensityWeighted);
+            .get_or_insert(crate::physics::PressureForm::Split);
         n.body_force.get_or_insert(vec![0.0; d]);
         n.wall_repulsion_distance.get_or_insert(0.75);
         n.wall_repulsion_strength.get_or_insert(1.0);

@@ -277,6 +277,7 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
                             put_vec(&mut e, &p.normal[i * np + q]);
                             e.f64(p.nmag[i * np + q]);
                         }
+                        e.f64(p.p_own.get(i).copied().unwrap_or(0.0));
                     }
                 }
             }
@@ -320,6 +321,10 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
                         for q in 0..np {
                             p.normal[g * np + q] = get_vec(&mut d)?;
                             p.nmag[g * np + q] = d.f64()?;
+                        }
+                        let po = d.f64()?;
+                        if let Some(s) = p.p_own.get_mut(g) {
+                            *s = po;
                         }
                     }
                 }

@@ -25,6 +25,12 @@
 //! from scalar loads instead of the gathered tag cost 15 % more; a call
 //! for wall neighbours inside the lane loop another 10–15 % (the lane sums
 //! then lived in stack memory), so walls are added after it.
+//!
+//! With the default `interface` viscosity mean, a particle next to
+//! another fluid adds the interface-normal viscous part one neighbour at
+//! a time ([`interface_normal_viscosity`], see `viscosity.rs`); the split
+//! pressure form reads the own-fluid Shepard pressures of
+//! [`pressure::own_pressure_pass`] in the lanes.
 
 use super::{Model, pressure, viscosity};
 use crate::boundary::walls;
@@ -65,6 +71,13 @@ pub fn force_pass_with<const D: usize>(
     g.copy_from_slice(&model.body_force[..D]);
     // combined viscosity of every pair of phases, looked up in the loop
     let mu_pair = mu_pairs(model, np);
+    let normal_visc = surface && model.visc_mean == super::ViscosityMean::Interface;
+    let mut excess = [[0.0; MAX_PHASES]; MAX_PHASES];
+    for a in 0..np {
+        for b in 0..np {
+            excess[a][b] = model.visc_mean.normal_excess(model.mu[a], model.mu[b]);
+        }
+    }
     let tag = particle_tags(kind, phase);
     let ctx = Ctx {
         tag: &tag,
@@ -75,6 +88,7 @@ pub fn force_pass_with<const D: usize>(
         rho,
         kind,
         pwall,
+        p_own: &p.p_own,
         np,
         kernel: k,
         eta2,
@@ -164,6 +178,9 @@ pub fn force_pass_with<const D: usize>(
                 }
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
+            if normal_visc && !is_pure {
+                interface_normal_viscosity(&ctx, &pc, normal, &excess, list, &mut f);
+            }
             // curvature sums for each interface of i
             let (num, den) = if iface {
                 let cc = CurvCtx {
@@ -237,6 +254,55 @@ pub fn force_pass_with<const D: usize>(
         });
 }
 
+/// The interface-normal part of the viscous term for
+/// [`super::ViscosityMean::Interface`]: for every fluid neighbour j of
+/// another phase, `F_ij += V_i V_j Δμ F(r) r²/(r² + η²) (v_ij·n̂) n̂` with
+/// Δμ the arithmetic minus the harmonic mean and n̂ the pair's interface
+/// normal, `n_i − n_j` normalised (i's unit normal towards j's phase minus
+/// j's towards i's; either may be missing). Antisymmetric in i and j.
+fn interface_normal_viscosity<const D: usize>(
+    ctx: &Ctx<'_, D>,
+    pc: &PairCtx<'_>,
+    normal: &[[f64; D]],
+    excess: &[[f64; MAX_PHASES]; MAX_PHASES],
+    list: &[u32],
+    f: &mut [f64; D],
+) {
+    let (i, phi, np) = (pc.i, pc.phi, ctx.np);
+    let k = &ctx.kernel;
+    for &j in list {
+        let j = j as usize;
+        if ctx.kind[j] != FLUID {
+            continue;
+        }
+        let phj = (ctx.tag[j] & PHASE_TAG) as usize;
+        if phj == phi || excess[phi][phj] == 0.0 {
+            continue;
+        }
+        let d = sub(&ctx.x[i], &ctx.x[j]);
+        let r2 = dot(&d, &d);
+        if r2 >= k.support2 {
+            continue;
+        }
+        let nv = sub(&normal[i * np + phj], &normal[j * np + phi]);
+        let nn = dot(&nv, &nv);
+        if nn == 0.0 {
+            continue;
+        }
+        let dv = sub(&ctx.v[i], &ctx.v[j]);
+        let s = viscosity::pair_coefficient(
+            pc.voli,
+            ctx.vol[j],
+            excess[phi][phj],
+            k.f(r2.sqrt()),
+            r2,
+            ctx.eta2,
+        ) * dot(&dv, &nv)
+            / nn;
+        axpy(f, s, &nv);
+    }
+}
+
 /// Bit of a particle's tag that marks a wall particle.
 pub(crate) const WALL_TAG: i32 = 0x100;
 /// Bits of a particle's tag that hold its phase.
@@ -265,6 +331,8 @@ pub(crate) struct Ctx<'a, const D: usize> {
     rho: &'a [f64],
     kind: &'a [u8],
     pwall: &'a [f64],
+    /// Own-fluid Shepard pressures (`Particles::p_own`) for the split form.
+    p_own: &'a [f64],
     np: usize,
     kernel: crate::kernel::Kernel,
     eta2: f64,
@@ -286,6 +354,7 @@ impl<'a, const D: usize> Ctx<'a, D> {
             rho: &p.rho,
             kind: &p.kind,
             pwall: &p.pwall,
+            p_own: &p.p_own,
             np: p.nphase,
             kernel: model.kernel,
             eta2: model.eta2,
@@ -399,6 +468,23 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 pressure::PressureForm::DensityWeighted => {
                     let rhoj = V::gather_at(rhob, idx);
                     let pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                    volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
+                }
+                pressure::PressureForm::Split => {
+                    let rhoj = V::gather_at(rhob, idx);
+                    let mut pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                    let cross = other & fluid;
+                    if !PURE && cross != 0 && !ctx.p_own.is_empty() {
+                        // density-weighted smooth parts, shared fluctuations
+                        let (oi, oj) = (
+                            V::splat(ctx.p_own[i]),
+                            V::gather_at(ctx.p_own.as_ptr(), idx),
+                        );
+                        let half = V::splat(0.5);
+                        let smooth = rhoj.mul_add(oi, rhoi.mul(oj)).div(rhoi.add(rhoj));
+                        let fluct = half.mul(pi.sub(oi).add(prj.sub(oj)));
+                        pt = pt.keep(!cross).add(smooth.add(fluct).keep(cross));
+                    }
                     volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
                 }
             }

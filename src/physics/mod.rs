@@ -112,8 +112,14 @@ pub fn evaluate_with<const D: usize>(
         crate::boundary::walls::wall_pass(p, nl, model);
         p.refresh_halo(HaloFields::Wall);
     }
+    let split = model.pressure_form == PressureForm::Split && model.nphase() > 1;
+    if split {
+        pressure::own_pressure_pass(p, nl, model);
+    }
     if model.surface_tension {
         surface::normal_pass(p, nl, model);
+    }
+    if model.surface_tension || split {
         p.refresh_halo(HaloFields::Normals);
     }
     forces::force_pass(p, nl, model);

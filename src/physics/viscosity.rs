@@ -3,24 +3,43 @@
 //! with `η² = 0.01 h²`.
 //!
 //! As a pair force: `F_ij = V_i V_j μ̃_ij (r_ij·∇W_ij)/(r_ij² + η²) v_ij`, where
-//! `μ̃_ij = μ_i + μ_j` (the paper's arithmetic mean, doubled; the default)
-//! or `μ̃_ij = 4 μ_i μ_j/(μ_i + μ_j)` (twice the harmonic mean). Same-phase
-//! pairs give the same value with either choice.
+//! μ̃_ij is, by `numerics.viscosity_mean`,
 //!
-//! **Which mean across an interface (issue 18, open).** The shear stress
-//! is continuous across an interface, so a pair straddling it is two
-//! resistances in series, `r/2 (1/μ_i + 1/μ_j)`: the harmonic mean (Hu &
-//! Adams 2006). The arithmetic mean gives a gas particle next to a fuel
-//! drop 43 times its own viscosity and glues a gas shell one kernel support
-//! thick to the drop. Measured on the 3D fuel drop at We 10, 8 per d0, made
-//! rigid (`fluid.rigid`) so that only the aerodynamics differ: early drag
-//! (0.1–0.5 t*) 1.89 arithmetic, 0.49 harmonic (a steady sphere at Re 375:
-//! 0.63); this is what doubles the 3D drop's drag. The harmonic mean is
-//! not the default yet because, with the CSF force at density ratio 83, it
-//! lets the interface go unstable: the 2D mode-2 oscillation at 20 per
-//! diameter (μ_l = 0.01) gains kinetic energy 250-fold in two time units
-//! and its period fit fails (30 per d: 1.81 against 0.916), where the
-//! arithmetic mean gives +1.8 % (docs/verification.md).
+//! * `arithmetic`: `μ_i + μ_j` (the paper's mean, doubled);
+//! * `harmonic`: `4 μ_i μ_j/(μ_i + μ_j)` (twice the harmonic mean);
+//! * `interface` (the default): harmonic, plus, for a pair of two fluids,
+//!   the difference to the arithmetic mean acting on the relative velocity
+//!   along the pair's interface normal n̂ only,
+//!   `F_ij += V_i V_j (μ̃_a − μ̃_h) (r_ij·∇W_ij)/(r_ij² + η²) (v_ij·n̂) n̂`,
+//!   with `n̂ = (n_i − n_j)/|n_i − n_j|` from the unit normals of (9) (i's
+//!   towards j's fluid, j's towards i's), so F_ji = −F_ij.
+//!
+//! Same-phase pairs give the same value with every choice.
+//!
+//! **Why.** The shear stress is continuous across an interface, so for
+//! the tangential velocity a pair straddling it is two resistances in
+//! series: the harmonic mean (Hu & Adams 2006). The arithmetic mean gives a
+//! gas particle next to a fuel drop 43 times its own viscosity and glues a
+//! gas shell one kernel support thick to the drop: the 3D fuel drop at We
+//! 10, 8 per d0, made rigid, has an early drag (0.1–0.5 t*) of 1.89 with
+//! it, 0.49 with the harmonic mean and 0.84 with `interface`. The harmonic
+//! mean alone lets the gas next to a heavy fluid go unstable: the
+//! density-weighted pressure (`pressure.rs`) makes a gas particle's pair
+//! force with the liquid respond to the gas's own pressure only, and the
+//! first gas layer oscillates along the normal with growing amplitude
+//! (flat interface at rest, density ratio 83, σ = 0: velocity × 5·10⁶
+//! in 0.3 time units from round-off; arithmetic mean or Colagrossi's form
+//! (5): none). The normal relative velocity of the two sides is
+//! continuous in the continuum, so a stiff coupling of it is consistent,
+//! and it damps exactly that mode: the 2D mode-2 oscillation at ratio 83
+//! (30 per d) rings within 2.1 % of the viscous normal mode with the
+//! theory's damping (0.163 against 0.163; arithmetic +2.3 %, 0.154;
+//! harmonic unstable). It does add drag where the gas is stopped by the
+//! drop (the rigid drop's 0.49 → 0.84; a steady sphere at that Re has
+//! 0.63, which an impulsively started one exceeds early on); how much of
+//! that is right needs the resolved sphere of `verify::drag`.
+//! Measurements: docs/verification.md. Where no interface
+//! normal exists (no surface tension) `interface` is the harmonic mean.
 
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +51,10 @@ pub enum ViscosityMean {
     Arithmetic,
     /// 4 μ_i μ_j / (μ_i + μ_j).
     Harmonic,
+    /// Harmonic, except for the relative velocity along the interface
+    /// normal of a pair of two fluids, which gets the arithmetic mean (see
+    /// the module docs). The default.
+    Interface,
 }
 
 impl ViscosityMean {
@@ -40,13 +63,28 @@ impl ViscosityMean {
     pub fn combine(self, mi: f64, mj: f64) -> f64 {
         match self {
             ViscosityMean::Arithmetic => mi + mj,
-            ViscosityMean::Harmonic => {
+            ViscosityMean::Harmonic | ViscosityMean::Interface => {
                 if mi + mj > 0.0 {
                     4.0 * mi * mj / (mi + mj)
                 } else {
                     0.0
                 }
             }
+        }
+    }
+}
+
+impl ViscosityMean {
+    /// The extra combined viscosity of the interface-normal relative
+    /// velocity of a pair of two fluids: arithmetic minus harmonic for
+    /// [`ViscosityMean::Interface`], else 0.
+    #[inline(always)]
+    pub fn normal_excess(self, mi: f64, mj: f64) -> f64 {
+        match self {
+            ViscosityMean::Interface => {
+                ViscosityMean::Arithmetic.combine(mi, mj) - ViscosityMean::Harmonic.combine(mi, mj)
+            }
+            _ => 0.0,
         }
     }
 }

@@ -694,3 +694,61 @@ fluid = "gas"
         ),
     }]
 }
+
+/// A flat liquid layer at rest in gas (2D, periodic 2.5 × 2.5, the layer
+/// 1 thick, density ratio 83, σ = 1, μ_l = 0.01, μ_g = μ_l/83, dx = 0.05):
+/// the unforced fluid on its lattice is in equilibrium, so velocity noise
+/// (a fixed pseudo-random sequence of amplitude 1e-6) can only decay: the
+/// kinetic energy at `t_end` over the initial one is at most 1 (its
+/// elastic energy starts at zero). Checked against 0 with tolerance 1.
+/// The density-weighted pressure with the harmonic viscosity mean fails
+/// it by many orders of magnitude (see `physics::pressure`).
+pub fn flat_interface_at_rest(t_end: f64) -> Vec<Check> {
+    let text = drop_case_text("flat interface", 2, 20.0, 83.0, 2.5, 0.01, t_end, None);
+    let i = text
+        .find("shape = \"sphere\"")
+        .expect("the drop case has a sphere region");
+    let text = format!(
+        "{}shape = \"box\"\nlo = [-1.0, 0.75]\nhi = [10.0, 1.75]\n",
+        &text[..i]
+    )
+    .replace("particles_per_diameter = 20.0", "dx = 0.05");
+    let mut sim = setup::<2>(&text, "flat interface");
+    let mut seed = 2024u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for i in 0..sim.p.n_owned {
+        for k in 0..2 {
+            sim.p.v[i][k] = 2e-6 * rnd();
+        }
+    }
+    let ke = |s: &Simulation<2>| -> f64 {
+        (0..s.p.n_owned)
+            .map(|i| 0.5 * s.p.m[i] * norm2(&s.p.v[i]))
+            .sum()
+    };
+    let ke0 = ke(&sim);
+    let mut ke_max = 0.0f64;
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("flat interface failed: {e}"));
+        ke_max = ke_max.max(ke(&sim));
+    }
+    vec![Check {
+        case: "flat interface at rest, ratio 83".into(),
+        quantity: "kinetic energy at the end / initial".into(),
+        measured: ke(&sim) / ke0,
+        expected: 0.0,
+        tolerance: 1.0,
+        note: format!(
+            "largest ratio on the way {:.3e}; {} particles, {} steps",
+            ke_max / ke0,
+            sim.p.n_owned,
+            sim.step
+        ),
+    }]
+}
