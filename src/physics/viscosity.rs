@@ -22,7 +22,8 @@
 //! gas particle next to a fuel drop 43 times its own viscosity and glues a
 //! gas shell one kernel support thick to the drop: the 3D fuel drop at We
 //! 10, 8 per d0, made rigid, has an early drag (0.1–0.5 t*) of 1.89 with
-//! it, 0.49 with the harmonic mean and 0.84 with `interface`. The harmonic
+//! it, 0.49 with the harmonic mean and 0.84 with `interface` (0.78 with
+//! the split pressure, the defaults). The harmonic
 //! mean alone lets the gas next to a heavy fluid go unstable: the
 //! density-weighted pressure (`pressure.rs`) makes a gas particle's pair
 //! force with the liquid respond to the gas's own pressure only, and the
@@ -35,7 +36,7 @@
 //! (30 per d) rings within 2.1 % of the viscous normal mode with the
 //! theory's damping (0.163 against 0.163; arithmetic +2.3 %, 0.154;
 //! harmonic unstable). It does add drag where the gas is stopped by the
-//! drop (the rigid drop's 0.49 → 0.84; a steady sphere at that Re has
+//! drop (the rigid drop's 0.49 → 0.84/0.78; a steady sphere at that Re has
 //! 0.63, which an impulsively started one exceeds early on); how much of
 //! that is right needs the resolved sphere of `verify::drag`.
 //! Measurements: docs/verification.md. Where no interface
