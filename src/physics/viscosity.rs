@@ -73,9 +73,7 @@ impl ViscosityMean {
             }
         }
     }
-}
 
-impl ViscosityMean {
     /// The extra combined viscosity of the interface-normal relative
     /// velocity of a pair of two fluids: arithmetic minus harmonic for
     /// [`ViscosityMean::Interface`], else 0.

@@ -593,6 +593,19 @@ pub fn taylor_green(n: usize, end_time: f64, tol: f64) -> Vec<Check> {
     ]
 }
 
+/// A fixed pseudo-random sequence, uniform in [−1/2, 1/2) (a linear
+/// congruential generator, so that the verification cases are
+/// reproducible bit for bit).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 /// A liquid fragment of `size` particles in gas (density ratio 83, σ = 1,
 /// the gas at rest on a lattice jittered by ±5 % of dx): a fragment below
 /// the resolution must not be driven by its own surface tension (see
@@ -644,13 +657,7 @@ fluid = "gas"
     let mut sim = setup::<2>(&text, "lone particle");
     // jitter every position (a fixed linear congruential sequence), and
     // make the particle nearest the centre liquid
-    let mut seed = 12345u64;
-    let mut rnd = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = uniform(12345);
     for i in 0..sim.p.n_owned {
         for k in 0..2 {
             sim.p.x[i][k] += 0.1 * dx * rnd();
@@ -714,23 +721,13 @@ pub fn flat_interface_at_rest(t_end: f64) -> Vec<Check> {
     )
     .replace("particles_per_diameter = 20.0", "dx = 0.05");
     let mut sim = setup::<2>(&text, "flat interface");
-    let mut seed = 2024u64;
-    let mut rnd = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rnd = uniform(2024);
     for i in 0..sim.p.n_owned {
         for k in 0..2 {
             sim.p.v[i][k] = 2e-6 * rnd();
         }
     }
-    let ke = |s: &Simulation<2>| -> f64 {
-        (0..s.p.n_owned)
-            .map(|i| 0.5 * s.p.m[i] * norm2(&s.p.v[i]))
-            .sum()
-    };
+    let ke = |s: &Simulation<2>| s.diagnostics().kinetic_energy;
     let ke0 = ke(&sim);
     let mut ke_max = 0.0f64;
     while sim.t < t_end * (1.0 - 1e-12) {
