@@ -148,32 +148,13 @@ pub fn build<const D: usize>(
             }
         }
     }
-    let np = p.nphase;
     let bytes: Vec<Vec<u8>> = send
         .iter()
         .map(|list| {
             let mut e = Encoder::default();
             for &(i, s) in list {
                 let i = i as usize;
-                let x: [f64; D] = std::array::from_fn(|k| p.x[i][k] + s[k]);
-                put_vec(&mut e, &x);
-                put_vec(&mut e, &p.v[i]);
-                put_vec(&mut e, &p.a[i]);
-                e.f64(p.m[i]);
-                e.f64(p.rho[i]);
-                e.f64(p.vol[i]);
-                e.f64(p.p[i]);
-                e.u8(p.phase[i]);
-                e.u8(p.kind[i]);
-                e.u32(p.id[i]);
-                for k in 0..np {
-                    put_vec(&mut e, &p.normal[i * np + k]);
-                    e.f64(p.nmag[i * np + k]);
-                    e.f64(p.cfrac[i * np + k]);
-                    e.f64(p.pwall[i * np + k]);
-                }
-                e.f64(p.curv[i]);
-                e.u8(p.dominant[i]);
+                p.put_halo_fields(i, &s, &mut e);
             }
             e.buf
         })
@@ -185,30 +166,7 @@ pub fn build<const D: usize>(
         let mut d = Decoder::new(&b);
         let mut count = 0;
         while !d.is_done() {
-            let r = (|| -> Result<(), crate::checkpoint::CheckpointError> {
-                let x = get_vec::<D>(&mut d)?;
-                let v = get_vec::<D>(&mut d)?;
-                let a = get_vec::<D>(&mut d)?;
-                let (m, rho, vol, pr) = (d.f64()?, d.f64()?, d.f64()?, d.f64()?);
-                let (phase, kind, id) = (d.u8()?, d.u8()?, d.u32()?);
-                let mut per = Vec::with_capacity(np);
-                for _ in 0..np {
-                    per.push((get_vec::<D>(&mut d)?, d.f64()?, d.f64()?, d.f64()?));
-                }
-                let (curv, dominant) = (d.f64()?, d.u8()?);
-                p.push_ghost(
-                    x,
-                    v,
-                    a,
-                    [m, rho, vol, pr],
-                    [phase, kind],
-                    id,
-                    &per,
-                    curv,
-                    dominant,
-                );
-                Ok(())
-            })();
+            let r = p.push_ghost(&mut d);
             if let Err(e) = r {
                 eprintln!("error: rank {me}: ghosts from rank {src} cannot be read: {e}");
                 super::abort(1);
