@@ -326,10 +326,13 @@ impl<const D: usize> Particles<D> {
         struct Write<'a, const D: usize>(&'a mut Encoder, usize, usize, [f64; D]);
         impl<const D: usize> Visit<D> for Write<'_, D> {
             fn field<T: Value<D>>(&mut self, f: &Field, v: &[T]) {
+                if f.halo == Halo::Owned {
+                    return;
+                }
                 let per = f.per(self.2);
                 for k in 0..per {
                     match f.halo {
-                        Halo::Owned => return,
+                        Halo::Owned => unreachable!(),
                         Halo::Position => v[self.1 * per + k].shifted(&self.3).put(self.0),
                         _ => v[self.1 * per + k].put(self.0),
                     }
@@ -368,11 +371,15 @@ impl<const D: usize> Particles<D> {
         struct Mirror<const D: usize>(usize, usize, [f64; D], u8);
         impl<const D: usize> VisitMut<D> for Mirror<D> {
             fn field<T: Value<D>>(&mut self, f: &Field, v: &mut Vec<T>) {
+                if f.halo == Halo::Owned {
+                    // (src may itself be a halo entry, e.g. a ghost's image)
+                    return;
+                }
                 let per = f.per(self.1);
                 for k in 0..per {
                     let s = v[self.0 * per + k];
                     v.push(match f.halo {
-                        Halo::Owned => return,
+                        Halo::Owned => unreachable!(),
                         Halo::Position => s.mirrored(self.3).shifted(&self.2),
                         Halo::Mirrored => s.mirrored(self.3),
                         Halo::Copied => s,
