@@ -1,7 +1,7 @@
 //! Checkpoints: the whole dynamic state of a run in one versioned binary
 //! file with a checksum, written atomically, the last N kept.
 //!
-//! # File format (version 3, little-endian)
+//! # File format (version 4, little-endian)
 //!
 //! | bytes | content |
 //! |---|---|
@@ -37,7 +37,8 @@
 //! serially, with a fresh list (the same state, summed in another order:
 //! within 1e-9 of the uninterrupted run rather than bit for bit). Version 2
 //! added that flag, version 3 the adaptive skin's width and the list's age
-//! before it (see [`crate::neighbors::skin`]).
+//! before it (see [`crate::neighbors::skin`]), version 4 each particle's
+//! resolution level (see [`crate::physics::levels`]).
 //!
 //! # Files
 //!
@@ -51,7 +52,7 @@ use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"DSPHCKPT";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8;
 
 /// FNV-1a 64 of `bytes`.

@@ -88,6 +88,19 @@ impl Kernel {
         }
     }
 
+    /// The normalisation α (W = α w(q)).
+    #[inline]
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+
+    /// The Wendland C2 gradient factor `−5 α / h²` of
+    /// [`f_lanes`](Self::f_lanes).
+    #[inline]
+    pub fn fcoef(&self) -> f64 {
+        -5.0 * self.alpha * self.inv_h * self.inv_h
+    }
+
     /// W(r); zero beyond the support.
     #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
@@ -261,6 +274,39 @@ impl Kernel {
                     f.keep(!small).add(limit.keep(small))
                 }
             }
+        }
+    }
+
+    /// Wendland C2 W and the contributing lanes (`q < 2`) with each lane's
+    /// own 1/h and α: the pair kernels of particles of different sizes
+    /// ([`crate::physics::levels`]).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn w_lanes_each<V: Lanes>(r2: V, inv_h: V, alpha: V) -> (V, u8) {
+        unsafe {
+            let q = r2.sqrt().mul(inv_h);
+            let within = q.lt(V::splat(2.0));
+            let one = V::splat(1.0);
+            let t = q.mul_add(V::splat(-0.5), one).max0();
+            let t2 = t.mul(t);
+            let p = t2.mul(t2).mul(q.mul_add(V::splat(2.0), one));
+            (alpha.mul(p), within)
+        }
+    }
+
+    /// Wendland C2 F (as [`f_lanes`](Self::f_lanes)) with each lane's own
+    /// 1/h and gradient factor [`fcoef`](Self::fcoef).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn f_lanes_each<V: Lanes>(r2: V, inv_h: V, fcoef: V) -> V {
+        unsafe {
+            let q = r2.sqrt().mul(inv_h);
+            let t = q.mul_add(V::splat(-0.5), V::splat(1.0)).max0();
+            fcoef.mul(t.mul(t).mul(t))
         }
     }
 

@@ -24,6 +24,7 @@ pub mod output;
 pub mod parallel;
 pub mod particles;
 pub mod physics;
+pub mod refine;
 pub mod report;
 pub mod run;
 pub mod sim;

@@ -387,53 +387,59 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> std::io:
             }
         })
         .collect();
+    let level: Vec<i32> = p.level[..n].iter().map(|&l| l as i32).collect();
     use vtu::{Field, FieldValues::*};
-    vtu::write_vtu(
-        path,
-        &pts,
-        &[
-            Field {
-                name: "velocity",
-                ncomp: 3,
-                values: F64(&vel),
-            },
-            Field {
-                name: "density",
-                ncomp: 1,
-                values: F64(&p.rho[..n]),
-            },
-            Field {
-                name: "pressure",
-                ncomp: 1,
-                values: F64(&p.p[..n]),
-            },
-            Field {
-                name: "fluid",
-                ncomp: 1,
-                values: I32(&fluid),
-            },
-            Field {
-                name: "kind",
-                ncomp: 1,
-                values: I32(&kind),
-            },
-            Field {
-                name: "normal",
-                ncomp: 3,
-                values: F64(&normal),
-            },
-            Field {
-                name: "curvature",
-                ncomp: 1,
-                values: F64(&p.curv[..n]),
-            },
-            Field {
-                name: "id",
-                ncomp: 1,
-                values: I32(&id),
-            },
-        ],
-    )
+    let mut fields = vec![
+        Field {
+            name: "velocity",
+            ncomp: 3,
+            values: F64(&vel),
+        },
+        Field {
+            name: "density",
+            ncomp: 1,
+            values: F64(&p.rho[..n]),
+        },
+        Field {
+            name: "pressure",
+            ncomp: 1,
+            values: F64(&p.p[..n]),
+        },
+        Field {
+            name: "fluid",
+            ncomp: 1,
+            values: I32(&fluid),
+        },
+        Field {
+            name: "kind",
+            ncomp: 1,
+            values: I32(&kind),
+        },
+        Field {
+            name: "normal",
+            ncomp: 3,
+            values: F64(&normal),
+        },
+        Field {
+            name: "curvature",
+            ncomp: 1,
+            values: F64(&p.curv[..n]),
+        },
+        Field {
+            name: "id",
+            ncomp: 1,
+            values: I32(&id),
+        },
+    ];
+    // the resolution level, with levels (see physics::levels)
+    if sim.model.levels.multi() {
+        fields.push(Field {
+            name: "level",
+            ncomp: 1,
+            values: I32(&level),
+        });
+    }
+    vtu::write_vtu(path, &pts, &fields)
 }
 
 /// The driver's schedule: what a checkpoint needs beyond the simulation.

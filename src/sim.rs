@@ -107,6 +107,11 @@ pub struct Simulation<const D: usize> {
     pub wall_crossings: u64,
     /// Inlets and outlets.
     pub open: OpenBoundaries<D>,
+    /// Resolution levels' regions: particles split and merged where they
+    /// cross an edge ([`crate::refine`]); None with one level.
+    pub refiner: Option<crate::refine::Refiner<D>>,
+    /// Splits and merges so far.
+    pub refined: crate::refine::Changes,
     /// The sudden load, if any.
     pub load: Option<Load<D>>,
     /// The force of the fluid on each wall at the last evaluation (zero
@@ -135,9 +140,9 @@ impl<const D: usize> Simulation<D> {
         open: OpenBoundaries<D>,
     ) -> Result<Self, SimError> {
         let search = if adaptive_skin {
-            NeighborSearch::adaptive(model.kernel.support, skin)
+            NeighborSearch::adaptive(model.levels.max_support(), skin)
         } else {
-            NeighborSearch::new(model.kernel.support, skin)
+            NeighborSearch::new(model.levels.max_support(), skin)
         };
         let mut model = model;
         model.walls = walls.states_at(0.0);
@@ -145,6 +150,8 @@ impl<const D: usize> Simulation<D> {
             walls,
             wall_crossings: 0,
             open,
+            refiner: None,
+            refined: Default::default(),
             t_eval: 0.0,
             load: None,
             obstacle_force: Vec::new(),
@@ -191,11 +198,25 @@ impl<const D: usize> Simulation<D> {
             self.model.walls = self.walls.states_at(self.t + dt);
         }
         self.open.transfer(&mut self.p, self.t + dt, dt);
-        if let Decision::Rebuild(skin) = self.search.check(&self.p, dt) {
+        if let Some(r) = &self.refiner {
+            r.set_h(&mut self.p);
+        }
+        let mut decision = self.search.check(&self.p, dt);
+        if matches!(decision, Decision::Keep)
+            && self.refiner.as_ref().is_some_and(|r| r.due(&self.p))
+        {
+            decision = Decision::Rebuild(self.search.skin);
+        }
+        if let Decision::Rebuild(skin) = decision {
             self.search.skin = skin;
             self.p.clear_halo();
             self.open
                 .apply_pending(&mut self.p, &self.model, self.t + dt);
+            if let Some(r) = &self.refiner {
+                let c = r.apply(&mut self.p, &mut self.open.next_id);
+                self.refined.split += c.split;
+                self.refined.merged += c.merged;
+            }
             self.rebuild_search()?;
         } else {
             self.p.refresh_halo(HaloFields::Kinematics);
@@ -516,7 +537,7 @@ impl<const D: usize> Simulation<D> {
         let p = &self.p;
         let n = p.n_owned;
         let dom = &self.domain;
-        let margin = 2.0 * self.model.kernel.support;
+        let margin = 2.0 * self.model.levels.max_support();
         let bound = self.density_bound;
         let what = |i: usize| -> Option<String> {
             if !p.is_fluid(i) {

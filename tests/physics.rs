@@ -20,6 +20,23 @@ fn taylor_green_decay_rate_and_momentum() {
 }
 
 #[test]
+fn taylor_green_momentum_across_two_resolution_levels() {
+    // a fine band at 40 per unit between coarse ones at 20: particles of
+    // different sizes and smoothing lengths interact with the mean-h pair
+    // kernel, so the momentum holds to round-off (issue 20)
+    assert_checks(&cases::taylor_green_levels(40, 0.5));
+}
+
+#[test]
+fn uniform_flow_through_a_refined_band_conserves_mass_and_momentum() {
+    // particles split where they enter the band (40 per unit) and merged
+    // where they leave it (20 outside), two passages of the box: mass and
+    // momentum to 1e-12 (issue 20's acceptance 1; its pressure noise is
+    // reported, not yet within 1 %)
+    assert_checks(&cases::flow_through_levels(40, 2.0));
+}
+
+#[test]
 #[ignore = "acceptance size; run with --ignored"]
 fn taylor_green_100() {
     assert_checks(&cases::taylor_green(100, 0.5, 0.02));

@@ -302,9 +302,11 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
     }
     let n = p.n_owned;
     let k = model.kernel;
+    let lv = &model.levels;
     let mut g = [0.0; D];
     g.copy_from_slice(&model.body_force[..D]);
     let (x, rho, kind, pf, vf, phase) = (&p.x, &p.rho, &p.kind, &p.p, &p.v, &p.phase);
+    let (level, hs) = (&p.level, &p.hs);
     let wetting = !model.wetting.is_empty();
     // wall entries are written, fluid entries read: gather into a buffer
     type WallValues<const D: usize> = (usize, f64, [f64; D], [f64; MAX_PHASES], [f64; MAX_PHASES]);
@@ -332,7 +334,15 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
                 }
                 let d = sub(&xi, &x[j]);
                 let r2 = norm2(&d);
-                if r2 >= k.support2 {
+                // with levels: the pair kernel, each fluid particle
+                // weighted by its lattice volume (see physics::levels)
+                let (kp, weight) = if lv.multi() {
+                    let (a, b) = (level[i] as usize, level[j] as usize);
+                    (lv.pair(hs[i], hs[j]), lv.ratio[a][b])
+                } else {
+                    (k, 1.0)
+                };
+                if r2 >= kp.support2 {
                     continue;
                 }
                 if let Some(n) = &side
@@ -340,7 +350,11 @@ pub fn wall_pass<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model:
                 {
                     continue;
                 }
-                let w = k.w_r2(r2);
+                let w = if lv.multi() {
+                    kp.w_r2(r2) * weight
+                } else {
+                    kp.w_r2(r2)
+                };
                 sw += w;
                 let mut gd = 0.0;
                 for c in 0..D {

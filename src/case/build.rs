@@ -93,6 +93,10 @@ pub fn model(c: &Case) -> Model {
         body_force[..g.len()].copy_from_slice(g);
     }
     Model {
+        levels: crate::physics::levels::Levels::new(
+            &kernel,
+            c.refinement.as_ref().map_or(1, |r| r.levels),
+        ),
         kernel,
         eos,
         mu,
@@ -117,7 +121,11 @@ pub fn model(c: &Case) -> Model {
         contact_line: Box::new(contact_line(c, &sigma, phase_sigma.is_some())),
         phase_sigma,
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
-        pressure_form: n.pressure_form.unwrap_or(defaults::PRESSURE_FORM),
+        pressure_form: n.pressure_form.unwrap_or(if c.refinement.is_some() {
+            crate::physics::PressureForm::Colagrossi
+        } else {
+            defaults::PRESSURE_FORM
+        }),
     }
 }
 
@@ -334,137 +342,10 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
     let per = c.periodic();
     let periodic: [bool; D] = std::array::from_fn(|k| per[k]);
-    let counts: [usize; D] =
-        std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
-    let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
-    let dv: f64 = spacing.iter().product();
-    let walls = walls::<D>(c);
-    // layers of wall particles behind each face wall
-    let support = model.kernel.support;
-    let layers: [usize; D] =
-        std::array::from_fn(|k| (support / spacing[k] - 1e-9).ceil().max(1.0) as usize);
-    let mut face_wall = [[None; 2]; D];
-    for (w, s) in walls.specs.iter().enumerate() {
-        if let WallGeometry::Face { axis, upper, .. } = s.geometry {
-            face_wall[axis][upper as usize] = Some(w);
-        }
-    }
-    let mut face_open = [[None; 2]; D];
-    for (b, o) in c.open.iter().enumerate() {
-        if let Some((axis, upper)) = super::parse_face(&o.face) {
-            face_open[axis][upper as usize] = Some(b);
-        }
-    }
-    // behind a face: a wall, an open boundary's buffer zone (one layer
-    // deeper, see boundary::open), or nothing; walls continue alongside
-    // the buffer zones
-    let ext = |k: usize, side: usize| {
-        if face_wall[k][side].is_some() {
-            layers[k]
-        } else if face_open[k][side].is_some() {
-            layers[k] + 1
-        } else {
-            0
-        }
-    };
-    let ext_lo: [usize; D] = std::array::from_fn(|k| ext(k, 0));
-    let ext_hi: [usize; D] = std::array::from_fn(|k| ext(k, 1));
-    let counts_ext: [usize; D] = std::array::from_fn(|k| counts[k] + ext_lo[k] + ext_hi[k]);
-    let shapes: Vec<(usize, Shape, Option<Vec<f64>>)> = c
-        .region
-        .iter()
-        .map(|r| {
-            (
-                c.fluid_index(&r.fluid).unwrap_or(0),
-                r.shape(),
-                r.velocity.clone(),
-            )
-        })
-        .collect();
-    let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
-    let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
-    let total: usize = counts_ext.iter().product();
-    // exact-volume spheres: the lattice points (linear index) nearest the
-    // centre, as many as fill the sphere's volume (halved by each symmetry
-    // plane through the centre)
-    let position_of = |lin: usize| -> Option<[f64; D]> {
-        let mut rem = lin;
-        let mut pos = [0.0; D];
-        let mut inside_dom = true;
-        for k in (0..D).rev() {
-            let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
-            rem /= counts_ext[k];
-            pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
-            inside_dom &= ik >= 0 && ik < counts[k] as i64;
-        }
-        inside_dom.then_some(pos)
-    };
-    let exact: Vec<Option<Vec<usize>>> = c
-        .region
-        .iter()
-        .zip(&shapes)
-        .map(|(r, (_, s, _))| {
-            let Shape::Sphere {
-                center,
-                radius,
-                mode,
-                ..
-            } = s
-            else {
-                return None;
-            };
-            if !r.exact_volume.unwrap_or(false) || *mode != 0 {
-                return None;
-            }
-            let mut frac = 1.0;
-            for k in 0..D {
-                for b in [lo[k], hi[k]] {
-                    if (b - center[k]).abs() < 1e-9 * radius {
-                        frac *= 0.5;
-                    } else if (b - center[k]).abs() < *radius {
-                        return None; // cut by the domain otherwise: no exact volume
-                    }
-                }
-            }
-            let vol = if D == 3 {
-                4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
-            } else {
-                std::f64::consts::PI * radius * radius
-            };
-            let n_target = (frac * vol / dv).round() as usize;
-            let reach = (radius + 2.0 * spacing.iter().copied().fold(0.0, f64::max)).powi(2);
-            let mut cand: Vec<(f64, usize)> = (0..total)
-                .filter_map(|lin| {
-                    let p = position_of(lin)?;
-                    let d2: f64 = (0..D).map(|k| (p[k] - center[k]).powi(2)).sum();
-                    (d2 < reach).then_some((d2, lin))
-                })
-                .collect();
-            cand.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-            let mut chosen: Vec<usize> = cand.iter().take(n_target).map(|c| c.1).collect();
-            chosen.sort_unstable();
-            Some(chosen)
-        })
-        .collect();
-    let eos = &model.eos;
-    // hydrostatic pressure: height s = x·e against g, from the domain's top
-    let g: [f64; D] = std::array::from_fn(|k| model.body_force[k]);
-    let gmag = crate::vector::norm2(&g).sqrt();
-    let hydro = c.initial.hydrostatic.unwrap_or(false) && gmag > 0.0;
-    let up: [f64; D] = std::array::from_fn(|k| if gmag > 0.0 { -g[k] / gmag } else { 0.0 });
-    let s_top: f64 = (0..D)
-        .map(|k| {
-            if up[k] > 0.0 {
-                up[k] * hi[k]
-            } else {
-                up[k] * lo[k]
-            }
-        })
-        .sum();
-    let v_lat = lattice_volume(&model.kernel, &spacing);
+    let refine = c.refinement.as_ref().map(|r| r.refiner::<D>(c));
     let mut p = Particles::new(
         c.fluid.len(),
-        Vec::with_capacity(total),
+        Vec::new(),
         Vec::new(),
         Vec::new(),
         Vec::new(),
@@ -472,119 +353,264 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
     );
     let lx = hi[0] - lo[0];
     let mut next_id = 0u32;
-    for lin in 0..total {
-        let mut rem = lin;
-        let mut pos = [0.0; D];
-        // the face wall this lattice point is deepest behind, if any, else
-        // the open boundary
-        let mut behind: Option<(usize, i64)> = None;
-        let mut behind_open: Option<(usize, i64)> = None;
-        for k in (0..D).rev() {
-            let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
-            rem /= counts_ext[k];
-            pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
-            let depth = if ik < 0 {
-                -ik
-            } else {
-                ik - counts[k] as i64 + 1
-            };
-            if depth > 0 {
-                let side = (ik >= 0) as usize;
-                if let Some(w) = face_wall[k][side] {
-                    if behind.is_none_or(|(_, d)| depth >= d) {
-                        behind = Some((w, depth));
-                    }
-                } else if let Some(b) = face_open[k][side]
-                    && behind_open.is_none_or(|(_, d)| depth >= d)
-                {
-                    behind_open = Some((b, depth));
-                }
+    for level in 0..model.levels.count {
+        // the level's lattice (one level: the case's), see physics::levels
+        let scale = model.levels.scale[level];
+        let kernel = &model.levels.pair(scale, scale);
+        let counts: [usize; D] =
+            std::array::from_fn(|k| (((hi[k] - lo[k]) / (dx * scale)).round() as usize).max(1));
+        let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
+        let dv: f64 = spacing.iter().product();
+        let walls = walls::<D>(c);
+        // layers of wall particles behind each face wall
+        let support = kernel.support;
+        let layers: [usize; D] =
+            std::array::from_fn(|k| (support / spacing[k] - 1e-9).ceil().max(1.0) as usize);
+        let mut face_wall = [[None; 2]; D];
+        for (w, s) in walls.specs.iter().enumerate() {
+            if let WallGeometry::Face { axis, upper, .. } = s.geometry {
+                face_wall[axis][upper as usize] = Some(w);
             }
         }
-        if behind.is_none()
-            && let Some((b, _)) = behind_open
-        {
-            let o = &c.open[b];
-            let (fluid, vel) = match o.kind {
-                super::OpenCaseKind::Inlet => (
-                    o.fluid
-                        .as_deref()
-                        .and_then(|f| c.fluid_index(f))
-                        .unwrap_or(bg),
-                    o.velocity.clone().unwrap_or_else(|| vec![0.0; D]),
-                ),
-                super::OpenCaseKind::Outlet => (bg, u0.clone()),
-            };
-            let r0 = eos[fluid].rho0;
-            let vv: [f64; D] = std::array::from_fn(|k| vel[k]);
-            p.push_owned(
-                pos,
-                vv,
-                r0 * v_lat,
-                r0,
-                fluid as u8,
-                BUFFER0 + b as u8,
-                next_id,
-            );
-            next_id += 1;
-            continue;
+        let mut face_open = [[None; 2]; D];
+        for (b, o) in c.open.iter().enumerate() {
+            if let Some((axis, upper)) = super::parse_face(&o.face) {
+                face_open[axis][upper as usize] = Some(b);
+            }
         }
-        let wall_of = behind
-            .map(|(w, _)| w)
-            .or_else(|| walls.specs.iter().position(|s| s.geometry.contains(&pos)));
-        if let Some(w) = wall_of {
-            let g = &walls.specs[w].geometry;
-            // of an obstacle only the shell within one support of its surface
-            if g.is_obstacle() && g.depth(&pos) > support {
+        // behind a face: a wall, an open boundary's buffer zone (one layer
+        // deeper, see boundary::open), or nothing; walls continue alongside
+        // the buffer zones
+        let ext = |k: usize, side: usize| {
+            if face_wall[k][side].is_some() {
+                layers[k]
+            } else if face_open[k][side].is_some() {
+                layers[k] + 1
+            } else {
+                0
+            }
+        };
+        let ext_lo: [usize; D] = std::array::from_fn(|k| ext(k, 0));
+        let ext_hi: [usize; D] = std::array::from_fn(|k| ext(k, 1));
+        let counts_ext: [usize; D] = std::array::from_fn(|k| counts[k] + ext_lo[k] + ext_hi[k]);
+        let shapes: Vec<(usize, Shape, Option<Vec<f64>>)> = c
+            .region
+            .iter()
+            .map(|r| {
+                (
+                    c.fluid_index(&r.fluid).unwrap_or(0),
+                    r.shape(),
+                    r.velocity.clone(),
+                )
+            })
+            .collect();
+        let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
+        let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
+        let total: usize = counts_ext.iter().product();
+        // exact-volume spheres: the lattice points (linear index) nearest the
+        // centre, as many as fill the sphere's volume (halved by each symmetry
+        // plane through the centre)
+        let position_of = |lin: usize| -> Option<[f64; D]> {
+            let mut rem = lin;
+            let mut pos = [0.0; D];
+            let mut inside_dom = true;
+            for k in (0..D).rev() {
+                let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
+                rem /= counts_ext[k];
+                pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
+                inside_dom &= ik >= 0 && ik < counts[k] as i64;
+            }
+            inside_dom.then_some(pos)
+        };
+        let exact: Vec<Option<Vec<usize>>> = c
+            .region
+            .iter()
+            .zip(&shapes)
+            .map(|(r, (_, s, _))| {
+                let Shape::Sphere {
+                    center,
+                    radius,
+                    mode,
+                    ..
+                } = s
+                else {
+                    return None;
+                };
+                if !r.exact_volume.unwrap_or(false) || *mode != 0 || refine.is_some() {
+                    return None;
+                }
+                let mut frac = 1.0;
+                for k in 0..D {
+                    for b in [lo[k], hi[k]] {
+                        if (b - center[k]).abs() < 1e-9 * radius {
+                            frac *= 0.5;
+                        } else if (b - center[k]).abs() < *radius {
+                            return None; // cut by the domain otherwise: no exact volume
+                        }
+                    }
+                }
+                let vol = if D == 3 {
+                    4.0 / 3.0 * std::f64::consts::PI * radius.powi(3)
+                } else {
+                    std::f64::consts::PI * radius * radius
+                };
+                let n_target = (frac * vol / dv).round() as usize;
+                let reach = (radius + 2.0 * spacing.iter().copied().fold(0.0, f64::max)).powi(2);
+                let mut cand: Vec<(f64, usize)> = (0..total)
+                    .filter_map(|lin| {
+                        let p = position_of(lin)?;
+                        let d2: f64 = (0..D).map(|k| (p[k] - center[k]).powi(2)).sum();
+                        (d2 < reach).then_some((d2, lin))
+                    })
+                    .collect();
+                cand.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+                let mut chosen: Vec<usize> = cand.iter().take(n_target).map(|c| c.1).collect();
+                chosen.sort_unstable();
+                Some(chosen)
+            })
+            .collect();
+        let eos = &model.eos;
+        // hydrostatic pressure: height s = x·e against g, from the domain's top
+        let g: [f64; D] = std::array::from_fn(|k| model.body_force[k]);
+        let gmag = crate::vector::norm2(&g).sqrt();
+        let hydro = c.initial.hydrostatic.unwrap_or(false) && gmag > 0.0;
+        let up: [f64; D] = std::array::from_fn(|k| if gmag > 0.0 { -g[k] / gmag } else { 0.0 });
+        let s_top: f64 = (0..D)
+            .map(|k| {
+                if up[k] > 0.0 {
+                    up[k] * hi[k]
+                } else {
+                    up[k] * lo[k]
+                }
+            })
+            .sum();
+        let v_lat = lattice_volume(kernel, &spacing);
+        for lin in 0..total {
+            let mut rem = lin;
+            let mut pos = [0.0; D];
+            // the face wall this lattice point is deepest behind, if any, else
+            // the open boundary
+            let mut behind: Option<(usize, i64)> = None;
+            let mut behind_open: Option<(usize, i64)> = None;
+            for k in (0..D).rev() {
+                let ik = (rem % counts_ext[k]) as i64 - ext_lo[k] as i64;
+                rem /= counts_ext[k];
+                pos[k] = lo[k] + (ik as f64 + 0.5) * spacing[k];
+                let depth = if ik < 0 {
+                    -ik
+                } else {
+                    ik - counts[k] as i64 + 1
+                };
+                if depth > 0 {
+                    let side = (ik >= 0) as usize;
+                    if let Some(w) = face_wall[k][side] {
+                        if behind.is_none_or(|(_, d)| depth >= d) {
+                            behind = Some((w, depth));
+                        }
+                    } else if let Some(b) = face_open[k][side]
+                        && behind_open.is_none_or(|(_, d)| depth >= d)
+                    {
+                        behind_open = Some((b, depth));
+                    }
+                }
+            }
+            if let Some(r) = &refine
+                && r.level_at(&pos, 0.0) as usize != level
+            {
                 continue;
             }
-            let r0 = eos[bg].rho0;
-            let vw = walls.specs[w].velocity_at(0.0);
-            p.push_owned(pos, vw, r0 * v_lat, r0, bg as u8, w as u8 + 1, next_id);
-            next_id += 1;
-            continue;
-        }
-        let mut fluid = bg;
-        let mut vel: Vec<f64> = u0.clone();
-        // Laplace pressure of the spheres containing the point
-        let mut p_lap = 0.0;
-        for ((f, s, rv), ex) in shapes.iter().zip(&exact) {
-            let is_in = match ex {
-                Some(set) => set.binary_search(&lin).is_ok(),
-                None => inside(s, &pos),
-            };
-            if is_in {
-                if let Shape::Sphere { radius, .. } = s
-                    && *f != fluid
-                {
-                    p_lap += c.sigma(fluid, *f).unwrap_or(0.0) * (D as f64 - 1.0) / radius;
-                }
-                fluid = *f;
-                vel = rv.clone().unwrap_or_else(|| u0.clone());
+            if behind.is_none()
+                && let Some((b, _)) = behind_open
+            {
+                let o = &c.open[b];
+                let (fluid, vel) = match o.kind {
+                    super::OpenCaseKind::Inlet => (
+                        o.fluid
+                            .as_deref()
+                            .and_then(|f| c.fluid_index(f))
+                            .unwrap_or(bg),
+                        o.velocity.clone().unwrap_or_else(|| vec![0.0; D]),
+                    ),
+                    super::OpenCaseKind::Outlet => (bg, u0.clone()),
+                };
+                let r0 = eos[fluid].rho0;
+                let vv: [f64; D] = std::array::from_fn(|k| vel[k]);
+                p.push_owned(
+                    pos,
+                    vv,
+                    r0 * v_lat,
+                    r0,
+                    fluid as u8,
+                    BUFFER0 + b as u8,
+                    next_id,
+                );
+                next_id += 1;
+                continue;
             }
+            let wall_of = behind
+                .map(|(w, _)| w)
+                .or_else(|| walls.specs.iter().position(|s| s.geometry.contains(&pos)));
+            if let Some(w) = wall_of {
+                let g = &walls.specs[w].geometry;
+                // of an obstacle only the shell within one support of its surface
+                if g.is_obstacle() && g.depth(&pos) > support {
+                    continue;
+                }
+                let r0 = eos[bg].rho0;
+                let vw = walls.specs[w].velocity_at(0.0);
+                p.push_owned(pos, vw, r0 * v_lat, r0, bg as u8, w as u8 + 1, next_id);
+                next_id += 1;
+                continue;
+            }
+            let mut fluid = bg;
+            let mut vel: Vec<f64> = u0.clone();
+            // Laplace pressure of the spheres containing the point
+            let mut p_lap = 0.0;
+            for ((f, s, rv), ex) in shapes.iter().zip(&exact) {
+                let is_in = match ex {
+                    Some(set) => set.binary_search(&lin).is_ok(),
+                    None => inside(s, &pos),
+                };
+                if is_in {
+                    if let Shape::Sphere { radius, .. } = s
+                        && *f != fluid
+                    {
+                        p_lap += c.sigma(fluid, *f).unwrap_or(0.0) * (D as f64 - 1.0) / radius;
+                    }
+                    fluid = *f;
+                    vel = rv.clone().unwrap_or_else(|| u0.clone());
+                }
+            }
+            if hydro {
+                let s_here: f64 = (0..D).map(|k| up[k] * pos[k]).sum();
+                p_lap += eos[fluid].rho0 * gmag * (s_top - s_here);
+            }
+            let mut vv: [f64; D] = std::array::from_fn(|k| vel[k]);
+            let mut r0 = eos[fluid].density(p_lap);
+            if let Some(VelocityField::TaylorGreen { amplitude }) = &c.initial.field {
+                let kw = 2.0 * std::f64::consts::PI / lx;
+                let (xx, yy) = (pos[0] - lo[0], pos[1] - lo[1]);
+                vv[0] += amplitude * (kw * xx).sin() * (kw * yy).cos();
+                vv[1] -= amplitude * (kw * xx).cos() * (kw * yy).sin();
+                // the analytic pressure p = −ρU²/4 (cos 2kx + cos 2ky), carried
+                // by the particle mass (density by summation is m_i Σ W_ij)
+                let pr = -0.25
+                    * r0
+                    * amplitude
+                    * amplitude
+                    * ((2.0 * kw * xx).cos() + (2.0 * kw * yy).cos());
+                r0 = eos[fluid].density(pr);
+            }
+            p.push_owned(pos, vv, r0 * dv, r0, fluid as u8, FLUID, next_id);
+            next_id += 1;
         }
-        if hydro {
-            let s_here: f64 = (0..D).map(|k| up[k] * pos[k]).sum();
-            p_lap += eos[fluid].rho0 * gmag * (s_top - s_here);
+    }
+    if let Some(r) = &refine {
+        for i in 0..p.n_owned {
+            p.level[i] = r.level_at(&p.x[i], 0.0);
+            p.hs[i] = r.h_factor(&p.x[i], p.level[i]);
+            p.level_dir[i] = r.edge_normal(&p.x[i]);
         }
-        let mut vv: [f64; D] = std::array::from_fn(|k| vel[k]);
-        let mut r0 = eos[fluid].density(p_lap);
-        if let Some(VelocityField::TaylorGreen { amplitude }) = &c.initial.field {
-            let kw = 2.0 * std::f64::consts::PI / lx;
-            let (xx, yy) = (pos[0] - lo[0], pos[1] - lo[1]);
-            vv[0] += amplitude * (kw * xx).sin() * (kw * yy).cos();
-            vv[1] -= amplitude * (kw * xx).cos() * (kw * yy).sin();
-            // the analytic pressure p = −ρU²/4 (cos 2kx + cos 2ky), carried
-            // by the particle mass (density by summation is m_i Σ W_ij)
-            let pr = -0.25
-                * r0
-                * amplitude
-                * amplitude
-                * ((2.0 * kw * xx).cos() + (2.0 * kw * yy).cos());
-            r0 = eos[fluid].density(pr);
-        }
-        p.push_owned(pos, vv, r0 * dv, r0, fluid as u8, FLUID, next_id);
-        next_id += 1;
     }
     let mut dom = Domain::new(lo, hi, periodic);
     for (a, up) in c.symmetry_faces() {
@@ -604,7 +630,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     let model = model(c);
     let (mut p, dom) = particles::<D>(c, &model);
     // which pairs of fluids touch (within the kernel support)?
-    let mut ns = NeighborSearch::<D>::new(model.kernel.support, 0.0);
+    let mut ns = NeighborSearch::<D>::new(model.levels.max_support(), 0.0);
     ns.rebuild_local(&mut p, &dom)
         .map_err(|e| err(format!("{e}")))?;
     let nf = c.fluid.len();
@@ -639,14 +665,22 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
             continue;
         }
         let xi = p.x[i];
-        let s: f64 = model.kernel.w(0.0)
+        let (li, si) = (p.level[i], p.hs[i]);
+        let lv = &model.levels;
+        // with levels each neighbour counts by its lattice volume (levels.rs)
+        let s: f64 = lv.pair(si, si).w(0.0)
             + ns.list
                 .of(i)
                 .iter()
                 .map(|&j| {
-                    model
-                        .kernel
-                        .w(crate::vector::norm2(&crate::vector::sub(&xi, &p.x[j as usize])).sqrt())
+                    let j = j as usize;
+                    let r2 = crate::vector::norm2(&crate::vector::sub(&xi, &p.x[j]));
+                    let w = lv.pair(si, p.hs[j]).w(r2.sqrt());
+                    if lv.multi() {
+                        w * lv.ratio[li as usize][p.level[j] as usize]
+                    } else {
+                        w
+                    }
                 })
                 .sum::<f64>();
         p.m[i] = p.rho[i] / s;
@@ -692,6 +726,15 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     )
     .map_err(|e| err(format!("the initial state is invalid: {e}")))?;
     sim.load = load;
+    if let Some(r) = &c.refinement {
+        if comm.is_parallel() {
+            return Err(err(
+                "table `refinement`: resolution levels cannot run on several MPI ranks yet (issue 20)"
+                    .into(),
+            ));
+        }
+        sim.refiner = Some(r.refiner::<D>(c));
+    }
     sim.density_bound = c.numerics.density_bound.unwrap_or(defaults::DENSITY_BOUND);
     sim.dt_floor = sim.dt * c.numerics.dt_floor.unwrap_or(defaults::DT_FLOOR);
     Ok(sim)

@@ -48,6 +48,7 @@
 pub mod build;
 pub mod droplet;
 pub mod locate;
+pub mod refinement;
 pub mod sound;
 
 use crate::kernel::KernelKind;
@@ -202,6 +203,9 @@ pub struct Case {
     /// into the other tables when the case is read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub droplet: Option<droplet::DropletSpec>,
+    /// Resolution levels in fixed regions (see [`refinement`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<refinement::Refinement>,
 }
 
 /// An inlet or outlet on a face of the domain (see `boundary::open`).
@@ -1393,6 +1397,9 @@ impl Case {
             }
             r.validate(i, d, &self.domain)?;
         }
+        if let Some(r) = &self.refinement {
+            r.validate(self)?;
+        }
         // resolution against geometry
         let dx = self.dx();
         if let Some(dmin) = self.smallest_diameter()
@@ -1653,6 +1660,7 @@ impl Case {
             }
         }
         let kind = c.kernel();
+        let levels = c.refinement.is_some();
         let n = &mut c.numerics;
         n.kernel = Some(kind);
         n.h_over_dx.get_or_insert(kind.default_h_over_dx());
@@ -1661,7 +1669,12 @@ impl Case {
         n.skin.get_or_insert(defaults::SKIN);
         n.adaptive_skin.get_or_insert(defaults::ADAPTIVE_SKIN);
         n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
-        n.pressure_form.get_or_insert(defaults::PRESSURE_FORM);
+        // particles of different volumes need the V_i V_j form (levels.rs)
+        n.pressure_form.get_or_insert(if levels {
+            crate::physics::PressureForm::Colagrossi
+        } else {
+            defaults::PRESSURE_FORM
+        });
         n.body_force.get_or_insert(vec![0.0; d]);
         n.wall_repulsion_distance
             .get_or_insert(defaults::WALL_REPULSION_DISTANCE);

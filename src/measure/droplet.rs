@@ -129,7 +129,7 @@ fn gather<const D: usize>(
         }
     }
     let mut search =
-        crate::neighbors::NeighborSearch::new(sim.model.kernel.support, sim.search.skin);
+        crate::neighbors::NeighborSearch::new(sim.model.levels.max_support(), sim.search.skin);
     if let Err(e) = search.rebuild_local(&mut all, &sim.domain) {
         eprintln!("error: the drop's neighbour list: {e}");
         crate::parallel::abort(1);

@@ -216,6 +216,7 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
                         put_vec(&mut e, &x);
                         put_vec(&mut e, &p.v[i]);
                         e.u8(p.kind[i]);
+                        e.f64(p.hs[i]);
                     }
                     HaloFields::Thermo => {
                         e.f64(p.rho[i]);
@@ -253,6 +254,7 @@ pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
                         p.x[g] = get_vec(&mut d)?;
                         p.v[g] = get_vec(&mut d)?;
                         p.kind[g] = d.u8()?;
+                        p.hs[g] = d.f64()?;
                     }
                     HaloFields::Thermo => {
                         p.rho[g] = d.f64()?;

@@ -61,7 +61,7 @@ pub fn is_buffer(kind: u8) -> bool {
 /// Which fields a halo refresh copies from the owned originals.
 #[derive(Clone, Copy, Debug)]
 pub enum HaloFields {
-    /// Positions (source + shift) and velocities.
+    /// Positions (source + shift), velocities and smoothing-length factors.
     Kinematics,
     /// Density, volume and pressure (after the density pass).
     Thermo,
@@ -188,6 +188,16 @@ particle_fields! {
     /// bulk) of the last force pass (owned entries only; shifting removes
     /// the shift's component along it).
     iface_dir: [f64; D], particle, Owned, [0.0; D];
+    /// Resolution level: spacing, smoothing length and lattice volume are
+    /// the case's times 2^level (see [`crate::physics::levels`]).
+    level: u8, particle, Copied, 0;
+    /// Smoothing length over the case's, `h_i / h` (1 with one level; see
+    /// [`crate::physics::levels`]).
+    hs: f64, particle, Copied, 1.0;
+    /// Unit normal of the nearest edge between resolution levels within
+    /// reach (zero elsewhere; owned entries only): shifting removes the
+    /// shift's component along it (see [`crate::refine`]).
+    level_dir: [f64; D], particle, Owned, [0.0; D];
 }
 
 impl<const D: usize> Particles<D> {
@@ -410,6 +420,7 @@ impl<const D: usize> Particles<D> {
                 HaloFields::Kinematics => {
                     self.x[g] = self.x[s].mirrored(mask).shifted(&self.halo_shift[k]);
                     self.v[g] = self.v[s].mirrored(mask);
+                    self.hs[g] = self.hs[s];
                 }
                 HaloFields::Thermo => {
                     self.rho[g] = self.rho[s];

@@ -8,6 +8,10 @@
 //! sum like fluid ones (a complete support at the wall); their own values
 //! come from [`crate::boundary::walls::wall_pass`].
 //!
+//! With resolution levels each neighbour counts by its lattice volume
+//! relative to the particle's own, `Σ_j W_ij V0_j/V0_i`, with the pair
+//! kernel of the mean smoothing length ([`super::levels`]).
+//!
 //! The pass also writes the sub-list of the neighbour list's entries that
 //! lie within the kernel support now (`near`), for the passes after it.
 
@@ -39,6 +43,14 @@ pub fn density_pass_with<const D: usize>(
     let n = p.n_owned;
     let w0 = model.kernel.w(0.0);
     let k = model.kernel;
+    let lv = &model.levels;
+    let lev: Vec<i32> = if lv.multi() {
+        p.level.iter().map(|&l| l as i32).collect()
+    } else {
+        Vec::new()
+    };
+    let (level, hs) = (&p.level, &p.hs);
+    let lctx = LevelCtx { lv, lev: &lev, hs };
     let x = &p.x;
     let m = &p.m;
     let phase = &p.phase;
@@ -68,13 +80,27 @@ pub fn density_pass_with<const D: usize>(
             let list = src.of(c);
             // SAFETY: the CPU has the lanes' instructions (asserted above) and
             // every index is in bounds (check_bounds above)
-            let s = unsafe { kernel_sum_with(lanes, &k, &x[i], x, list, dst) };
+            let s = unsafe {
+                if lv.multi() {
+                    lv.pair(hs[i], hs[i]).w(0.0)
+                        + kernel_sum_levels_with(
+                            lanes,
+                            &lctx,
+                            (level[i], hs[i]),
+                            &x[i],
+                            x,
+                            list,
+                            dst,
+                        )
+                } else {
+                    w0 + kernel_sum_with(lanes, &k, &x[i], x, list, dst)
+                }
+            };
             if kind[i] != FLUID {
                 // wall particles keep their lattice volume; their pressure
                 // comes from the wall pass
                 continue;
             }
-            let s = w0 + s;
             vol[c] = 1.0 / s;
             rho[c] = m[i] * s;
             pres[c] = model.eos[phase[i] as usize].pressure(rho[c]) + model.p_background;
@@ -126,3 +152,65 @@ crate::lane_dispatch!(unsafe fn kernel_sum_with[const D: usize](
     list: &[u32],
     dst: &mut ChunkWriter<'_>,
 ) -> f64 = kernel_sum[D]);
+
+/// [`kernel_sum`] across resolution levels: `Σ_j W(r_ij, h_ij) V0_j/V0_i`
+/// with the mean smoothing length `h_ij = h (s_i + s_j)/2` (see
+/// [`super::levels`]).
+///
+/// # Safety
+/// As [`kernel_sum`]; `lev` and `hs` hold every particle's level and h
+/// factor.
+#[inline(always)]
+unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
+    ctx: &LevelCtx<'_>,
+    (li, si): (u8, f64),
+    xi: &[f64; D],
+    x: &[[f64; D]],
+    list: &[u32],
+    dst: &mut ChunkWriter<'_>,
+) -> f64 {
+    let base = x.as_ptr() as *const f64;
+    let (lv, lev, hs) = (ctx.lv, ctx.lev, ctx.hs);
+    let ratio = lv.ratio[li as usize].as_ptr();
+    dst.begin(list.len());
+    unsafe {
+        let mut acc = V::splat(0.0);
+        let fill = list.first().copied().unwrap_or(0);
+        crate::for_blocks!(V, list, fill, |idx, valid| {
+            let mut r2 = V::splat(0.0);
+            for c in 0..D {
+                let ic = V::idx_scale(idx, D as i32, c as i32);
+                let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
+                r2 = r2.add(d.mul(d));
+            }
+            let lj = V::gather_i32(lev.as_ptr(), idx);
+            let s = V::splat(si)
+                .add(V::gather_at(hs.as_ptr(), idx))
+                .mul(V::splat(0.5));
+            let (inv_h, alpha, _) = lv.lanes::<V, D>(s);
+            let (w, within) = Kernel::w_lanes_each(r2, inv_h, alpha);
+            acc = acc.add(w.mul(V::gather_at(ratio, lj)).keep(valid));
+            let k = V::compress(idx, within & valid, dst.room());
+            dst.advance(k);
+        });
+        dst.end();
+        acc.sum()
+    }
+}
+
+/// What the sums across levels read of all particles: the levels, each
+/// particle's level (as i32, for gathering) and h factor.
+struct LevelCtx<'a> {
+    lv: &'a super::levels::Levels,
+    lev: &'a [i32],
+    hs: &'a [f64],
+}
+
+crate::lane_dispatch!(unsafe fn kernel_sum_levels_with[const D: usize](
+    ctx: &LevelCtx<'_>,
+    li_si: (u8, f64),
+    xi: &[f64; D],
+    x: &[[f64; D]],
+    list: &[u32],
+    dst: &mut ChunkWriter<'_>,
+) -> f64 = kernel_sum_levels[D]);

@@ -74,6 +74,7 @@ pub fn obstacle_forces<const D: usize>(
                     rhoi: p.rho[i],
                     mu_row: &mu_pair[phi],
                     lj_d: model.wall_strength * c * c,
+                    hs: p.hs[i],
                 };
                 let mut f = BodyForce::default();
                 let mut any = false;

@@ -79,6 +79,7 @@ pub fn force_pass_with<const D: usize>(
         }
     }
     let tag = particle_tags(kind, phase);
+    let multi = model.levels.multi();
     let ctx = Ctx {
         tag: &tag,
         x,
@@ -95,6 +96,8 @@ pub fn force_pass_with<const D: usize>(
         form,
         walls,
         r0,
+        levels: &model.levels,
+        hs: &p.hs,
     };
     // the lane loops read without bounds checks (see simd.rs)
     nl.check_bounds(x.len());
@@ -157,16 +160,19 @@ pub fn force_pass_with<const D: usize>(
                 rhoi,
                 mu_row,
                 lj_d,
+                hs: p.hs[i],
             };
             // the bulk: no other fluid, no wall among the neighbours
             let is_pure = nl.is_pure(i);
             // SAFETY: the CPU has the lanes' instructions (asserted above) and
             // every list entry indexes the particle arrays (check_bounds)
             let sums = unsafe {
-                if is_pure {
-                    pair_sums_with::<D, true>(lanes, &ctx, &pc, list)
+                if multi {
+                    pair_sums_with::<D, false, true>(lanes, &ctx, &pc, list)
+                } else if is_pure {
+                    pair_sums_with::<D, true, false>(lanes, &ctx, &pc, list)
                 } else {
-                    pair_sums_with::<D, false>(lanes, &ctx, &pc, list)
+                    pair_sums_with::<D, false, false>(lanes, &ctx, &pc, list)
                 }
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
@@ -306,6 +312,10 @@ pub(crate) struct Ctx<'a, const D: usize> {
     form: pressure::PressureForm,
     walls: &'a [crate::boundary::WallState],
     r0: f64,
+    /// The resolution levels ([`super::levels`]) and each particle's
+    /// smoothing-length factor.
+    levels: &'a super::levels::Levels,
+    hs: &'a [f64],
 }
 
 impl<'a, const D: usize> Ctx<'a, D> {
@@ -328,6 +338,8 @@ impl<'a, const D: usize> Ctx<'a, D> {
             form: model.pressure_form,
             walls: &model.walls,
             r0: model.wall_r0,
+            levels: &model.levels,
+            hs: &p.hs,
         }
     }
 }
@@ -352,6 +364,8 @@ pub(crate) struct PairCtx<'a> {
     pub rhoi: f64,
     pub mu_row: &'a [f64; MAX_PHASES],
     pub lj_d: f64,
+    /// Particle i's smoothing-length factor (see [`super::levels`]).
+    pub hs: f64,
 }
 
 /// The pair sums of particle i: Σ of the pressure and viscous forces f,
@@ -372,7 +386,7 @@ struct PairSums<const D: usize> {
 /// `V` must be usable on this CPU and every entry of `list` must index the
 /// arrays of `ctx` (all of one length).
 #[inline(always)]
-unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
+unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bool>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     list: &[u32],
@@ -394,6 +408,9 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
         let mut cg = [zero; D];
         let (voli, pi, rhoi) = (V::splat(pc.voli), V::splat(pc.pi), V::splat(pc.rhoi));
         let eta2 = V::splat(ctx.eta2);
+        let lv = ctx.levels;
+        let si = V::splat(pc.hs);
+        let half = V::splat(0.5);
         let mut any_wall = 0u8;
         // a short last block reads particle i itself in the lanes past the
         // end (masked out)
@@ -423,7 +440,16 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool>(
                 dv[c] = V::splat(vi[c]).sub(V::gather_at(vb, ic));
                 r2 = d[c].mul_add(d[c], r2);
             }
-            let fk = ctx.kernel.f_lanes(r2).keep(valid);
+            let (fk, eta2) = if LEVELS {
+                // the pair kernel of the mean h (see levels.rs)
+                let s = si.add(V::gather_at(ctx.hs.as_ptr(), idx)).mul(half);
+                let (inv_h, _, fcoef) = lv.lanes::<V, D>(s);
+                let fk = crate::kernel::Kernel::f_lanes_each(r2, inv_h, fcoef);
+                (fk, eta2.mul(s.mul(s)))
+            } else {
+                (ctx.kernel.f_lanes(r2), eta2)
+            };
+            let fk = fk.keep(valid);
             let volj = V::gather_at(volb, idx);
             let prj = V::gather_at(prb, idx);
             // gc counts every neighbour, walls too
@@ -603,7 +629,17 @@ pub(crate) fn wall_terms<const D: usize>(
     let (i, phi, np) = (pc.i, pc.phi, ctx.np);
     let d = sub(&ctx.x[i], &ctx.x[j]);
     let r2 = norm2(&d);
-    let fk = ctx.kernel.f_r2(r2);
+    // the pair's kernel, η² and r0 (with levels, see levels.rs)
+    let (fk, eta2, r0) = if ctx.levels.multi() {
+        let s = 0.5 * (pc.hs + ctx.hs[j]);
+        (
+            ctx.levels.pair(pc.hs, ctx.hs[j]).f_r2(r2),
+            ctx.eta2 * s * s,
+            ctx.r0 * s,
+        )
+    } else {
+        (ctx.kernel.f_r2(r2), ctx.eta2, ctx.r0)
+    };
     let volj = ctx.vol[j];
     let sp = pressure::pair_coefficient(
         ctx.form,
@@ -616,13 +652,13 @@ pub(crate) fn wall_terms<const D: usize>(
         fk,
     );
     let viscous = if !ctx.walls[ctx.kind[j] as usize - 1].slip {
-        let sv = viscosity::pair_coefficient(pc.voli, volj, pc.mu_row[phi], fk, r2, ctx.eta2);
+        let sv = viscosity::pair_coefficient(pc.voli, volj, pc.mu_row[phi], fk, r2, eta2);
         let dv = sub(&ctx.v[i], &ctx.v[j]);
         std::array::from_fn(|c| sv * dv[c])
     } else {
         [0.0; D]
     };
-    let rep = walls::repulsion(r2, ctx.r0, pc.lj_d);
+    let rep = walls::repulsion(r2, r0, pc.lj_d);
     WallTerms {
         pressure: std::array::from_fn(|c| sp * d[c]),
         viscous,
@@ -654,11 +690,11 @@ fn wall_pair<const D: usize>(
     }
 }
 
-crate::lane_dispatch!(unsafe fn pair_sums_with[const D: usize, const PURE: bool](
+crate::lane_dispatch!(unsafe fn pair_sums_with[const D: usize, const PURE: bool, const LEVELS: bool](
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     list: &[u32],
-) -> PairSums<D> = pair_sums[D, PURE]);
+) -> PairSums<D> = pair_sums[D, PURE, LEVELS]);
 
 crate::lane_dispatch!(unsafe fn curvature_sums_with[const D: usize](
     ctx: &Ctx<'_, D>,

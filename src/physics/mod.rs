@@ -8,6 +8,7 @@ pub mod density;
 pub mod drag;
 pub mod eos;
 pub mod forces;
+pub mod levels;
 pub mod neumann;
 pub mod pressure;
 pub mod shifting;
@@ -25,6 +26,8 @@ pub use viscosity::ViscosityMean;
 #[derive(Clone, Debug)]
 pub struct Model {
     pub kernel: Kernel,
+    /// The resolution levels and their pair kernels (one level: uniform).
+    pub levels: levels::Levels,
     /// Equation of state of each phase.
     pub eos: Vec<Tait>,
     /// Dynamic viscosity of each phase.

@@ -37,6 +37,7 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
     let c_ref = model.eos.iter().map(|e| e.c).fold(f64::INFINITY, f64::min);
     let (gc, dir, kind, phase) = (&p.grad_c, &p.iface_dir, &p.kind, &p.phase);
     let rigid = &model.rigid;
+    let (multi, hs, level_dir) = (model.levels.multi(), &p.hs, &p.level_dir);
     p.x[..n]
         .par_iter_mut()
         .enumerate()
@@ -45,12 +46,26 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
             if kind[i] != crate::particles::FLUID || rigid[phase[i] as usize] {
                 return;
             }
+            // with levels the particle's own h (see levels.rs)
+            let (h, cap) = if multi {
+                (h * hs[i], cap * hs[i])
+            } else {
+                (h, cap)
+            };
             let coef = -a * h * c_ref * dt;
             let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
             let nn = &dir[i];
             let s = dot(&dr, nn);
             for k in 0..D {
                 dr[k] -= s * nn[k];
+            }
+            if multi {
+                // not across the edges between resolution levels (refine.rs)
+                let e = &level_dir[i];
+                let s = dot(&dr, e);
+                for k in 0..D {
+                    dr[k] -= s * e[k];
+                }
             }
             let l = norm2(&dr).sqrt();
             let f = if l > cap { cap / l } else { 1.0 };

@@ -545,11 +545,164 @@ field = {{ kind = "taylor-green", amplitude = 1.0 }}
 /// Taylor–Green vortex at Re 100: kinetic-energy decay rate against
 /// 4 ν k², and momentum conservation (no surface tension: to round-off).
 pub fn taylor_green(n: usize, end_time: f64, tol: f64) -> Vec<Check> {
-    let re = 100.0;
-    let nu = 1.0 / re;
+    let text = taylor_green_text(n, 100.0, end_time);
+    taylor_green_checks(
+        &text,
+        format!("taylor-green Re 100, {n}x{n}"),
+        end_time,
+        tol,
+    )
+}
+
+/// [`taylor_green`] with the band 1/4 < y < 3/4 at the case's dx = 1/`n`
+/// and the rest at 2 dx ([`crate::physics::levels`]; `n` a multiple of
+/// 8). Checks the momentum to round-off (every pair force antisymmetric
+/// across levels); the decay rate is reported in the note only, since the
+/// particles keep their level and h as they cross the band's edges (no
+/// refinement yet).
+pub fn taylor_green_levels(n: usize, end_time: f64) -> Vec<Check> {
+    assert!(
+        n.is_multiple_of(8),
+        "the band's edges on the coarse lattice"
+    );
+    let text = taylor_green_text(n, 100.0, end_time)
+        + "\n[refinement]\nlevels = 2\n\n[[refinement.region]]\nlevel = 0\nlo = [0.0, 0.25]\nhi = [1.0, 0.75]\n";
+    let mut c = taylor_green_checks(
+        &text,
+        format!(
+            "taylor-green Re 100, {n} per unit in the band, {} outside",
+            n / 2
+        ),
+        end_time,
+        f64::INFINITY,
+    );
+    let rate = c.remove(0);
+    c[0].tolerance = 1e-12;
+    c[0].note = format!(
+        "decay rate {:.4} against 4 nu k^2 = {:.4} ({:+.1} %), {}",
+        rate.measured,
+        rate.expected,
+        100.0 * (rate.measured / rate.expected - 1.0),
+        rate.note
+    );
+    c
+}
+
+/// Uniform flow through a band of finer resolution (issue 20, acceptance
+/// 1): a 2D box 2 × 0.5, periodic both ways, at 2 dx outside the band
+/// 0.5 < x < 1.5 and dx = 1/`n` inside, air at U = 1 (c = 10 U, ν = 0.01)
+/// for `flow_throughs` passages of the box; particles are split where they
+/// enter the band and merged where they leave it ([`crate::refine`]).
+/// Checks mass and momentum to 1e-12 relative; the number of splits and
+/// merges, the pressure noise `max |p − p̄| / ρU²` and the closest pair over
+/// the local spacing at the end are in the notes (the issue's 1 % noise is
+/// not met yet, see docs/multi-resolution.md).
+pub fn flow_through_levels(n: usize, flow_throughs: f64) -> Vec<Check> {
+    assert!(
+        n.is_multiple_of(4),
+        "the band's edges on the coarse lattice"
+    );
+    let t_end = 2.0 * flow_throughs;
+    let text = format!(
+        r#"[case]
+name = "flow-through-levels"
+dim = 2
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [2.0, 0.5]
+periodic = [true, true]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+velocity_scale = 1.0
+
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.01
+
+[initial]
+fluid = "air"
+velocity = [1.0, 0.0]
+
+[refinement]
+levels = 2
+
+[[refinement.region]]
+level = 0
+lo = [0.5, 0.0]
+hi = [1.5, 0.5]
+"#,
+        dx = 1.0 / n as f64
+    );
+    let case = format!(
+        "uniform flow through a band at {n} per unit, {} outside",
+        n / 2
+    );
+    let mut sim = setup::<2>(&text, &case);
+    let d0 = sim.diagnostics();
+    let n0 = sim.p.n_fluid();
+    let m0: f64 = sim.p.m[..sim.p.n_owned].iter().sum();
+    sim.run_until(t_end)
+        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
+    let d = sim.diagnostics();
+    let p = &sim.p;
+    let n_own = p.n_owned;
+    let m1: f64 = p.m[..n_own].iter().sum();
+    let pm = p.p[..n_own].iter().sum::<f64>() / n_own as f64;
+    let noise = p.p[..n_own]
+        .iter()
+        .map(|q| (q - pm).abs())
+        .fold(0.0, f64::max);
+    let mut closest = f64::INFINITY;
+    let dx = 1.0 / n as f64;
+    for i in 0..n_own {
+        for j in i + 1..n_own {
+            let mut r2 = 0.0;
+            for (k, l) in [2.0, 0.5].iter().enumerate() {
+                let mut dk = p.x[i][k] - p.x[j][k];
+                dk -= l * (dk / l).round();
+                r2 += dk * dk;
+            }
+            let local = dx * sim.model.levels.scale[p.level[i].min(p.level[j]) as usize];
+            closest = closest.min(r2.sqrt() / local);
+        }
+    }
+    let mom = |d: &crate::sim::Diagnostics| (d.momentum[0].powi(2) + d.momentum[1].powi(2)).sqrt();
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "mass change / mass".into(),
+            measured: (m1 - m0).abs() / m0,
+            expected: 0.0,
+            tolerance: 1e-12,
+            note: format!(
+                "{} splits, {} merges, {} → {n_own} particles",
+                sim.refined.split, sim.refined.merged, n0
+            ),
+        },
+        Check {
+            case,
+            quantity: "momentum change / momentum".into(),
+            measured: (mom(&d) - mom(&d0)).abs() / mom(&d0),
+            expected: 0.0,
+            tolerance: 1e-12,
+            note: format!(
+                "pressure noise max|p - mean| = {noise:.3} rho U^2; closest pair {closest:.2} local dx"
+            ),
+        },
+    ]
+}
+
+fn taylor_green_checks(text: &str, case: String, end_time: f64, tol: f64) -> Vec<Check> {
+    let nu = 1.0 / 100.0;
     let k = 2.0 * std::f64::consts::PI;
-    let text = taylor_green_text(n, re, end_time);
-    let mut sim = setup::<2>(&text, "taylor-green");
+    let mut sim = setup::<2>(text, "taylor-green");
     let mut t = vec![];
     let mut lnk = vec![];
     let mut mom_err = 0.0f64;
@@ -575,15 +728,15 @@ pub fn taylor_green(n: usize, end_time: f64, tol: f64) -> Vec<Check> {
     let rate = -cov / var;
     vec![
         Check {
-            case: format!("taylor-green Re 100, {n}x{n}"),
+            case: case.clone(),
             quantity: "KE decay rate".into(),
             measured: rate,
             expected: 4.0 * nu * k * k,
             tolerance: tol,
-            note: format!("{} steps", sim.step),
+            note: format!("{} steps, {} particles", sim.step, sim.p.n_owned),
         },
         Check {
-            case: format!("taylor-green Re 100, {n}x{n}"),
+            case,
             quantity: "|momentum|/sum m|v|".into(),
             measured: mom_err,
             expected: 0.0,

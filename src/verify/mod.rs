@@ -124,6 +124,10 @@ fn boundary_cases(
     out.extend(walls::drop_through_outlet());
     progress("a vortex through the outlet");
     out.extend(walls::vortex_through_outlet(30, 3.0, 0.05));
+    progress("resolution levels: Poiseuille across two, Taylor-Green momentum");
+    out.extend(walls::poiseuille_levels(40, 0.02));
+    out.extend(cases::taylor_green_levels(40, 0.5));
+    out.extend(cases::flow_through_levels(40, 2.0));
     out
 }
 

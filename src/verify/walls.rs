@@ -146,6 +146,69 @@ pub fn poiseuille_half(n: usize, tol: f64) -> Vec<Check> {
     )
 }
 
+/// Poiseuille flow across two resolution levels ([`crate::physics::levels`]):
+/// the lower half of the channel at dx = H/`n`, the upper half at 2 dx, the
+/// level boundary at y = H/2 along the flow (particles keep their level),
+/// periodic along x over 24 dx. Checks the same profile and tolerance as
+/// [`poiseuille`], zero wall crossings, and that no two particles come
+/// closer than half the smaller one's spacing (no clumping at the level
+/// boundary).
+pub fn poiseuille_levels(n: usize, tol: f64) -> Vec<Check> {
+    assert!(
+        n.is_multiple_of(4),
+        "H/2 must lie on the coarse lattice: n a multiple of 4"
+    );
+    let dx = 1.0 / n as f64;
+    let lx = 24.0 * dx;
+    let text = channel_text(n, 0.8, 0.0, 7.0).replace(
+        &format!("hi = [{:?}, 1.0]", 10.0 * dx),
+        &format!("hi = [{lx:?}, 1.0]"),
+    ) + &format!(
+        "\n[refinement]\nlevels = 2\n\n[[refinement.region]]\nlevel = 0\nlo = [0.0, 0.0]\nhi = [{lx:?}, 0.5]\n"
+    );
+    let case = format!("poiseuille across two levels, {n} across the fine half");
+    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let mut sim = setup::<2>(&text, &case);
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
+    let peak = g * h * h / (8.0 * nu);
+    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let p = &sim.p;
+    let fluid: Vec<usize> = (0..p.n_owned).filter(|&i| p.is_fluid(i)).collect();
+    let (mut closest, mut coarse) = (f64::INFINITY, 0usize);
+    for (a, &i) in fluid.iter().enumerate() {
+        coarse += (p.level[i] == 1) as usize;
+        for &j in &fluid[a + 1..] {
+            let mut d = [p.x[i][0] - p.x[j][0], p.x[i][1] - p.x[j][1]];
+            d[0] -= lx * (d[0] / lx).round();
+            let local = dx * sim.model.levels.scale[p.level[i].min(p.level[j]) as usize];
+            closest = closest.min((d[0] * d[0] + d[1] * d[1]).sqrt() / local);
+        }
+    }
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / peak".into(),
+            measured: err,
+            expected: 0.0,
+            tolerance: tol,
+            note: format!(
+                "u = g y (H-y) / (2 nu); {} fine, {coarse} coarse particles",
+                fluid.len() - coarse
+            ),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "closest pair / local dx".into(),
+            measured: closest,
+            expected: 1.0,
+            tolerance: 0.5,
+            note: "above 0.5: no clumps where the levels meet".into(),
+        },
+        crossings(&case, &sim),
+    ]
+}
+
 /// Poiseuille flow between the faces of a box obstacle: the domain is
 /// periodic along x and y, 1.4 H tall, and a box wall fills 1 ≤ y/H < 1.4
 /// (its periodic image bounds the channel from below); the same profile

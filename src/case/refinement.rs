@@ -1,0 +1,259 @@
+//! The `[refinement]` table: resolution levels in fixed boxes (see
+//! [`crate::physics::levels`] and [`crate::refine`]; issue 20).
+//!
+//! ```toml
+//! [refinement]
+//! levels = 2                 # level l has the spacing dx·2^l
+//! [[refinement.region]]      # boxes of the finer levels
+//! level = 0
+//! lo = [0.0, 0.0]
+//! hi = [0.1, 0.5]
+//! ```
+//!
+//! A point takes the finest level whose box holds it (boxes are closed and
+//! extend through the walls behind the domain's faces), the coarsest,
+//! `levels − 1`, outside every box. Box faces lie on the coarsest lattice
+//! so that the levels' lattices tile the domain without gaps.
+//! Particles change level where they cross a region's edge
+//! ([`crate::refine`]; `adapt = false` keeps them at their first level).
+//! Only one fluid, without inlets, outlets or obstacles, and on one MPI
+//! rank, may use levels yet.
+
+use super::Case;
+use crate::physics::levels::MAX_LEVELS;
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Refinement {
+    /// Number of levels, 2 to 4.
+    pub levels: usize,
+    /// The boxes of the finer levels.
+    #[serde(default)]
+    pub region: Vec<LevelRegion>,
+    /// Width of the band inside a region's edge over which h doubles to
+    /// the next level's, in smoothing lengths of the region's level
+    /// (default [`TRANSITION`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transition: Option<f64>,
+    /// Whether particles change level where they cross a region's edge
+    /// (split and merged, see [`crate::refine`]; default true); false
+    /// keeps every particle's level from the start.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adapt: Option<bool>,
+}
+
+/// Default width of the transition band, in smoothing lengths of the finer
+/// level (measured in docs/verification.md).
+pub const TRANSITION: f64 = 4.0;
+
+/// A box of one finer level.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LevelRegion {
+    /// The level inside (below `levels − 1`).
+    pub level: usize,
+    pub lo: Vec<f64>,
+    pub hi: Vec<f64>,
+}
+
+impl Refinement {
+    /// The regions of a resolved case of dimension D, for the build and
+    /// the run (see [`crate::refine`]).
+    pub fn refiner<const D: usize>(&self, c: &Case) -> crate::refine::Refiner<D> {
+        let h = c
+            .numerics
+            .h_over_dx
+            .unwrap_or(c.kernel().default_h_over_dx())
+            * c.dx();
+        crate::refine::Refiner {
+            levels: self.levels,
+            boxes: self
+                .region
+                .iter()
+                .map(|r| crate::refine::LevelBox {
+                    level: r.level,
+                    lo: std::array::from_fn(|k| r.lo[k]),
+                    hi: std::array::from_fn(|k| r.hi[k]),
+                })
+                .collect(),
+            dx: c.dx(),
+            h,
+            transition: self.transition.unwrap_or(TRANSITION),
+            dom_lo: std::array::from_fn(|k| c.domain.lo[k]),
+            dom_hi: std::array::from_fn(|k| c.domain.hi[k]),
+            adapt: self.adapt.unwrap_or(true),
+        }
+    }
+
+    pub(super) fn validate(&self, c: &Case) -> Result<(), String> {
+        let d = c.case.dim;
+        if !(2..=MAX_LEVELS).contains(&self.levels) {
+            return Err(format!(
+                "key `refinement.levels`: must be 2 to {MAX_LEVELS} (got {})",
+                self.levels
+            ));
+        }
+        let not_yet = |what: &str| {
+            Err(format!(
+                "table `refinement`: {what} cannot use resolution levels yet (issue 20)"
+            ))
+        };
+        if c.fluid.len() > 1 {
+            return not_yet("a case with more than one fluid");
+        }
+        if !c.open.is_empty() {
+            return not_yet("a case with inlets or outlets");
+        }
+        if c.wall.iter().any(|w| w.face.is_none()) {
+            return not_yet("a case with obstacles");
+        }
+        if c.droplet.is_some() {
+            return not_yet("the droplet experiment");
+        }
+        if let Some(f) = c.numerics.pressure_form
+            && f != crate::physics::PressureForm::Colagrossi
+        {
+            return Err(format!(
+                "key `numerics.pressure_form`: resolution levels need \"colagrossi\" (the V_i V_j (p_i + p_j) form; the density-weighted forms assume equal volumes), got \"{}\")",
+                match f {
+                    crate::physics::PressureForm::DensityWeighted => "density-weighted",
+                    _ => "split",
+                }
+            ));
+        }
+        if c.kernel() != crate::kernel::KernelKind::Wendland {
+            return Err(
+                "table `refinement`: resolution levels need `numerics.kernel = \"wendland\"`"
+                    .into(),
+            );
+        }
+        let coarse = c.dx() * (1u32 << (self.levels - 1)) as f64;
+        let on_lattice = |v: f64| ((v / coarse) - (v / coarse).round()).abs() < 1e-6;
+        for k in 0..d.min(c.domain.lo.len()).min(c.domain.hi.len()) {
+            if !on_lattice(c.domain.hi[k] - c.domain.lo[k]) {
+                return Err(format!(
+                    "table `refinement`: the domain's extent along axis {k} ({:e}) must be a multiple of the coarsest spacing dx·2^{} = {coarse:e}",
+                    c.domain.hi[k] - c.domain.lo[k],
+                    self.levels - 1
+                ));
+            }
+        }
+        if let Some(t) = self.transition
+            && !(t >= 0.0 && t.is_finite())
+        {
+            return Err(format!(
+                "key `refinement.transition`: must be ≥ 0, in smoothing lengths (got {t})"
+            ));
+        }
+        for (i, r) in self.region.iter().enumerate() {
+            let key = |k: &str| format!("refinement.region[{i}].{k}");
+            if r.level + 1 >= self.levels {
+                return Err(format!(
+                    "key `{}`: must be below the coarsest level {} (got {})",
+                    key("level"),
+                    self.levels - 1,
+                    r.level
+                ));
+            }
+            for (name, v) in [("lo", &r.lo), ("hi", &r.hi)] {
+                if v.len() != d || v.iter().any(|x| !x.is_finite()) {
+                    return Err(format!("key `{}`: needs {d} finite components", key(name)));
+                }
+                for k in 0..d {
+                    if !on_lattice(v[k] - c.domain.lo[k]) {
+                        return Err(format!(
+                            "key `{}`: component {k} ({:e}) must lie on the coarsest lattice, `domain.lo` + a multiple of dx·2^{} = {coarse:e}",
+                            key(name),
+                            v[k],
+                            self.levels - 1
+                        ));
+                    }
+                }
+            }
+            if (0..d).any(|k| r.hi[k] <= r.lo[k]) {
+                return Err(format!(
+                    "key `{}`: must exceed `{}` in every component",
+                    key("hi"),
+                    key("lo")
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::super::Case;
+
+    pub(crate) const CHANNEL: &str = r#"
+[case]
+name = "c"
+dim = 2
+end_time = 1.0
+[domain]
+lo = [0.0, 0.0]
+hi = [1.2, 1.0]
+[resolution]
+dx = 0.05
+[[fluid]]
+name = "water"
+density = 1.0
+viscosity = 0.1
+[initial]
+fluid = "water"
+[[wall]]
+face = "y-"
+[[wall]]
+face = "y+"
+[refinement]
+levels = 2
+[[refinement.region]]
+level = 0
+lo = [0.0, 0.0]
+hi = [1.2, 0.5]
+"#;
+
+    fn err(text: &str) -> String {
+        match Case::parse(text, "c.toml", &[]) {
+            Ok(_) => String::new(),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// Bad values are refused with the key that holds them.
+    #[test]
+    fn refused_with_their_key() {
+        assert_eq!(err(CHANNEL), "");
+        let e = err(&CHANNEL.replace("levels = 2", "levels = 5"));
+        assert!(e.contains("refinement.levels"), "{e}");
+        let e = err(&CHANNEL.replace("level = 0", "level = 1"));
+        assert!(e.contains("refinement.region[0].level"), "{e}");
+        let e = err(&CHANNEL.replace("hi = [1.2, 0.5]", "hi = [1.2, 0.55]"));
+        assert!(
+            e.contains("refinement.region[0].hi") && e.contains("coarsest lattice"),
+            "{e}"
+        );
+        let e = err(&CHANNEL.replace("hi = [1.2, 1.0]", "hi = [1.25, 1.0]"));
+        assert!(e.contains("axis 0") && e.contains("multiple"), "{e}");
+        let e = err(&CHANNEL.replace("levels = 2", "levels = 2\ntransition = -1.0"));
+        assert!(e.contains("refinement.transition"), "{e}");
+        let e = err(&CHANNEL.replace(
+            "[[wall]]\nface = \"y-\"",
+            "[numerics]\npressure_form = \"split\"\n[[wall]]\nface = \"y-\"",
+        ));
+        assert!(
+            e.contains("numerics.pressure_form") && e.contains("colagrossi"),
+            "{e}"
+        );
+        let e = err(&CHANNEL.replace("levels = 2", "levels = 2\nfoo = 1"));
+        assert!(e.contains("foo"), "{e}");
+        let two = CHANNEL.replace(
+            "[initial]",
+            "[[fluid]]\nname = \"oil\"\ndensity = 1.0\nviscosity = 0.1\n[initial]",
+        );
+        let e = err(&two);
+        assert!(e.contains("more than one fluid"), "{e}");
+    }
+}

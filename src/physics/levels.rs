@@ -1,0 +1,170 @@
+//! Particles of different sizes: the resolution levels of multi-resolution
+//! SPH (issue 20; where particles change level: [`crate::refine`]).
+//!
+//! A particle of level l has the spacing `dx·2^l` and the lattice volume
+//! `V0·2^(D l)` of the case's `dx` and `V0 = dx^D` (its mass follows from
+//! its volume and density), and its own smoothing length `h_i = h s_i`.
+//!
+//! * **Smoothing length.** `s_i = 2^l` inside a level's region, rising
+//!   linearly to the next level's `2^(l+1)` over a transition band of
+//!   `transition` smoothing lengths of level l inside the region's edge, so
+//!   that h is continuous where the levels meet. Why: with h jumping by 2
+//!   at the boundary, no symmetric pair kernel is a partition of unity
+//!   there (the two sides integrate different kernels), and the summation
+//!   density and the pressure term's zeroth-order part `2 p_i V_i Σ_j V_j
+//!   ∇W_ij` pushed the particles into clumps and gaps: Poiseuille flow
+//!   across two levels at 40 per H (fine half) had rows of 17 and 27
+//!   particles instead of 24, densities 0.953–1.024 and an L2 error of 5.2
+//!   % (1.6 % at 20 per H); with one h for all, rows intact, densities
+//!   within 0.6 % (docs/multi-resolution.md). A particle's s follows its
+//!   position (re-set every step by [`crate::refine::Refiner::set_h`]).
+//! * **Pair kernel.** A pair interacts with the kernel of the mean
+//!   smoothing length, `W_ij = W(r_ij, (h_i + h_j)/2)`: symmetric in i and
+//!   j, so every pair force stays antisymmetric and momentum is conserved
+//!   pair by pair (the "mean h" of Vacondio et al. 2013).
+//! * **Summation density (4).** The number-density form `σ_i = Σ_j W_ij`
+//!   counts neighbours, which measures volume only among particles of one
+//!   size; each neighbour therefore counts by its lattice volume relative
+//!   to the particle's own, `σ_i = Σ_j W_ij V0_j/V0_i`, `V_i = 1/σ_i`, `ρ_i
+//!   = m_i σ_i`: the paper's (4) within a level (the factor is 1).
+//! * **Pressure (5)** in the paper's form `V_i V_j (p_i + p_j)`
+//!   (`numerics.pressure_form = "colagrossi"`, required with levels): the
+//!   density-weighted forms `(V_i² + V_j²) p̃` weigh a neighbour by its own
+//!   volume squared, which for a constant pressure leaves a net force where
+//!   volumes differ (a static two-level box, 2D, 40/20 per unit: speeds up
+//!   to 0.085 c with the split form, 0.025 c with this one).
+//! * **The rest** (viscosity (6), walls, shifting) takes the pair kernel
+//!   and each particle's own volume, which those terms already carry per
+//!   particle; η and the wall repulsion's r0 scale with the pair's h, the
+//!   shifting coefficient and cap with the particle's.
+//!
+//! The time step is the finest level's (one global step). With one level
+//! every pass takes its uniform path, bit for bit the code without levels.
+
+use crate::kernel::{Kernel, KernelKind};
+use crate::simd::Lanes;
+
+/// Largest number of resolution levels.
+pub const MAX_LEVELS: usize = 4;
+
+/// The levels of a case.
+#[derive(Clone, Debug)]
+pub struct Levels {
+    /// Number of levels; 1 is a uniform resolution.
+    pub count: usize,
+    /// The case's kernel (level 0, s = 1).
+    pub base: Kernel,
+    /// `V0_b / V0_a = 2^(D (b − a))`, the weight of a neighbour of level b
+    /// in the summation density of a particle of level a.
+    pub ratio: [[f64; MAX_LEVELS]; MAX_LEVELS],
+    /// 2^l: the spacing of level l relative to the case's.
+    pub scale: [f64; MAX_LEVELS],
+    /// The kernel's normalisation without h: `α = norm / h^D`.
+    norm: f64,
+}
+
+impl Levels {
+    /// The levels 0..count of the case's kernel `k`.
+    pub fn new(k: &Kernel, count: usize) -> Self {
+        assert!(
+            (1..=MAX_LEVELS).contains(&count),
+            "1 to {MAX_LEVELS} levels"
+        );
+        assert!(
+            count == 1 || k.kind == KernelKind::Wendland,
+            "resolution levels need the Wendland kernel"
+        );
+        let scale: [f64; MAX_LEVELS] = std::array::from_fn(|l| (1u32 << l) as f64);
+        Levels {
+            count,
+            base: *k,
+            ratio: std::array::from_fn(|a| {
+                std::array::from_fn(|b| (scale[b] / scale[a]).powi(k.dim as i32))
+            }),
+            scale,
+            norm: k.alpha() * k.h.powi(k.dim as i32),
+        }
+    }
+
+    /// Whether there is more than one level.
+    #[inline]
+    pub fn multi(&self) -> bool {
+        self.count > 1
+    }
+
+    /// The largest pair support (the neighbour search's radius).
+    #[inline]
+    pub fn max_support(&self) -> f64 {
+        self.base.support * self.scale[self.count - 1]
+    }
+
+    /// The kernel of a pair of particles of smoothing-length factors
+    /// `si`, `sj` (one level: the case's kernel).
+    #[inline]
+    pub fn pair(&self, si: f64, sj: f64) -> Kernel {
+        if !self.multi() {
+            return self.base;
+        }
+        Kernel::new(
+            self.base.kind,
+            self.base.h * (0.5 * (si + sj)),
+            self.base.dim,
+        )
+    }
+
+    /// The pair kernels' constants on lanes, from the pairs' mean factor
+    /// `s = (s_i + s_j)/2`: (1/h, α, −5α/h²) of the Wendland C2 kernel of
+    /// smoothing length `h s` (see [`Kernel::w_lanes_each`] and
+    /// [`Kernel::f_lanes_each`]).
+    ///
+    /// # Safety
+    /// `V` must be usable on this CPU.
+    #[inline(always)]
+    pub unsafe fn lanes<V: Lanes, const D: usize>(&self, s: V) -> (V, V, V) {
+        unsafe {
+            let inv_h = V::splat(1.0).div(s.mul(V::splat(self.base.h)));
+            let ih2 = inv_h.mul(inv_h);
+            let ihd = if D == 3 { ih2.mul(inv_h) } else { ih2 };
+            let alpha = V::splat(self.norm).mul(ihd);
+            (inv_h, alpha, V::splat(-5.0).mul(alpha).mul(ih2))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With one level the pair kernel is the case's; with several, the
+    /// kernel of the mean h, normalised at every h.
+    #[test]
+    fn pair_kernels() {
+        let k = Kernel::new(KernelKind::Wendland, 0.02, 3);
+        assert_eq!(Levels::new(&k, 1).pair(1.0, 2.0).h, k.h);
+        let l = Levels::new(&k, 3);
+        assert_eq!(l.pair(1.0, 1.0).h, k.h);
+        assert_eq!(l.pair(2.0, 4.0).h, 0.02 * 3.0);
+        assert_eq!(l.ratio[0][1], 8.0);
+        assert_eq!(l.ratio[2][0], 1.0 / 64.0);
+        for s in [1.0, 1.5, 3.0] {
+            let kk = l.pair(s, s);
+            let n = 400;
+            let dr = kk.support / n as f64;
+            let m: f64 = (0..n)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * dr;
+                    4.0 * std::f64::consts::PI * r * r * kk.w(r) * dr
+                })
+                .sum();
+            assert!((m - 1.0).abs() < 1e-4, "∫W = {m} at h·{s}");
+            // the lanes' constants agree with the scalar kernel's
+            let (ih, a, fc) =
+                unsafe { l.lanes::<crate::simd::Portable, 3>(crate::simd::Portable::splat(s)) };
+            let ih = unsafe { ih.to_array()[0] };
+            let (a, fc) = unsafe { (a.to_array()[0], fc.to_array()[0]) };
+            assert!((ih * kk.h - 1.0).abs() < 1e-14);
+            assert!((a / kk.alpha() - 1.0).abs() < 1e-13);
+            assert!((fc / kk.fcoef() - 1.0).abs() < 1e-13);
+        }
+    }
+}

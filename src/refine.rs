@@ -1,0 +1,386 @@
+//! Refinement and coarsening: particles change level where they cross the
+//! edge of a level's region (issue 20, step 2; levels in
+//! [`crate::physics::levels`], regions in [`crate::case::refinement`]).
+//!
+//! * **Split** (Vacondio et al. 2013; Feldman & Bonet 2007 for the
+//!   stencil): a particle of level l whose position lies inside a box of a
+//!   finer level, by more than one spacing of level l − 1, becomes 2^D
+//!   children of level l − 1 at `x ± dx_{l−1}/2` along every axis (a cube
+//!   of the finer lattice's spacing centred on it), each with mass m/2^D,
+//!   the parent's velocity and density. Mass, momentum and centroid are
+//!   conserved exactly; the shifting then regularises the children among
+//!   their neighbours, and the next density pass re-sums them.
+//! * **Merge**: particles of level l outside every box of level ≤ l, by
+//!   more than one spacing of level l, are binned by the cells of level
+//!   l + 1's lattice (from `domain.lo`); every 2^D of them in a cell (in
+//!   order of id, so that runs are reproducible) become one particle of
+//!   level l + 1 at their mass-weighted centroid with their momentum:
+//!   mass, momentum and centroid exact (kinetic energy of their relative
+//!   motion is lost). Fewer than 2^D in a cell wait for the next ones.
+//! * The margins (one spacing each way) keep a particle from being split
+//!   and merged back at once. Each particle's h factor is re-set from its
+//!   position (the transition ramp of `levels.rs`).
+//! * **Shifting along the edges only.** Where levels meet, `Σ_j V_j ∇W_ij`
+//!   is not zero even on the initial lattices (two lattices, and h varying
+//!   over the ramp), and the shifting would move particles down that
+//!   spurious gradient. Within reach of an edge (the ramp plus two
+//!   supports) the shift's component normal to the edge is removed, as it
+//!   is at an interface between fluids. Measured on a 2D periodic box at
+//!   rest, a band at 40 per unit between coarse parts at 20 (c = 10): with
+//!   the full shift the speeds grew to 0.025 c and the pressure deviated by
+//!   0.44 ρ c²/100 within 0.1 time units; without shifting the box stays at
+//!   rest to 1e-13 (docs/multi-resolution.md).
+//!
+//! This runs where the neighbour list is rebuilt (as the open boundaries'
+//! creations do), so a particle crossing an edge keeps its level for at
+//! most the few steps until then.
+
+use crate::particles::{FLUID, Particles};
+
+/// A box of one finer level.
+#[derive(Clone, Debug)]
+pub struct LevelBox<const D: usize> {
+    pub level: usize,
+    pub lo: [f64; D],
+    pub hi: [f64; D],
+}
+
+/// The regions of the levels of a case and what refinement needs of it.
+#[derive(Clone, Debug)]
+pub struct Refiner<const D: usize> {
+    pub levels: usize,
+    pub boxes: Vec<LevelBox<D>>,
+    /// The case's spacing and smoothing length (level 0).
+    pub dx: f64,
+    pub h: f64,
+    /// The h ramp's width in smoothing lengths of the finer level.
+    pub transition: f64,
+    pub dom_lo: [f64; D],
+    pub dom_hi: [f64; D],
+    /// Whether particles change level where they cross an edge (false:
+    /// the levels are fixed at the start).
+    pub adapt: bool,
+}
+
+/// What one [`Refiner::apply`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Changes {
+    pub split: usize,
+    pub merged: usize,
+}
+
+impl<const D: usize> Refiner<D> {
+    /// The spacing of level l.
+    fn spacing(&self, l: usize) -> f64 {
+        self.dx * (1u32 << l) as f64
+    }
+
+    /// The level of a point, with every box grown by `grow` (shrunk where
+    /// negative); faces on the domain's boundary do not move.
+    pub fn level_at(&self, x: &[f64; D], grow: f64) -> u8 {
+        let mut level = self.levels - 1;
+        for b in &self.boxes {
+            if self.depth(b, x) > -grow {
+                level = level.min(b.level);
+            }
+        }
+        level as u8
+    }
+
+    /// How deep `x` lies inside box `b` (negative outside), faces on the
+    /// domain's boundary left out; points beyond the domain (wall
+    /// particles) are taken on its boundary.
+    fn depth(&self, b: &LevelBox<D>, x: &[f64; D]) -> f64 {
+        let mut d = f64::INFINITY;
+        for k in 0..D {
+            let xk = x[k].clamp(self.dom_lo[k], self.dom_hi[k]);
+            let tol = 1e-9 * (self.dom_hi[k] - self.dom_lo[k]);
+            if (b.lo[k] - self.dom_lo[k]).abs() > tol {
+                d = d.min(xk - b.lo[k]);
+            } else if xk < b.lo[k] - tol {
+                return f64::NEG_INFINITY;
+            }
+            if (b.hi[k] - self.dom_hi[k]).abs() > tol {
+                d = d.min(b.hi[k] - xk);
+            } else if xk > b.hi[k] + tol {
+                return f64::NEG_INFINITY;
+            }
+        }
+        d
+    }
+
+    /// The smoothing-length factor `h_i/h` of a particle of `level` at `x`:
+    /// `2^level`, rising linearly to `2^(level+1)` over the transition band
+    /// inside the edge of its level's region (and `2^(level+1)` outside it).
+    pub fn h_factor(&self, x: &[f64; D], level: u8) -> f64 {
+        let l = level as usize;
+        let s = (1u32 << l) as f64;
+        if l + 1 >= self.levels {
+            return s;
+        }
+        let band = self.transition * self.h * s;
+        let depth = self
+            .boxes
+            .iter()
+            .filter(|b| b.level <= l)
+            .map(|b| self.depth(b, x))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if band <= 0.0 {
+            return if depth >= 0.0 { s } else { 2.0 * s };
+        }
+        s * (1.0 + (1.0 - depth / band).clamp(0.0, 1.0))
+    }
+
+    /// Splits and merges the owned fluid particles that crossed an edge
+    /// and re-sets every fluid particle's h factor (halo entries must have
+    /// been cleared). New particles take ids from `next_id`.
+    pub fn apply(&self, p: &mut Particles<D>, next_id: &mut u32) -> Changes {
+        let mut ch = Changes::default();
+        if self.adapt {
+            ch.split = self.split(p, next_id);
+            ch.merged = self.merge(p);
+        }
+        for i in 0..p.n_owned {
+            if p.kind[i] == FLUID {
+                p.hs[i] = self.h_factor(&p.x[i], p.level[i]);
+                p.level_dir[i] = self.edge_normal(&p.x[i]);
+            }
+        }
+        ch
+    }
+
+    /// The unit normal of the nearest box face (not on the domain's
+    /// boundary) within reach of `x`: the transition band of the box's
+    /// level plus two supports of the next level's kernel; zero if none.
+    pub fn edge_normal(&self, x: &[f64; D]) -> [f64; D] {
+        let mut best = (f64::INFINITY, [0.0; D]);
+        for b in &self.boxes {
+            let s = (1u32 << b.level) as f64;
+            let reach = (self.transition + 4.0) * self.h * s;
+            for k in 0..D {
+                let tol = 1e-9 * (self.dom_hi[k] - self.dom_lo[k]);
+                // within the face's extent (grown by the reach) along the other axes
+                let near =
+                    (0..D).all(|a| a == k || (x[a] > b.lo[a] - reach && x[a] < b.hi[a] + reach));
+                if !near {
+                    continue;
+                }
+                for (face, on_dom) in [
+                    (b.lo[k], (b.lo[k] - self.dom_lo[k]).abs() <= tol),
+                    (b.hi[k], (b.hi[k] - self.dom_hi[k]).abs() <= tol),
+                ] {
+                    let d = (x[k] - face).abs();
+                    if !on_dom && d < reach && d < best.0 {
+                        let mut n = [0.0; D];
+                        n[k] = 1.0;
+                        best = (d, n);
+                    }
+                }
+            }
+        }
+        best.1
+    }
+
+    /// Whether particle i is to be split.
+    fn splits(&self, p: &Particles<D>, i: usize) -> bool {
+        let l = p.level[i] as usize;
+        p.kind[i] == FLUID && l > 0 && (self.level_at(&p.x[i], -self.spacing(l - 1)) as usize) < l
+    }
+
+    /// Whether particle i is to be merged (once 2^D are in its cell).
+    fn merges(&self, p: &Particles<D>, i: usize) -> bool {
+        let l = p.level[i] as usize;
+        p.kind[i] == FLUID
+            && l + 1 < self.levels
+            && (self.level_at(&p.x[i], self.spacing(l)) as usize) > l
+    }
+
+    /// Re-sets every owned fluid particle's h factor from its position
+    /// (each step, before the halo's kinematics are refreshed, which carry
+    /// it to the copies).
+    pub fn set_h(&self, p: &mut Particles<D>) {
+        for i in 0..p.n_owned {
+            if p.kind[i] == FLUID {
+                p.hs[i] = self.h_factor(&p.x[i], p.level[i]);
+            }
+        }
+    }
+
+    /// Whether [`Self::apply`] would split or merge anything now: checked
+    /// every step, so that particles change level within a step of
+    /// crossing an edge (the children's and merged particles' positions
+    /// then keep the lattices' phase; at the list rebuilds only, the
+    /// crossings drifted by up to half the skin and the stencils left gaps
+    /// and clumps).
+    pub fn due(&self, p: &Particles<D>) -> bool {
+        if !self.adapt {
+            return false;
+        }
+        let n = p.n_owned;
+        if (0..n).any(|i| self.splits(p, i)) {
+            return true;
+        }
+        let mut cells = self.merge_candidates(p);
+        cells.dedup_by(|a, b| {
+            a.0 == b.0 && a.1 == b.1 && {
+                b.4 += 1;
+                true
+            }
+        });
+        cells.iter().any(|c| c.4 + 1 >= 1 << D)
+    }
+
+    /// The merge candidates: (level, cell of the next level's lattice,
+    /// id, index, 0), sorted.
+    fn merge_candidates(&self, p: &Particles<D>) -> Vec<(u8, [i64; D], u32, usize, usize)> {
+        let mut cand: Vec<(u8, [i64; D], u32, usize, usize)> = (0..p.n_owned)
+            .filter(|&i| self.merges(p, i))
+            .map(|i| {
+                let cs = self.spacing(p.level[i] as usize + 1);
+                let cell =
+                    std::array::from_fn(|k| ((p.x[i][k] - self.dom_lo[k]) / cs).floor() as i64);
+                (p.level[i], cell, p.id[i], i, 0)
+            })
+            .collect();
+        cand.sort_unstable_by_key(|a| (a.0, a.1, a.2));
+        cand
+    }
+
+    fn split(&self, p: &mut Particles<D>, next_id: &mut u32) -> usize {
+        let n = p.n_owned;
+        let children = 1usize << D;
+        let mut count = 0;
+        for i in 0..n {
+            if !self.splits(p, i) {
+                continue;
+            }
+            let l = p.level[i] as usize;
+            let fine = self.spacing(l - 1);
+            count += 1;
+            let (x, v, m, rho) = (p.x[i], p.v[i], p.m[i] / children as f64, p.rho[i]);
+            let (phase, vol) = (p.phase[i], p.vol[i] / children as f64);
+            for c in 0..children {
+                let xc: [f64; D] =
+                    std::array::from_fn(|k| x[k] + if c >> k & 1 == 1 { 0.5 } else { -0.5 } * fine);
+                // the first child takes the parent's slot and id
+                let j = if c == 0 {
+                    p.x[i] = xc;
+                    p.m[i] = m;
+                    i
+                } else {
+                    p.push_owned(xc, v, m, rho, phase, FLUID, *next_id);
+                    *next_id = next_id.wrapping_add(1);
+                    p.n_owned - 1
+                };
+                p.vol[j] = vol;
+                p.level[j] = (l - 1) as u8;
+                p.a[j] = p.a[i];
+            }
+        }
+        count
+    }
+
+    fn merge(&self, p: &mut Particles<D>) -> usize {
+        let n = p.n_owned;
+        let group = 1usize << D;
+        let cand = self.merge_candidates(p);
+        let mut keep = vec![true; n];
+        let mut count = 0;
+        let mut s = 0;
+        while s < cand.len() {
+            let mut e = s;
+            while e < cand.len() && cand[e].0 == cand[s].0 && cand[e].1 == cand[s].1 {
+                e += 1;
+            }
+            for chunk in cand[s..e].chunks_exact(group) {
+                let idx: Vec<usize> = chunk.iter().map(|c| c.3).collect();
+                let m: f64 = idx.iter().map(|&i| p.m[i]).sum();
+                let x: [f64; D] = std::array::from_fn(|k| {
+                    idx.iter().map(|&i| p.m[i] * p.x[i][k]).sum::<f64>() / m
+                });
+                let v: [f64; D] = std::array::from_fn(|k| {
+                    idx.iter().map(|&i| p.m[i] * p.v[i][k]).sum::<f64>() / m
+                });
+                let rho = idx.iter().map(|&i| p.m[i] * p.rho[i]).sum::<f64>() / m;
+                let vol: f64 = idx.iter().map(|&i| p.vol[i]).sum();
+                let a: [f64; D] = std::array::from_fn(|k| {
+                    idx.iter().map(|&i| p.m[i] * p.a[i][k]).sum::<f64>() / m
+                });
+                let t = idx[0];
+                (p.x[t], p.v[t], p.m[t], p.rho[t], p.vol[t], p.a[t]) = (x, v, m, rho, vol, a);
+                p.level[t] += 1;
+                for &j in &idx[1..] {
+                    keep[j] = false;
+                }
+                count += 1;
+            }
+            s = e;
+        }
+        if count > 0 {
+            p.retain_owned(&keep);
+        }
+        count
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::case::Case;
+    use crate::case::refinement::tests::CHANNEL;
+
+    /// h doubles over the transition band inside the region's edge; faces
+    /// on the domain's boundary are no edge.
+    #[test]
+    fn h_factor_ramps_to_the_coarse_level() {
+        let c = Case::parse(CHANNEL, "c.toml", &[]).unwrap();
+        let r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
+        // h = 0.1: the band of 4 h = 0.4 below y = 0.5
+        let f = |y: f64| r.h_factor(&[0.6, y], r.level_at(&[0.6, y], 0.0));
+        assert_eq!(f(0.05), 1.0);
+        assert_eq!(f(0.75), 2.0);
+        assert!((f(0.3) - 1.5).abs() < 1e-12);
+        assert!((f(0.499) - 1.9975).abs() < 1e-9);
+        // a wall particle behind the lower face: level 0, far from the edge
+        assert_eq!(f(-0.05), 1.0);
+    }
+
+    /// A split and the merge of its children conserve mass, momentum and
+    /// centroid exactly (to round-off), and put the parent back.
+    #[test]
+    fn split_and_merge_conserve_mass_momentum_and_centroid() {
+        use crate::particles::Particles;
+        let c = Case::parse(CHANNEL, "c.toml", &[]).unwrap();
+        let r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
+        // a coarse particle deep inside the fine box: split
+        let mut p = Particles::<2>::new(
+            1,
+            vec![[0.65, 0.25]],
+            vec![[0.7, -0.3]],
+            vec![0.01],
+            vec![1.0],
+            vec![0],
+        );
+        p.level[0] = 1;
+        let mut next = 10;
+        let ch = r.apply(&mut p, &mut next);
+        assert_eq!((ch.split, ch.merged, p.n_owned, next), (1, 0, 4, 13));
+        let mass: f64 = p.m.iter().sum();
+        let mom: [f64; 2] = std::array::from_fn(|k| (0..4).map(|i| p.m[i] * p.v[i][k]).sum());
+        let cen: [f64; 2] =
+            std::array::from_fn(|k| (0..4).map(|i| p.m[i] * p.x[i][k]).sum::<f64>() / mass);
+        assert_eq!(mass, 0.01);
+        assert!((mom[0] - 0.007).abs() < 1e-17 && (mom[1] + 0.003).abs() < 1e-17);
+        assert!((cen[0] - 0.65).abs() < 1e-15 && (cen[1] - 0.25).abs() < 1e-15);
+        assert!(p.level.iter().all(|&l| l == 0));
+        // the same four children outside the fine box: merged back
+        for i in 0..4 {
+            p.x[i][1] += 0.5;
+        }
+        let ch = r.apply(&mut p, &mut next);
+        assert_eq!((ch.split, ch.merged, p.n_owned), (0, 1, 1));
+        assert_eq!(p.m[0], 0.01);
+        assert!((p.v[0][0] - 0.7).abs() < 1e-15 && (p.v[0][1] + 0.3).abs() < 1e-15);
+        assert!((p.x[0][0] - 0.65).abs() < 1e-15 && (p.x[0][1] - 0.75).abs() < 1e-15);
+        assert_eq!((p.level[0], p.id[0]), (1, 0));
+    }
+}
