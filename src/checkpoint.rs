@@ -38,7 +38,9 @@
 //! within 1e-9 of the uninterrupted run rather than bit for bit). Version 2
 //! added that flag, version 3 the adaptive skin's width and the list's age
 //! before it (see [`crate::neighbors::skin`]), version 4 each particle's
-//! resolution level (see [`crate::physics::levels`]).
+//! resolution level (see [`crate::physics::levels`]); version-3 files are
+//! still read (every particle at level 0), so a run resumes across the
+//! upgrade, bit for bit (checked on the default case).
 //!
 //! # Files
 //!
@@ -53,6 +55,10 @@ use std::path::{Path, PathBuf};
 const MAGIC: &[u8; 8] = b"DSPHCKPT";
 /// The format version this build writes and reads.
 pub const VERSION: u32 = 4;
+
+/// The oldest format version this build still reads (a version-3 file has
+/// no particle levels: every particle is read at level 0).
+pub const OLDEST: u32 = 3;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8 + 8 + 8;
 
 /// FNV-1a 64 of `bytes`.
@@ -135,7 +141,7 @@ pub enum CheckpointError {
     Io(#[from] io::Error),
     #[error("not a dropsph checkpoint (bad magic)")]
     Magic,
-    #[error("format version {0}, this build reads version {VERSION}")]
+    #[error("format version {0}, this build reads versions {OLDEST} to {VERSION}")]
     Version(u32),
     #[error("truncated: {have} bytes, the header announces {want}")]
     Truncated { have: usize, want: usize },
@@ -153,11 +159,28 @@ pub enum CheckpointError {
 pub struct Decoder<'a> {
     buf: &'a [u8],
     pos: usize,
+    /// The format version of what is read (fields added later are absent
+    /// from older files).
+    pub version: u32,
 }
 
 impl<'a> Decoder<'a> {
+    /// A decoder of this build's format.
     pub fn new(buf: &'a [u8]) -> Self {
-        Decoder { buf, pos: 0 }
+        Decoder {
+            buf,
+            pos: 0,
+            version: VERSION,
+        }
+    }
+
+    /// A decoder of a file's payload in format `version`.
+    pub fn of_version(buf: &'a [u8], version: u32) -> Self {
+        Decoder {
+            buf,
+            pos: 0,
+            version,
+        }
     }
     fn take(&mut self, n: usize) -> Result<&'a [u8], CheckpointError> {
         if self.buf.len() - self.pos < n {
@@ -262,6 +285,8 @@ impl<'a> Decoder<'a> {
 /// What the header of a checkpoint says.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Header {
+    /// The format version (written: [`VERSION`]).
+    pub version: u32,
     pub dim: u32,
     pub case_hash: u64,
     pub step: u64,
@@ -298,10 +323,11 @@ pub fn decode_file(bytes: &[u8]) -> Result<(Header, &[u8]), CheckpointError> {
     let u32_at = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
     let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
     let version = u32_at(8);
-    if version != VERSION {
+    if !(OLDEST..=VERSION).contains(&version) {
         return Err(CheckpointError::Version(version));
     }
     let h = Header {
+        version,
         dim: u32_at(12),
         case_hash: u64_at(16),
         step: u64_at(24),
@@ -423,6 +449,7 @@ mod tests {
 
     fn header() -> Header {
         Header {
+            version: VERSION,
             dim: 2,
             case_hash: 42,
             step: 7,

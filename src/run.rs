@@ -575,6 +575,7 @@ impl Outputs {
             m.save_state(&mut e);
         }
         let h = checkpoint::Header {
+            version: checkpoint::VERSION,
             dim: D as u32,
             case_hash: self.case_hash,
             step: sim.step,
@@ -609,7 +610,7 @@ fn resume_from<const D: usize>(
         return Err(CheckpointError::Case(h.case_hash, case_hash).into());
     }
     let mut sim = build::simulation::<D>(case, file)?;
-    let mut d = Decoder::new(payload);
+    let mut d = Decoder::of_version(payload, h.version);
     let (sched, hist_len, entries) = Schedule::load(&mut d)?;
     sim.restore_state(&mut d)?;
     let mut monitor = DropletMonitor::new(case);

@@ -29,6 +29,9 @@ pub struct Field {
     /// `nphase` values per particle (index `i * nphase + k`) instead of one.
     pub per_fluid: bool,
     pub halo: Halo,
+    /// The checkpoint format version that added the field (older files
+    /// lack it: it is read as its default).
+    pub since: u32,
 }
 
 impl Field {

@@ -78,7 +78,7 @@ pub enum HaloFields {
 /// every whole-set operation (sort, halo, ghosts, subset, checkpoint) uses.
 /// The order is the checkpoint's.
 macro_rules! particle_fields {
-    ($( $(#[$doc:meta])* $name:ident : $ty:ty, $layout:ident, $halo:ident, $default:expr; )*) => {
+    ($( $(#[$doc:meta])* $name:ident : $ty:ty, $layout:ident, $halo:ident, $default:expr $(, since $since:literal)?; )*) => {
         #[derive(Clone, Debug, Default)]
         pub struct Particles<const D: usize> {
             /// Number of owned particles; entries beyond are halo copies.
@@ -107,22 +107,22 @@ macro_rules! particle_fields {
         impl<const D: usize> Particles<D> {
             /// Reads every registered field.
             pub fn visit<V: Visit<D>>(&self, v: &mut V) {
-                $( v.field(&particle_fields!(@meta $name, $layout, $halo), &self.$name); )*
+                $( v.field(&particle_fields!(@meta $name, $layout, $halo $(, $since)?), &self.$name); )*
             }
             /// Changes every registered field.
             pub fn visit_mut<V: VisitMut<D>>(&mut self, v: &mut V) {
-                $( v.field(&particle_fields!(@meta $name, $layout, $halo), &mut self.$name); )*
+                $( v.field(&particle_fields!(@meta $name, $layout, $halo $(, $since)?), &mut self.$name); )*
             }
             /// Changes every registered field from the same field of `o`.
             pub fn visit_pair<V: VisitPair<D>>(&mut self, o: &Self, v: &mut V) {
-                $( v.field(&particle_fields!(@meta $name, $layout, $halo), &mut self.$name, &o.$name); )*
+                $( v.field(&particle_fields!(@meta $name, $layout, $halo $(, $since)?), &mut self.$name, &o.$name); )*
             }
             /// An owned-only set (no halo) whose fields `v` makes from ours.
             pub fn make<V: Make<D>>(&self, n_owned: usize, nphase: usize, v: &mut V) -> Self {
                 Particles {
                     n_owned,
                     nphase,
-                    $( $name: v.field(&particle_fields!(@meta $name, $layout, $halo), &self.$name), )*
+                    $( $name: v.field(&particle_fields!(@meta $name, $layout, $halo $(, $since)?), &self.$name), )*
                     p_own: Vec::new(),
                     halo_src: Vec::new(),
                     halo_shift: Vec::new(),
@@ -130,20 +130,31 @@ macro_rules! particle_fields {
                     ghosts: Default::default(),
                 }
             }
+            /// Sets every field added after format `version` to its
+            /// default (a set read from an older checkpoint).
+            fn fill_newer_than(&mut self, version: u32) {
+                $( let f = particle_fields!(@meta $name, $layout, $halo $(, $since)?);
+                if f.since > version {
+                    self.$name = vec![$default; self.n_owned * f.per(self.nphase)];
+                } )*
+            }
             /// Appends one owned particle with every field at its default.
             fn push_defaults(&mut self) {
-                $( for _ in 0..particle_fields!(@meta $name, $layout, $halo).per(self.nphase) {
+                $( for _ in 0..particle_fields!(@meta $name, $layout, $halo $(, $since)?).per(self.nphase) {
                     self.$name.push($default);
                 } )*
                 self.n_owned += 1;
             }
         }
     };
-    (@meta $name:ident, particle, $halo:ident) => {
-        Field { name: stringify!($name), per_fluid: false, halo: Halo::$halo }
+    (@meta $name:ident, $layout:ident, $halo:ident) => {
+        particle_fields!(@meta $name, $layout, $halo, 1)
     };
-    (@meta $name:ident, fluid, $halo:ident) => {
-        Field { name: stringify!($name), per_fluid: true, halo: Halo::$halo }
+    (@meta $name:ident, particle, $halo:ident, $since:literal) => {
+        Field { name: stringify!($name), per_fluid: false, halo: Halo::$halo, since: $since }
+    };
+    (@meta $name:ident, fluid, $halo:ident, $since:literal) => {
+        Field { name: stringify!($name), per_fluid: true, halo: Halo::$halo, since: $since }
     };
 }
 
@@ -190,14 +201,14 @@ particle_fields! {
     iface_dir: [f64; D], particle, Owned, [0.0; D];
     /// Resolution level: spacing, smoothing length and lattice volume are
     /// the case's times 2^level (see [`crate::physics::levels`]).
-    level: u8, particle, Copied, 0;
+    level: u8, particle, Copied, 0, since 4;
     /// Smoothing length over the case's, `h_i / h` (1 with one level; see
     /// [`crate::physics::levels`]).
-    hs: f64, particle, Copied, 1.0;
+    hs: f64, particle, Copied, 1.0, since 4;
     /// Unit normal of the nearest edge between resolution levels within
     /// reach (zero elsewhere; owned entries only): shifting removes the
     /// shift's component along it (see [`crate::refine`]).
-    level_dir: [f64; D], particle, Owned, [0.0; D];
+    level_dir: [f64; D], particle, Owned, [0.0; D], since 4;
 }
 
 impl<const D: usize> Particles<D> {
@@ -504,8 +515,8 @@ impl<const D: usize> Particles<D> {
     pub fn load_owned(d: &mut Decoder) -> Result<Self, CheckpointError> {
         struct Load<'a, 'b>(&'a mut Decoder<'b>, Result<(), CheckpointError>);
         impl<const D: usize> Make<D> for Load<'_, '_> {
-            fn field<T: Value<D>>(&mut self, _: &Field, _: &[T]) -> Vec<T> {
-                if self.1.is_err() {
+            fn field<T: Value<D>>(&mut self, f: &Field, _: &[T]) -> Vec<T> {
+                if self.1.is_err() || f.since > self.0.version {
                     return Vec::new();
                 }
                 T::get_all(self.0).unwrap_or_else(|e| {
@@ -529,8 +540,10 @@ impl<const D: usize> Particles<D> {
             return Err(CheckpointError::Payload(format!("{np} fluids")));
         }
         let mut load = Load(d, Ok(()));
-        let p = Particles::<D>::default().make(n, np, &mut load);
+        let version = load.0.version;
+        let mut p = Particles::<D>::default().make(n, np, &mut load);
         load.1?;
+        p.fill_newer_than(version);
         let mut len = Lengths(n, np, None);
         p.visit(&mut len);
         if let Some(name) = len.2 {
@@ -544,5 +557,52 @@ impl<const D: usize> Particles<D> {
             ));
         }
         Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A set written in format 3 (before the resolution levels) reads with
+    /// every later field at its default, the others unchanged.
+    #[test]
+    fn reads_a_version_3_set() {
+        let mut p = Particles::<2>::new(
+            2,
+            vec![[0.1, 0.2], [0.3, 0.4]],
+            vec![[1.0, 0.0], [0.0, -1.0]],
+            vec![0.5, 0.25],
+            vec![1.0, 2.0],
+            vec![0, 1],
+        );
+        p.level = vec![1, 1];
+        p.hs = vec![2.0, 1.5];
+        // what a version-3 build wrote: the fields since 1 only
+        struct Old<'a>(&'a mut Encoder);
+        impl<const D: usize> Visit<D> for Old<'_> {
+            fn field<T: Value<D>>(&mut self, f: &Field, v: &[T]) {
+                if f.since <= 3 {
+                    T::put_all(v, self.0);
+                }
+            }
+        }
+        let mut e = Encoder::default();
+        e.tag("particles");
+        e.u64(2);
+        e.u64(2);
+        p.visit(&mut Old(&mut e));
+        let mut d = Decoder::of_version(&e.buf, 3);
+        let q = Particles::<2>::load_owned(&mut d).unwrap();
+        assert!(d.is_done());
+        assert_eq!((&q.x, &q.m, &q.phase), (&p.x, &p.m, &p.phase));
+        assert_eq!((q.level, q.hs), (vec![0, 0], vec![1.0, 1.0]));
+        assert_eq!(q.level_dir, vec![[0.0; 2]; 2]);
+        // and the current format round-trips every field
+        let mut e = Encoder::default();
+        p.level = vec![1, 0];
+        p.save_owned(&mut e);
+        let s = Particles::<2>::load_owned(&mut Decoder::new(&e.buf)).unwrap();
+        assert_eq!((s.level, s.hs), (vec![1, 0], vec![2.0, 1.5]));
     }
 }
