@@ -14,7 +14,7 @@ fn poiseuille_profile() {
 fn poiseuille_across_two_resolution_levels() {
     // the fine lower half (40 across the channel) and the coarse upper
     // half (2 dx) meet along the flow: the same profile and tolerance as
-    // the uniform channel at 20 (issue 20's acceptance 2; measured 0.65 %,
+    // the uniform channel at 20 (issue 20's acceptance 2; measured 0.38 %,
     // uniform 40: 0.37 %, uniform 20: 0.80 %)
     assert_checks(&walls::poiseuille_levels(40, 0.02));
 }

@@ -96,6 +96,7 @@ pub fn model(c: &Case) -> Model {
         levels: crate::physics::levels::Levels::new(
             &kernel,
             c.refinement.as_ref().map_or(1, |r| r.levels),
+            h / dx,
         ),
         kernel,
         eos,
@@ -675,7 +676,8 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
                 .map(|&j| {
                     let j = j as usize;
                     let r2 = crate::vector::norm2(&crate::vector::sub(&xi, &p.x[j]));
-                    let w = lv.pair(si, p.hs[j]).w(r2.sqrt());
+                    // the gather form of the density pass: i's own h
+                    let w = lv.pair(si, si).w(r2.sqrt());
                     if lv.multi() {
                         w * lv.ratio[li as usize][p.level[j] as usize]
                     } else {
@@ -683,6 +685,12 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
                     }
                 })
                 .sum::<f64>();
+        // with levels, the density pass's lattice bias (levels.rs)
+        let s = if lv.multi() {
+            s / lv.lattice_bias(li, si)
+        } else {
+            s
+        };
         p.m[i] = p.rho[i] / s;
     }
     p.clear_halo();

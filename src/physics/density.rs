@@ -8,9 +8,9 @@
 //! sum like fluid ones (a complete support at the wall); their own values
 //! come from [`crate::boundary::walls::wall_pass`].
 //!
-//! With resolution levels each neighbour counts by its lattice volume
-//! relative to the particle's own, `Σ_j W_ij V0_j/V0_i`, with the pair
-//! kernel of the mean smoothing length ([`super::levels`]).
+//! With resolution levels the sum is `Σ_j W(r_ij, h_i) V0_j/V0_i` with
+//! the particle's own h, divided by the lattice bias at its h/dx (see
+//! [`super::levels`]).
 //!
 //! The pass also writes the sub-list of the neighbour list's entries that
 //! lie within the kernel support now (`near`), for the passes after it.
@@ -82,7 +82,8 @@ pub fn density_pass_with<const D: usize>(
             // every index is in bounds (check_bounds above)
             let s = unsafe {
                 if lv.multi() {
-                    lv.pair(hs[i], hs[i]).w(0.0)
+                    let bias = lv.lattice_bias(level[i], hs[i]);
+                    let s = lv.pair(hs[i], hs[i]).w(0.0)
                         + kernel_sum_levels_with(
                             lanes,
                             &lctx,
@@ -91,7 +92,8 @@ pub fn density_pass_with<const D: usize>(
                             x,
                             list,
                             dst,
-                        )
+                        );
+                    s / bias
                 } else {
                     w0 + kernel_sum_with(lanes, &k, &x[i], x, list, dst)
                 }
@@ -172,6 +174,7 @@ unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
     let base = x.as_ptr() as *const f64;
     let (lv, lev, hs) = (ctx.lv, ctx.lev, ctx.hs);
     let ratio = lv.ratio[li as usize].as_ptr();
+    let own = unsafe { lv.lanes::<V, D>(V::splat(si)) };
     dst.begin(list.len());
     unsafe {
         let mut acc = V::splat(0.0);
@@ -187,8 +190,10 @@ unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
             let s = V::splat(si)
                 .add(V::gather_at(hs.as_ptr(), idx))
                 .mul(V::splat(0.5));
-            let (inv_h, alpha, _) = lv.lanes::<V, D>(s);
-            let (w, within) = Kernel::w_lanes_each(r2, inv_h, alpha);
+            // the pair's support decides the list; W is the particle's own
+            let (inv_h, _, _) = lv.lanes::<V, D>(s);
+            let within = r2.sqrt().mul(inv_h).lt(V::splat(2.0));
+            let (w, _) = Kernel::w_lanes_each(r2, own.0, own.1);
             acc = acc.add(w.mul(V::gather_at(ratio, lj)).keep(valid));
             let k = V::compress(idx, within & valid, dst.room());
             dst.advance(k);

@@ -22,11 +22,21 @@
 //!   smoothing length, `W_ij = W(r_ij, (h_i + h_j)/2)`: symmetric in i and
 //!   j, so every pair force stays antisymmetric and momentum is conserved
 //!   pair by pair (the "mean h" of Vacondio et al. 2013).
-//! * **Summation density (4).** The number-density form `σ_i = Σ_j W_ij`
-//!   counts neighbours, which measures volume only among particles of one
-//!   size; each neighbour therefore counts by its lattice volume relative
-//!   to the particle's own, `σ_i = Σ_j W_ij V0_j/V0_i`, `V_i = 1/σ_i`, `ρ_i
-//!   = m_i σ_i`: the paper's (4) within a level (the factor is 1).
+//! * **Summation density (4)** in the gather form with the particle's own
+//!   h, `σ_i = Σ_j W(r_ij, h_i) V0_j/V0_i / B(h_i/dx_i)`, `V_i = 1/σ_i`,
+//!   `ρ_i = m_i σ_i`. Each neighbour counts by its lattice volume relative
+//!   to the particle's own (the number-density form `Σ_j W_ij` measures
+//!   volume only among particles of one size); the own h, because the
+//!   density needs no symmetry and with the pair kernel's mean h the sum
+//!   depends on the neighbours' h, which changes as the flow carries a
+//!   particle through the band (its mass was matched to where it started:
+//!   flow through a refined band, ±0.30 ρU² after 5 steps with the mean h,
+//!   ±0.04 with the own h); B the regular lattice's `Σ W V0` at that h/dx
+//!   ([`Levels::lattice_bias`]: 1.0012 at h/dx = 2, 1.00004 at 4 in 2D),
+//!   since h/dx runs from 2 to 4 over the band (the band's flow: noise 1.75
+//!   → 1.47 ρU², Poiseuille across levels 0.45 → 0.38 %). The list entry
+//!   of a pair is kept by the pair kernel's support. Within one level away
+//!   from a band this is the paper's (4).
 //! * **Pressure (5)** in the paper's form `V_i V_j (p_i + p_j)`
 //!   (`numerics.pressure_form = "colagrossi"`, required with levels): the
 //!   density-weighted forms `(V_i² + V_j²) p̃` weigh a neighbour by its own
@@ -61,11 +71,17 @@ pub struct Levels {
     pub scale: [f64; MAX_LEVELS],
     /// The kernel's normalisation without h: `α = norm / h^D`.
     norm: f64,
+    /// The case's h/dx (level 0, hs = 1).
+    pub h_over_dx: f64,
+    /// `Σ_n W(|n| dx, r dx) dx^D` over the regular lattice at `r = h/dx =
+    /// 1 + k/100`, k < 401 (see [`Levels::lattice_sum`]); empty with one
+    /// level.
+    lattice: Vec<f64>,
 }
 
 impl Levels {
     /// The levels 0..count of the case's kernel `k`.
-    pub fn new(k: &Kernel, count: usize) -> Self {
+    pub fn new(k: &Kernel, count: usize, h_over_dx: f64) -> Self {
         assert!(
             (1..=MAX_LEVELS).contains(&count),
             "1 to {MAX_LEVELS} levels"
@@ -83,7 +99,26 @@ impl Levels {
             }),
             scale,
             norm: k.alpha() * k.h.powi(k.dim as i32),
+            h_over_dx,
+            lattice: if count > 1 {
+                (0..401)
+                    .map(|i| lattice_sum(k.kind, k.dim, 1.0 + i as f64 / 100.0))
+                    .collect()
+            } else {
+                Vec::new()
+            },
         }
+    }
+
+    /// The summation density's bias `Σ_j W_ij V0` on a regular lattice of
+    /// the particle's own spacing at its h (level `l`, factor `hs`):
+    /// 1.0012 at h/dx = 2, 1.00004 at 4 (2D), interpolated in a table.
+    pub fn lattice_bias(&self, l: u8, hs: f64) -> f64 {
+        let r = self.h_over_dx * hs / self.scale[l as usize];
+        let t = ((r - 1.0) * 100.0).clamp(0.0, 400.0);
+        let i = (t as usize).min(399);
+        let f = t - i as f64;
+        self.lattice[i] * (1.0 - f) + self.lattice[i + 1] * f
     }
 
     /// Whether there is more than one level.
@@ -131,6 +166,25 @@ impl Levels {
     }
 }
 
+/// `Σ_n W(|n|, r)` over the integer lattice of dimension `dim` (h = r).
+fn lattice_sum(kind: KernelKind, dim: usize, r: f64) -> f64 {
+    let k = Kernel::new(kind, r, dim);
+    let m = k.support.ceil() as i64;
+    let mut s = 0.0;
+    for a in -m..=m {
+        for b in -m..=m {
+            if dim == 2 {
+                s += k.w(((a * a + b * b) as f64).sqrt());
+            } else {
+                for c in -m..=m {
+                    s += k.w(((a * a + b * b + c * c) as f64).sqrt());
+                }
+            }
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,8 +194,8 @@ mod tests {
     #[test]
     fn pair_kernels() {
         let k = Kernel::new(KernelKind::Wendland, 0.02, 3);
-        assert_eq!(Levels::new(&k, 1).pair(1.0, 2.0).h, k.h);
-        let l = Levels::new(&k, 3);
+        assert_eq!(Levels::new(&k, 1, 2.0).pair(1.0, 2.0).h, k.h);
+        let l = Levels::new(&k, 3, 2.0);
         assert_eq!(l.pair(1.0, 1.0).h, k.h);
         assert_eq!(l.pair(2.0, 4.0).h, 0.02 * 3.0);
         assert_eq!(l.ratio[0][1], 8.0);
