@@ -44,6 +44,10 @@
 //! center = [2.0, 2.0]
 //! radius = 1.0
 //! ```
+//!
+//! Walls, inlets and outlets, the droplet experiment and resolution levels
+//! have their own tables: [`WallCase`], [`OpenCase`], [`droplet`] and
+//! [`refinement`].
 
 pub mod build;
 pub mod droplet;
