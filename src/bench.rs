@@ -103,11 +103,11 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         let t = std::time::Instant::now();
         let search = &mut sim.search;
         density::density_pass(&mut sim.p, &search.list, &mut search.near, &sim.model);
-        sim.p.refresh_halo(HaloFields::Thermo);
+        crate::parallel::refresh_halo(&mut sim.p, HaloFields::Thermo);
         passes[0] += t.elapsed().as_secs_f64() / 3.0;
         let t = std::time::Instant::now();
         surface::normal_pass(&mut sim.p, &sim.search.near, &sim.model);
-        sim.p.refresh_halo(HaloFields::Normals);
+        crate::parallel::refresh_halo(&mut sim.p, HaloFields::Normals);
         passes[1] += t.elapsed().as_secs_f64() / 3.0;
         let t = std::time::Instant::now();
         forces::force_pass(&mut sim.p, &sim.search.near, &sim.model);

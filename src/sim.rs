@@ -219,7 +219,7 @@ impl<const D: usize> Simulation<D> {
             }
             self.rebuild_search()?;
         } else {
-            self.p.refresh_halo(HaloFields::Kinematics);
+            crate::parallel::refresh_halo(&mut self.p, HaloFields::Kinematics);
         }
         self.t_eval = self.t + dt;
         self.evaluate();

@@ -255,13 +255,13 @@ fn lane_implementations_agree_bit_for_bit() {
             let mut p = sim.p.clone();
             let (list, mut near) = (&sim.search.list, sim.search.near.clone());
             density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
-            p.refresh_halo(HaloFields::Thermo);
+            dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
             if !sim.model.walls.is_empty() {
                 dropsph::boundary::walls::wall_pass(&mut p, &near, &sim.model);
-                p.refresh_halo(HaloFields::Wall);
+                dropsph::parallel::refresh_halo(&mut p, HaloFields::Wall);
             }
             surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
-            p.refresh_halo(HaloFields::Normals);
+            dropsph::parallel::refresh_halo(&mut p, HaloFields::Normals);
             forces::force_pass_with(&mut p, &near, &sim.model, lanes);
             let n = p.n_owned;
             let bits: Vec<u64> = p.rho[..n]

@@ -423,7 +423,7 @@ impl<const D: usize> NeighborSearch<D> {
             return Err(SearchError::Inconsistent);
         }
         p.x[..n].copy_from_slice(&x_now[..n]);
-        p.refresh_halo(HaloFields::Kinematics);
+        crate::parallel::refresh_halo(p, HaloFields::Kinematics);
         Ok(())
     }
 

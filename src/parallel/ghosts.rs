@@ -9,7 +9,7 @@
 //! image's shift) is sent to that rank, which appends it to its halo marked
 //! [`REMOTE`]; an image that falls in the rank's own box becomes a local
 //! halo copy. The send lists and the receive ranges are the
-//! [`GhostPlan`]; each [`Particles::refresh_halo`] runs [`exchange`] first,
+//! [`GhostPlan`]; each [`super::refresh_halo`] runs [`exchange`] first,
 //! which sends the fields that refresh names (the same fields a local
 //! periodic copy takes), so a pass reads the same neighbour values as in a
 //! serial run. Mirror copies at symmetry planes are made locally after the
@@ -22,8 +22,7 @@ use super::decomp::Decomp;
 use crate::checkpoint::{Decoder, Encoder};
 use crate::particles::{FLUID, HaloFields, Particles};
 
-/// `halo_src` of a ghost received from another rank.
-pub const REMOTE: u32 = u32::MAX;
+pub use crate::particles::{GhostPlan, REMOTE};
 
 /// Wall time spent in ghost refreshes ([`exchange`]) and in migration
 /// and ghost building at rebuilds, in nanoseconds (for the benchmark's
@@ -36,22 +35,6 @@ fn add_ns(c: &std::sync::atomic::AtomicU64, t: std::time::Instant) {
         t.elapsed().as_nanos() as u64,
         std::sync::atomic::Ordering::Relaxed,
     );
-}
-
-/// Who gets which owned particles, and where the received ghosts are.
-#[derive(Clone, Debug, Default)]
-pub struct GhostPlan<const D: usize> {
-    /// Per destination rank: (owned index, periodic shift) of each ghost sent.
-    pub send: Vec<Vec<(u32, [f64; D])>>,
-    /// Per source rank: (first entry, count) of its ghosts in this rank's
-    /// arrays.
-    pub recv: Vec<(usize, usize)>,
-}
-
-impl<const D: usize> GhostPlan<D> {
-    pub fn is_active(&self) -> bool {
-        !self.send.is_empty()
-    }
 }
 
 /// Sends the owned particles that left this rank's box to their owners and
@@ -197,7 +180,7 @@ fn get_vec<const D: usize>(
 
 /// Sends the named fields of the owned particles in the plan's send lists
 /// and writes them into the ghosts received (part of
-/// [`Particles::refresh_halo`]).
+/// [`super::refresh_halo`]).
 pub fn exchange<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
     let t0 = std::time::Instant::now();
     let comm = super::world();

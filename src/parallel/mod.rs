@@ -22,7 +22,18 @@ pub mod ghosts;
 #[cfg(feature = "mpi")]
 mod mpi;
 
+use crate::particles::{HaloFields, Particles};
 use std::sync::OnceLock;
+
+/// Copies the given fields from the owned originals to every halo copy:
+/// the MPI ghosts from their ranks ([`ghosts::exchange`]), then the local
+/// periodic and mirror images ([`Particles::refresh_local_halo`]).
+pub fn refresh_halo<const D: usize>(p: &mut Particles<D>, fields: HaloFields) {
+    if p.ghosts.is_active() {
+        ghosts::exchange(p, fields);
+    }
+    p.refresh_local_halo(fields);
+}
 
 /// The processes of a run.
 #[derive(Debug)]

@@ -6,7 +6,7 @@
 //! records the owned particle it copies (`halo_src`), the axes it is
 //! mirrored along (`halo_flip`, symmetry planes) and the shift added to its
 //! position (`halo_shift`). Passes that read neighbours run after a
-//! [`Particles::refresh_halo`] of the fields they read.
+//! [`crate::parallel::refresh_halo`] of the fields they read.
 //!
 //! The fields are declared once, in the `particle_fields!` list below
 //! (see [`fields`]); every operation on whole particles walks that list.
@@ -58,6 +58,26 @@ pub fn is_buffer(kind: u8) -> bool {
     kind >= BUFFER0
 }
 
+/// `halo_src` of a ghost received from another rank.
+pub const REMOTE: u32 = u32::MAX;
+
+/// Who gets which owned particles, and where the received ghosts are (the
+/// MPI halo, see [`crate::parallel::ghosts`]; empty in a serial run).
+#[derive(Clone, Debug, Default)]
+pub struct GhostPlan<const D: usize> {
+    /// Per destination rank: (owned index, periodic shift) of each ghost sent.
+    pub send: Vec<Vec<(u32, [f64; D])>>,
+    /// Per source rank: (first entry, count) of its ghosts in this rank's
+    /// arrays.
+    pub recv: Vec<(usize, usize)>,
+}
+
+impl<const D: usize> GhostPlan<D> {
+    pub fn is_active(&self) -> bool {
+        !self.send.is_empty()
+    }
+}
+
 /// Which fields a halo refresh copies from the owned originals.
 #[derive(Clone, Copy, Debug)]
 pub enum HaloFields {
@@ -100,8 +120,8 @@ macro_rules! particle_fields {
             pub halo_flip: Vec<u8>,
             /// Ghosts exchanged with other ranks (empty in a serial run), see
             /// [`crate::parallel::ghosts`]; their `halo_src` is
-            /// [`crate::parallel::ghosts::REMOTE`].
-            pub ghosts: crate::parallel::ghosts::GhostPlan<D>,
+            /// [`REMOTE`].
+            pub ghosts: GhostPlan<D>,
         }
 
         impl<const D: usize> Particles<D> {
@@ -334,7 +354,7 @@ impl<const D: usize> Particles<D> {
         let mut r = Read(d, self.nphase, Ok(()));
         self.visit_mut(&mut r);
         r.2?;
-        self.halo_src.push(crate::parallel::ghosts::REMOTE);
+        self.halo_src.push(REMOTE);
         self.halo_shift.push([0.0; D]);
         self.halo_flip.push(0);
         Ok(())
@@ -414,14 +434,13 @@ impl<const D: usize> Particles<D> {
         self.halo_flip.push(mask);
     }
 
-    /// Copies the given fields from the owned originals to their halo copies.
-    pub fn refresh_halo(&mut self, fields: HaloFields) {
-        if self.ghosts.is_active() {
-            crate::parallel::ghosts::exchange(self, fields);
-        }
+    /// Copies the given fields from the owned originals to their local halo
+    /// copies (periodic and mirror images; the MPI ghosts are refreshed by
+    /// [`crate::parallel::refresh_halo`], which calls this).
+    pub fn refresh_local_halo(&mut self, fields: HaloFields) {
         let n = self.n_owned;
         for (k, &s) in self.halo_src.iter().enumerate() {
-            if s == crate::parallel::ghosts::REMOTE {
+            if s == REMOTE {
                 continue;
             }
             let s = s as usize;

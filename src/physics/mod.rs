@@ -107,13 +107,13 @@ pub fn evaluate_with<const D: usize>(
     density::density_pass(p, nl, near, model);
     let nl = &*near;
     let changed = after_density(p);
-    p.refresh_halo(HaloFields::Thermo);
+    crate::parallel::refresh_halo(p, HaloFields::Thermo);
     if changed {
-        p.refresh_halo(HaloFields::Wall);
+        crate::parallel::refresh_halo(p, HaloFields::Wall);
     }
     if !model.walls.is_empty() {
         crate::boundary::walls::wall_pass(p, nl, model);
-        p.refresh_halo(HaloFields::Wall);
+        crate::parallel::refresh_halo(p, HaloFields::Wall);
     }
     let split = model.pressure_form == PressureForm::Split && model.nphase() > 1;
     if split {
@@ -123,7 +123,7 @@ pub fn evaluate_with<const D: usize>(
         surface::normal_pass(p, nl, model);
     }
     if model.surface_tension || split {
-        p.refresh_halo(HaloFields::Normals);
+        crate::parallel::refresh_halo(p, HaloFields::Normals);
     }
     forces::force_pass(p, nl, model);
 }
