@@ -140,9 +140,9 @@ impl<const D: usize> Refiner<D> {
             ch.split = self.split(p, next_id);
             ch.merged = self.merge(p);
         }
+        self.set_h(p);
         for i in 0..p.n_owned {
             if p.kind[i] == FLUID {
-                p.hs[i] = self.h_factor(&p.x[i], p.level[i]);
                 p.level_dir[i] = self.edge_normal(&p.x[i]);
             }
         }
@@ -220,26 +220,20 @@ impl<const D: usize> Refiner<D> {
         if (0..n).any(|i| self.splits(p, i)) {
             return true;
         }
-        let mut cells = self.merge_candidates(p);
-        cells.dedup_by(|a, b| {
-            a.0 == b.0 && a.1 == b.1 && {
-                b.4 += 1;
-                true
-            }
-        });
-        cells.iter().any(|c| c.4 + 1 >= 1 << D)
+        let cand = self.merge_candidates(p);
+        cells(&cand).any(|c| c.len() >= 1 << D)
     }
 
     /// The merge candidates: (level, cell of the next level's lattice,
-    /// id, index, 0), sorted.
-    fn merge_candidates(&self, p: &Particles<D>) -> Vec<(u8, [i64; D], u32, usize, usize)> {
-        let mut cand: Vec<(u8, [i64; D], u32, usize, usize)> = (0..p.n_owned)
+    /// id, index), sorted.
+    fn merge_candidates(&self, p: &Particles<D>) -> Vec<Candidate<D>> {
+        let mut cand: Vec<Candidate<D>> = (0..p.n_owned)
             .filter(|&i| self.merges(p, i))
             .map(|i| {
                 let cs = self.spacing(p.level[i] as usize + 1);
                 let cell =
                     std::array::from_fn(|k| ((p.x[i][k] - self.dom_lo[k]) / cs).floor() as i64);
-                (p.level[i], cell, p.id[i], i, 0)
+                (p.level[i], cell, p.id[i], i)
             })
             .collect();
         cand.sort_unstable_by_key(|a| (a.0, a.1, a.2));
@@ -286,13 +280,8 @@ impl<const D: usize> Refiner<D> {
         let cand = self.merge_candidates(p);
         let mut keep = vec![true; n];
         let mut count = 0;
-        let mut s = 0;
-        while s < cand.len() {
-            let mut e = s;
-            while e < cand.len() && cand[e].0 == cand[s].0 && cand[e].1 == cand[s].1 {
-                e += 1;
-            }
-            for chunk in cand[s..e].chunks_exact(group) {
+        for cell in cells(&cand) {
+            for chunk in cell.chunks_exact(group) {
                 let idx: Vec<usize> = chunk.iter().map(|c| c.3).collect();
                 let m: f64 = idx.iter().map(|&i| p.m[i]).sum();
                 let x: [f64; D] = std::array::from_fn(|k| {
@@ -314,13 +303,20 @@ impl<const D: usize> Refiner<D> {
                 }
                 count += 1;
             }
-            s = e;
         }
         if count > 0 {
             p.retain_owned(&keep);
         }
         count
     }
+}
+
+/// A merge candidate: (level, cell of the next level's lattice, id, index).
+type Candidate<const D: usize> = (u8, [i64; D], u32, usize);
+
+/// The sorted candidates, one run per (level, cell).
+fn cells<const D: usize>(cand: &[Candidate<D>]) -> impl Iterator<Item = &[Candidate<D>]> {
+    cand.chunk_by(|a, b| a.0 == b.0 && a.1 == b.1)
 }
 
 #[cfg(test)]

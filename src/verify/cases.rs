@@ -659,20 +659,7 @@ hi = [1.5, 0.5]
         .iter()
         .map(|q| (q - pm).abs())
         .fold(0.0, f64::max);
-    let mut closest = f64::INFINITY;
-    let dx = 1.0 / n as f64;
-    for i in 0..n_own {
-        for j in i + 1..n_own {
-            let mut r2 = 0.0;
-            for (k, l) in [2.0, 0.5].iter().enumerate() {
-                let mut dk = p.x[i][k] - p.x[j][k];
-                dk -= l * (dk / l).round();
-                r2 += dk * dk;
-            }
-            let local = dx * sim.model.levels.scale[p.level[i].min(p.level[j]) as usize];
-            closest = closest.min(r2.sqrt() / local);
-        }
-    }
+    let closest = closest_pair(&sim, 1.0 / n as f64, [2.0, 0.5]);
     let mom = |d: &crate::sim::Diagnostics| (d.momentum[0].powi(2) + d.momentum[1].powi(2)).sqrt();
     vec![
         Check {
@@ -697,6 +684,30 @@ hi = [1.5, 0.5]
             ),
         },
     ]
+}
+
+/// The closest pair of fluid particles over the smaller one's spacing
+/// (`dx` times its level's scale), in a 2D box periodic along the axes
+/// with a period in `period` (0: not periodic). O(n²): small cases only.
+pub(crate) fn closest_pair(sim: &crate::sim::Simulation<2>, dx: f64, period: [f64; 2]) -> f64 {
+    let p = &sim.p;
+    let fluid: Vec<usize> = (0..p.n_owned).filter(|&i| p.is_fluid(i)).collect();
+    let mut closest = f64::INFINITY;
+    for (a, &i) in fluid.iter().enumerate() {
+        for &j in &fluid[a + 1..] {
+            let mut r2 = 0.0;
+            for k in 0..2 {
+                let mut dk = p.x[i][k] - p.x[j][k];
+                if period[k] > 0.0 {
+                    dk -= period[k] * (dk / period[k]).round();
+                }
+                r2 += dk * dk;
+            }
+            let local = dx * sim.model.levels.scale[p.level[i].min(p.level[j]) as usize];
+            closest = closest.min(r2.sqrt() / local);
+        }
+    }
+    closest
 }
 
 fn taylor_green_checks(text: &str, case: String, end_time: f64, tol: f64) -> Vec<Check> {

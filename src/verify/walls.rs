@@ -86,12 +86,7 @@ fn crossings(case: &str, sim: &Simulation<2>) -> Check {
 /// Runs a Poiseuille case text (g = 0.8, ν = 0.1, H = 1) to t = 7 and
 /// checks its profile against g y (H − y) / (2ν) and its wall crossings.
 fn poiseuille_checks(text: &str, case: String, note: &str, tol: f64) -> Vec<Check> {
-    let (g, nu, h) = (0.8, 0.1, 1.0);
-    let mut sim = setup::<2>(text, &case);
-    sim.run_until(7.0)
-        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
-    let peak = g * h * h / (8.0 * nu);
-    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let (sim, err) = poiseuille_run(text, &case);
     vec![
         Check {
             case: case.clone(),
@@ -103,6 +98,18 @@ fn poiseuille_checks(text: &str, case: String, note: &str, tol: f64) -> Vec<Chec
         },
         crossings(&case, &sim),
     ]
+}
+
+/// Runs a Poiseuille case text (g = 0.8, ν = 0.1, H = 1) to t = 7: the
+/// simulation and its profile's L2 error relative to the peak.
+fn poiseuille_run(text: &str, case: &str) -> (Simulation<2>, f64) {
+    let (g, nu, h) = (0.8, 0.1, 1.0);
+    let mut sim = setup::<2>(text, case);
+    sim.run_until(7.0)
+        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
+    let peak = g * h * h / (8.0 * nu);
+    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    (sim, err)
 }
 
 /// Poiseuille flow with `n` particles across the channel; the check is the
@@ -167,24 +174,13 @@ pub fn poiseuille_levels(n: usize, tol: f64) -> Vec<Check> {
         "\n[refinement]\nlevels = 2\n\n[[refinement.region]]\nlevel = 0\nlo = [0.0, 0.0]\nhi = [{lx:?}, 0.5]\n"
     );
     let case = format!("poiseuille across two levels, {n} across the fine half");
-    let (g, nu, h) = (0.8, 0.1, 1.0);
-    let mut sim = setup::<2>(&text, &case);
-    sim.run_until(7.0)
-        .unwrap_or_else(|e| panic!("{case} failed: {e}"));
-    let peak = g * h * h / (8.0 * nu);
-    let err = profile_error(&sim, |y| g * y * (h - y) / (2.0 * nu), peak);
+    let (sim, err) = poiseuille_run(&text, &case);
     let p = &sim.p;
-    let fluid: Vec<usize> = (0..p.n_owned).filter(|&i| p.is_fluid(i)).collect();
-    let (mut closest, mut coarse) = (f64::INFINITY, 0usize);
-    for (a, &i) in fluid.iter().enumerate() {
-        coarse += (p.level[i] == 1) as usize;
-        for &j in &fluid[a + 1..] {
-            let mut d = [p.x[i][0] - p.x[j][0], p.x[i][1] - p.x[j][1]];
-            d[0] -= lx * (d[0] / lx).round();
-            let local = dx * sim.model.levels.scale[p.level[i].min(p.level[j]) as usize];
-            closest = closest.min((d[0] * d[0] + d[1] * d[1]).sqrt() / local);
-        }
-    }
+    let fluid = p.n_fluid();
+    let coarse = (0..p.n_owned)
+        .filter(|&i| p.is_fluid(i) && p.level[i] == 1)
+        .count();
+    let closest = super::cases::closest_pair(&sim, dx, [lx, 0.0]);
     vec![
         Check {
             case: case.clone(),
@@ -194,7 +190,7 @@ pub fn poiseuille_levels(n: usize, tol: f64) -> Vec<Check> {
             tolerance: tol,
             note: format!(
                 "u = g y (H-y) / (2 nu); {} fine, {coarse} coarse particles",
-                fluid.len() - coarse
+                fluid - coarse
             ),
         },
         Check {
