@@ -9,7 +9,7 @@
 //!   of the finer lattice's spacing centred on it), each with mass m/2^D,
 //!   the parent's velocity and density. Mass, momentum and centroid are
 //!   conserved exactly; the shifting then regularises the children among
-//!   their neighbours, and the next density pass re-sums them.
+//!   their neighbours.
 //! * **Merge**: particles of level l outside every box of level ≤ l, by
 //!   more than one spacing of level l, are binned by the cells of level
 //!   l + 1's lattice (from `domain.lo`); every 2^D of them in a cell (in
@@ -20,16 +20,20 @@
 //! * The margins (one spacing each way) keep a particle from being split
 //!   and merged back at once. Each particle's h factor is re-set from its
 //!   position (the transition ramp of `levels.rs`).
-//! * **Shifting along the edges only.** Where levels meet, `Σ_j V_j ∇W_ij`
-//!   is not zero even on the initial lattices (two lattices, and h varying
-//!   over the ramp), and the shifting would move particles down that
-//!   spurious gradient. Within reach of an edge (the ramp plus two
-//!   supports) the shift's component normal to the edge is removed, as it
-//!   is at an interface between fluids. Measured on a 2D periodic box at
-//!   rest, a band at 40 per unit between coarse parts at 20 (c = 10): with
-//!   the full shift the speeds grew to 0.025 c and the pressure deviated by
-//!   0.44 ρ c²/100 within 0.1 time units; without shifting the box stays at
-//!   rest to 1e-13 (docs/multi-resolution.md).
+//! * **Density.** With the continuity density (the default with levels)
+//!   children take the parent's ρ and a merged particle the mass-weighted
+//!   mean, so a split or merge leaves every density unchanged; with the
+//!   summation density the next density pass re-sums them.
+//! * **Shifting along the edges only, with the summation density.** Where
+//!   levels meet, `Σ_j V_j ∇W_ij` is not zero even on the initial lattices
+//!   (two lattices, and h varying over the ramp); with the summation
+//!   density the shifting moved particles down that spurious gradient
+//!   (a 2D box at rest, a band at 40 per unit between parts at 20, c = 10:
+//!   speeds 0.025 c within 0.1 time units), so within reach of an edge (the
+//!   ramp plus two supports) its component normal to the edge is removed.
+//!   With the continuity density the full shift is kept: with the
+//!   tangential one the Taylor–Green vortex across levels decayed 8.9 %
+//!   too fast, with the full one 1.5 % (transition 4 h; docs/multi-resolution.md).
 //!
 //! This runs where the neighbour list is rebuilt (as the open boundaries'
 //! creations do), so a particle crossing an edge keeps its level for at
@@ -328,7 +332,8 @@ mod tests {
     /// on the domain's boundary are no edge.
     #[test]
     fn h_factor_ramps_to_the_coarse_level() {
-        let c = Case::parse(CHANNEL, "c.toml", &[]).unwrap();
+        let text = CHANNEL.replace("levels = 2", "levels = 2\ntransition = 4.0");
+        let c = Case::parse(&text, "c.toml", &[]).unwrap();
         let r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
         // h = 0.1: the band of 4 h = 0.4 below y = 0.5
         let f = |y: f64| r.h_factor(&[0.6, y], r.level_at(&[0.6, y], 0.0));

@@ -120,6 +120,9 @@ pub struct Simulation<const D: usize> {
     pub obstacle_force: Vec<physics::drag::BodyForce>,
     /// Time of the state being evaluated.
     t_eval: f64,
+    /// The step over which `evaluate` advances a continuity density (0:
+    /// an evaluation of the state as it is).
+    dt_eval: f64,
     /// Size of the last step.
     dt_taken: f64,
 }
@@ -153,6 +156,7 @@ impl<const D: usize> Simulation<D> {
             refiner: None,
             refined: Default::default(),
             t_eval: 0.0,
+            dt_eval: 0.0,
             load: None,
             obstacle_force: Vec::new(),
             dt_taken: 0.0,
@@ -222,6 +226,7 @@ impl<const D: usize> Simulation<D> {
             crate::parallel::refresh_halo(&mut self.p, HaloFields::Kinematics);
         }
         self.t_eval = self.t + dt;
+        self.dt_eval = dt;
         self.evaluate();
         integrate::kick(&mut self.p, 0.5 * dt);
         integrate::rigid(&mut self.p, &self.model.rigid);
@@ -268,6 +273,7 @@ impl<const D: usize> Simulation<D> {
         self.p.clear_halo();
         self.rebuild_search()?;
         self.t_eval = self.t;
+        self.dt_eval = 0.0;
         self.evaluate();
         let (dt, lim) = integrate::stable_dt(&self.p, &self.model, &self.ctl);
         self.dt = dt;
@@ -291,9 +297,17 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self) {
         let (open, model, t) = (&mut self.open, &self.model, self.t_eval);
         let search = &mut self.search;
-        physics::evaluate_with(&mut self.p, &search.list, &mut search.near, model, |p| {
-            open.open_pass(p, model, t)
-        });
+        let dt = self.dt_eval;
+        physics::evaluate_with(
+            &mut self.p,
+            &search.list,
+            &mut search.near,
+            model,
+            |p, near| {
+                physics::density::continuity_pass(p, near, model, dt);
+                open.open_pass(p, model, t)
+            },
+        );
         let obstacle: Vec<bool> = self
             .walls
             .specs

@@ -20,20 +20,33 @@ fn taylor_green_decay_rate_and_momentum() {
 }
 
 #[test]
-fn taylor_green_momentum_across_two_resolution_levels() {
-    // a fine band at 40 per unit between coarse ones at 20: particles of
-    // different sizes and smoothing lengths interact with the mean-h pair
-    // kernel, so the momentum holds to round-off (issue 20)
+fn taylor_green_across_two_resolution_levels_decays_at_the_viscous_rate() {
+    // a fine band at 40 per unit between coarse ones at 20, particles split
+    // and merged as the vortices carry them across: the decay rate within
+    // 2 % of 4 nu k^2 and the momentum to round-off (issue 20, acceptance 3)
     assert_checks(&cases::taylor_green_levels(40, 0.5));
 }
 
 #[test]
-fn uniform_flow_through_a_refined_band_conserves_mass_and_momentum() {
+fn uniform_flow_through_a_refined_band_is_quiet() {
     // particles split where they enter the band (40 per unit) and merged
     // where they leave it (20 outside), two passages of the box: mass and
-    // momentum to 1e-12 (issue 20's acceptance 1; its pressure noise is
-    // reported, not yet within 1 %)
-    assert_checks(&cases::flow_through_levels(40, 2.0));
+    // momentum to 1e-12, pressure noise below 1 % of rho U^2, no clumps
+    // (issue 20, acceptance 1, 2D)
+    assert_checks(&cases::flow_through_levels::<2>(40, 2.0));
+}
+
+#[test]
+fn uniform_flow_through_a_refined_box_is_quiet_in_3d() {
+    // the same in 3D at 20 per unit in the band, half a passage (every
+    // particle crosses one edge of the band)
+    assert_checks(&cases::flow_through_levels::<3>(20, 0.5));
+}
+
+#[test]
+#[ignore = "acceptance size (about 1.5 min on one AVX2 core); run with --ignored"]
+fn uniform_flow_through_a_refined_box_is_quiet_in_3d_two_passages() {
+    assert_checks(&cases::flow_through_levels::<3>(20, 2.0));
 }
 
 #[test]

@@ -104,6 +104,9 @@ pub fn model(c: &Case) -> Model {
         surface_tension: sigma.iter().flatten().any(|s| *s > 0.0),
         sigma,
         p_background: n.background_pressure.unwrap_or(0.0),
+        continuity: (c.refinement.is_some()
+            && n.density != Some(crate::physics::DensityForm::Summation))
+        .then(|| n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION)),
         eta2: 0.01 * dx * dx,
         visc_mean: n.viscosity_mean.unwrap_or(defaults::VISCOSITY_MEAN),
         body_force,
@@ -657,12 +660,14 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
             }
         }
     }
+    // with the continuity density the lattice's masses ρ_i V0_i stand
+    // (V = m/ρ is then the lattice volume); by summation:
     // masses so that every particle starts at its target density exactly:
     // m_i = ρ_i / Σ_j W_ij on the initial lattice (Σ_j W_ij dV is 1.0105 for
     // Wendland C2 at h = 1.3 dx, and a 1 % density offset would be a
     // pressure offset of 7 % of ρc²)
     for i in 0..p.n_owned {
-        if !p.is_fluid(i) {
+        if !p.is_fluid(i) || model.continuity.is_some() {
             continue;
         }
         let xi = p.x[i];

@@ -66,6 +66,8 @@ use crate::physics::ViscosityMean;
 pub mod defaults {
     use crate::physics::{PressureForm, ViscosityMean};
     pub const CFL: f64 = 0.25;
+    /// δ of the continuity density's diffusion term (`physics::density`).
+    pub const DENSITY_DIFFUSION: f64 = 0.1;
     pub const SHIFTING: f64 = 2.0;
     pub const SKIN: f64 = 0.15;
     pub const ADAPTIVE_SKIN: bool = true;
@@ -653,6 +655,16 @@ pub struct Numerics {
     /// (the paper's eq. 5), see `physics::pressure`.
     #[serde(default)]
     pub pressure_form: Option<crate::physics::PressureForm>,
+    /// How the density is found: "summation" (the paper's eq. 4; the
+    /// default with one resolution level) or "continuity" (the continuity
+    /// equation with a δ-SPH diffusion term; needs `[refinement]`, where it
+    /// is the default), see `physics::density`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density: Option<crate::physics::DensityForm>,
+    /// δ of the continuity density's diffusion term (default 0.1; only
+    /// with `density = "continuity"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_diffusion: Option<f64>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
     /// [`sound`]).
     #[serde(default)]
@@ -1273,6 +1285,26 @@ impl Case {
                 "key `numerics.background_pressure`: must be ≥ 0 (got {v})"
             ));
         }
+        if let Some(v) = nu.density_diffusion
+            && !(0.0..=1.0).contains(&v)
+        {
+            return Err(format!(
+                "key `numerics.density_diffusion`: allowed 0 … 1 (δ of the δ-SPH term; got {v})"
+            ));
+        }
+        if nu.density_diffusion.is_some()
+            && nu.density != Some(crate::physics::DensityForm::Continuity)
+            && self.refinement.is_none()
+        {
+            return Err(
+                "key `numerics.density_diffusion`: only used with `numerics.density = \"continuity\"`"
+                    .into(),
+            );
+        }
+        if nu.density == Some(crate::physics::DensityForm::Continuity) && self.refinement.is_none()
+        {
+            return Err("key `numerics.density`: \"continuity\" needs resolution levels (`[refinement]`) for now (issue 20); a uniform run uses the summation density (4)".into());
+        }
         if let Some(v) = nu.shifting
             && !(0.0..=20.0).contains(&v)
         {
@@ -1673,6 +1705,16 @@ impl Case {
         n.skin.get_or_insert(defaults::SKIN);
         n.adaptive_skin.get_or_insert(defaults::ADAPTIVE_SKIN);
         n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
+        // levels: the continuity density (physics::density)
+        if levels {
+            let form = *n
+                .density
+                .get_or_insert(crate::physics::DensityForm::Continuity);
+            if form == crate::physics::DensityForm::Continuity {
+                n.density_diffusion
+                    .get_or_insert(defaults::DENSITY_DIFFUSION);
+            }
+        }
         // particles of different volumes need the V_i V_j form (levels.rs)
         n.pressure_form.get_or_insert(if levels {
             crate::physics::PressureForm::Colagrossi

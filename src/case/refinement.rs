@@ -44,8 +44,10 @@ pub struct Refinement {
 }
 
 /// Default width of the transition band, in smoothing lengths of the finer
-/// level (measured in docs/verification.md).
-pub const TRANSITION: f64 = 4.0;
+/// level: 2 left clumps where the levels meet, 4 and more do not;
+/// 6 halves the pressure disturbance of a flow through a level edge
+/// against 4 (docs/multi-resolution.md).
+pub const TRANSITION: f64 = 6.0;
 
 /// A box of one finer level.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -255,5 +257,42 @@ hi = [1.2, 0.5]
         );
         let e = err(&two);
         assert!(e.contains("more than one fluid"), "{e}");
+        // the density's form and its diffusion coefficient
+        let numerics = |keys: &str| {
+            CHANNEL.replace(
+                "[[wall]]\nface = \"y-\"",
+                &format!("[numerics]\n{keys}\n[[wall]]\nface = \"y-\""),
+            )
+        };
+        assert_eq!(err(&numerics("density = \"summation\"")), "");
+        let e = err(&numerics("density_diffusion = 2.0"));
+        assert!(e.contains("numerics.density_diffusion"), "{e}");
+        let e = err(&numerics("density = \"mass\""));
+        assert!(e.contains("density"), "{e}");
+        let uniform = |keys: &str| {
+            let t = numerics(keys);
+            t[..t.find("[refinement]").unwrap()].to_string()
+        };
+        let e = err(&uniform("density = \"continuity\""));
+        assert!(
+            e.contains("numerics.density") && e.contains("[refinement]"),
+            "{e}"
+        );
+        let e = err(&uniform("density_diffusion = 0.1"));
+        assert!(e.contains("numerics.density_diffusion"), "{e}");
+    }
+
+    /// With levels the continuity density is the default, with its δ.
+    #[test]
+    fn levels_default_to_the_continuity_density() {
+        let n = Case::parse(CHANNEL, "c.toml", &[])
+            .unwrap()
+            .resolve()
+            .numerics;
+        assert_eq!(n.density, Some(crate::physics::DensityForm::Continuity));
+        assert_eq!(
+            n.density_diffusion,
+            Some(crate::case::defaults::DENSITY_DIFFUSION)
+        );
     }
 }

@@ -8,9 +8,11 @@
 //! sum like fluid ones (a complete support at the wall); their own values
 //! come from [`crate::boundary::walls::wall_pass`].
 //!
-//! With resolution levels the sum is `Σ_j W(r_ij, h_i) V0_j/V0_i` with
-//! the particle's own h, divided by the lattice bias at its h/dx (see
-//! [`super::levels`]).
+//! With resolution levels the density is by default advanced by the
+//! continuity equation ([`continuity_pass`], after the sum, which still
+//! writes the sub-list); by summation (`numerics.density = "summation"`)
+//! it is `Σ_j W(r_ij, h_i) V0_j/V0_i` with the particle's own h, divided
+//! by the lattice bias at its h/dx (see [`super::levels`]).
 //!
 //! The pass also writes the sub-list of the neighbour list's entries that
 //! lie within the kernel support now (`near`), for the passes after it.
@@ -21,6 +23,7 @@ use crate::neighbors::{ChunkWriter, LIST_CHUNK, NeighborList};
 use crate::particles::{FLUID, Particles};
 use crate::simd::Lanes;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 pub fn density_pass<const D: usize>(
     p: &mut Particles<D>,
@@ -103,8 +106,13 @@ pub fn density_pass_with<const D: usize>(
                 // comes from the wall pass
                 continue;
             }
-            vol[c] = 1.0 / s;
-            rho[c] = m[i] * s;
+            if model.continuity.is_some() {
+                // the density is advanced by continuity_pass
+                vol[c] = m[i] / rho[c];
+            } else {
+                vol[c] = 1.0 / s;
+                rho[c] = m[i] * s;
+            }
             pres[c] = model.eos[phase[i] as usize].pressure(rho[c]) + model.p_background;
         }
     });
@@ -219,3 +227,133 @@ crate::lane_dispatch!(unsafe fn kernel_sum_levels_with[const D: usize](
     list: &[u32],
     dst: &mut ChunkWriter<'_>,
 ) -> f64 = kernel_sum_levels[D]);
+
+/// How the density is found (`numerics.density`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DensityForm {
+    /// Eq. (4), from the particles' positions each step.
+    Summation,
+    /// The continuity equation with δ-SPH diffusion ([`continuity_pass`]).
+    Continuity,
+}
+
+/// The continuity density (with resolution levels, `model.continuity =
+/// Some(δ)`): advances every owned fluid particle's density over `dt`,
+///
+/// `dρ_i/dt = −ρ_i tr(Σ_j V_j (v_j − v_i) ⊗ ∇W_ij · A_i⁻¹)
+///           + δ c_i Σ_j h_ij 2(ρ_j − ρ_i) (x_j − x_i)·∇W_ij / r_ij² V_j`,
+///
+/// `A_i = Σ_j V_j (x_j − x_i) ⊗ ∇W_ij` (the renormalised divergence, exact
+/// for a linear velocity field on any arrangement of particles; Randles &
+/// Libersky 1996), the pair kernel of the mean h, and the diffusion term
+/// of Molteni & Colagrossi (2009) among particles of one fluid. Wall
+/// particles count with their wall's velocity. Then V = m/ρ and p from
+/// the equation of state. `near` holds the entries within each pair's
+/// support (the density pass's sub-list); x is at the end of the step and
+/// v at its middle, as for the drift.
+///
+/// Why: the summation (4) over two lattices of different spacings is a
+/// quadrature whose error (about 1 % at h = 2 dx, independent of the
+/// resolution) jumps wherever a particle is split or merged; every split
+/// then sent a pressure pulse of about ρU² at c = 10 U. The continuity
+/// density does not change under a split, a merge or a uniform flow.
+pub fn continuity_pass<const D: usize>(
+    p: &mut Particles<D>,
+    near: &NeighborList,
+    model: &Model,
+    dt: f64,
+) {
+    let Some(delta) = model.continuity else {
+        return;
+    };
+    if dt <= 0.0 {
+        return;
+    }
+    let n = p.n_owned;
+    let lv = &model.levels;
+    let (x, v, rho, vol, kind, hs, phase) = (&p.x, &p.v, &p.rho, &p.vol, &p.kind, &p.hs, &p.phase);
+    let rate: Vec<f64> = (0..n)
+        .into_par_iter()
+        .with_min_len(256)
+        .map(|i| {
+            if kind[i] != FLUID {
+                return 0.0;
+            }
+            let mut am = [[0.0; D]; D];
+            let mut gm = [[0.0; D]; D];
+            let mut dif = 0.0;
+            for &j in near.of(i) {
+                let j = j as usize;
+                let d = crate::vector::sub(&x[i], &x[j]);
+                let r2 = crate::vector::norm2(&d);
+                let (f, hij) = lv.pair_f(hs[i], hs[j], r2);
+                if f == 0.0 {
+                    continue;
+                }
+                let vj = if kind[j] == FLUID {
+                    v[j]
+                } else {
+                    std::array::from_fn(|k| model.walls[kind[j] as usize - 1].velocity[k])
+                };
+                // ∇W_ij = f d, x_j − x_i = −d
+                let wf = vol[j] * f;
+                for a in 0..D {
+                    let (da, dva) = (wf * d[a], wf * (vj[a] - v[i][a]));
+                    for b in 0..D {
+                        am[a][b] -= da * d[b];
+                        gm[a][b] += dva * d[b];
+                    }
+                }
+                if kind[j] == FLUID && phase[j] == phase[i] {
+                    dif -= 2.0 * (rho[j] - rho[i]) * f * vol[j] * hij;
+                }
+            }
+            let div: f64 = match invert(&am) {
+                Some(ai) => (0..D)
+                    .map(|a| (0..D).map(|b| gm[a][b] * ai[b][a]).sum::<f64>())
+                    .sum(),
+                None => (0..D).map(|a| gm[a][a]).sum(),
+            };
+            -rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
+        })
+        .collect();
+    for (i, r) in rate.into_iter().enumerate() {
+        if p.kind[i] != FLUID {
+            continue;
+        }
+        p.rho[i] += dt * r;
+        p.vol[i] = p.m[i] / p.rho[i];
+        p.p[i] = model.eos[p.phase[i] as usize].pressure(p.rho[i]) + model.p_background;
+    }
+}
+
+/// The inverse of a 2×2 or 3×3 matrix, None where it is singular.
+fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
+    let mut r = [[0.0; D]; D];
+    if D == 2 {
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        r[0][0] = m[1][1] / det;
+        r[1][1] = m[0][0] / det;
+        r[0][1] = -m[0][1] / det;
+        r[1][0] = -m[1][0] / det;
+    } else {
+        let c = |a: usize, b: usize| {
+            let (a1, a2, b1, b2) = ((a + 1) % 3, (a + 2) % 3, (b + 1) % 3, (b + 2) % 3);
+            m[a1][b1] * m[a2][b2] - m[a1][b2] * m[a2][b1]
+        };
+        let det: f64 = (0..3).map(|b| m[0][b] * c(0, b)).sum();
+        if det.abs() < 1e-12 {
+            return None;
+        }
+        for a in 0..3 {
+            for b in 0..3 {
+                r[b][a] = c(a, b) / det;
+            }
+        }
+    }
+    Some(r)
+}

@@ -22,21 +22,25 @@
 //!   smoothing length, `W_ij = W(r_ij, (h_i + h_j)/2)`: symmetric in i and
 //!   j, so every pair force stays antisymmetric and momentum is conserved
 //!   pair by pair (the "mean h" of Vacondio et al. 2013).
-//! * **Summation density (4)** in the gather form with the particle's own
-//!   h, `σ_i = Σ_j W(r_ij, h_i) V0_j/V0_i / B(h_i/dx_i)`, `V_i = 1/σ_i`,
-//!   `ρ_i = m_i σ_i`. Each neighbour counts by its lattice volume relative
-//!   to the particle's own (the number-density form `Σ_j W_ij` measures
-//!   volume only among particles of one size); the own h, because the
-//!   density needs no symmetry and with the pair kernel's mean h the sum
-//!   depends on the neighbours' h, which changes as the flow carries a
-//!   particle through the band (its mass was matched to where it started:
-//!   flow through a refined band, ±0.30 ρU² after 5 steps with the mean h,
-//!   ±0.04 with the own h); B the regular lattice's `Σ W V0` at that h/dx
-//!   ([`Levels::lattice_bias`]: 1.0012 at h/dx = 2, 1.00004 at 4 in 2D),
-//!   since h/dx runs from 2 to 4 over the band (the band's flow: noise 1.75
-//!   → 1.47 ρU², Poiseuille across levels 0.45 → 0.38 %). The list entry
-//!   of a pair is kept by the pair kernel's support. Within one level away
-//!   from a band this is the paper's (4).
+//! * **Density: the continuity equation** (`numerics.density =
+//!   "continuity"`, the default with levels; [`super::density::continuity_pass`]):
+//!   ρ is advanced by the renormalised velocity divergence with a δ-SPH
+//!   diffusion term, and a split or merge hands it on unchanged (children
+//!   take the parent's ρ, a merged particle the mass-weighted mean).
+//!   Masses are the lattice's, `ρ V0_i`. Why: the summation (4) over two
+//!   lattices is a quadrature whose error near their edge (about 1 % at
+//!   h = 2 dx, the same at every resolution) jumps wherever a particle is
+//!   split or merged, and each jump sent a pressure pulse of about ρU² at
+//!   c = 10 U (flow through a refined band: 1.47 ρU² by summation, 0.005 by
+//!   continuity; docs/multi-resolution.md).
+//! * **Summation density (4)** (`numerics.density = "summation"`) in the
+//!   gather form with the particle's own h, `σ_i = Σ_j W(r_ij, h_i)
+//!   V0_j/V0_i / B(h_i/dx_i)`, `V_i = 1/σ_i`, `ρ_i = m_i σ_i`: each
+//!   neighbour counts by its lattice volume relative to the particle's own,
+//!   the own h because with the mean h the sum depends on the neighbours'
+//!   h, B the regular lattice's `Σ W V0` at that h/dx
+//!   ([`Levels::lattice_bias`]). The list entry of a pair is kept by the
+//!   pair kernel's support (both forms).
 //! * **Pressure (5)** in the paper's form `V_i V_j (p_i + p_j)`
 //!   (`numerics.pressure_form = "colagrossi"`, required with levels): the
 //!   density-weighted forms `(V_i² + V_j²) p̃` weigh a neighbour by its own
@@ -46,7 +50,9 @@
 //! * **The rest** (viscosity (6), walls, shifting) takes the pair kernel
 //!   and each particle's own volume, which those terms already carry per
 //!   particle; η and the wall repulsion's r0 scale with the pair's h, the
-//!   shifting coefficient and cap with the particle's.
+//!   shifting coefficient and cap with the particle's. With the continuity
+//!   density the shifting acts in every direction at the level edges too;
+//!   with the summation density only along them ([`crate::refine`]).
 //!
 //! The time step is the finest level's (one global step). With one level
 //! every pass takes its uniform path, bit for bit the code without levels.
@@ -145,6 +151,26 @@ impl Levels {
             self.base.h * (0.5 * (si + sj)),
             self.base.dim,
         )
+    }
+
+    /// The pair kernel's `F(r)` (∇W = F (x_i − x_j)) from `r²`, and the
+    /// pair's h, for smoothing-length factors `si`, `sj` (Wendland C2, which
+    /// levels require); F = 0 beyond the support.
+    #[inline]
+    pub fn pair_f(&self, si: f64, sj: f64, r2: f64) -> (f64, f64) {
+        let h = self.base.h * (0.5 * (si + sj));
+        if r2 >= 4.0 * h * h {
+            return (0.0, h);
+        }
+        let inv_h = 1.0 / h;
+        let t = 1.0 - 0.5 * r2.sqrt() * inv_h;
+        let ih2 = inv_h * inv_h;
+        let alpha = if self.base.dim == 3 {
+            self.norm * ih2 * inv_h
+        } else {
+            self.norm * ih2
+        };
+        (-5.0 * alpha * t * t * t * ih2, h)
     }
 
     /// The pair kernels' constants on lanes, from the pairs' mean factor

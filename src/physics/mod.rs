@@ -18,6 +18,7 @@ pub mod viscosity;
 use crate::kernel::Kernel;
 use crate::neighbors::NeighborList;
 use crate::particles::{HaloFields, MAX_PHASES, Particles};
+pub use density::DensityForm;
 pub use eos::Tait;
 pub use pressure::PressureForm;
 pub use viscosity::ViscosityMean;
@@ -35,6 +36,9 @@ pub struct Model {
     /// σ for each pair of phases (symmetric, zero diagonal).
     pub sigma: [[f64; MAX_PHASES]; MAX_PHASES],
     pub p_background: f64,
+    /// The density by the continuity equation with this δ of the δ-SPH
+    /// diffusion term (resolution levels only), None: by summation (4).
+    pub continuity: Option<f64>,
     /// η² of eq. (6).
     pub eta2: f64,
     pub visc_mean: ViscosityMean,
@@ -89,7 +93,7 @@ pub fn evaluate<const D: usize>(
     near: &mut NeighborList,
     model: &Model,
 ) {
-    evaluate_with(p, nl, near, model, |_| false);
+    evaluate_with(p, nl, near, model, |_, _| false);
 }
 
 /// [`evaluate`] with a pass run right after the density pass (the open
@@ -102,11 +106,11 @@ pub fn evaluate_with<const D: usize>(
     nl: &NeighborList,
     near: &mut NeighborList,
     model: &Model,
-    mut after_density: impl FnMut(&mut Particles<D>) -> bool,
+    mut after_density: impl FnMut(&mut Particles<D>, &NeighborList) -> bool,
 ) {
     density::density_pass(p, nl, near, model);
     let nl = &*near;
-    let changed = after_density(p);
+    let changed = after_density(p, nl);
     crate::parallel::refresh_halo(p, HaloFields::Thermo);
     if changed {
         crate::parallel::refresh_halo(p, HaloFields::Wall);

@@ -59,8 +59,9 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
             for k in 0..D {
                 dr[k] -= s * nn[k];
             }
-            if multi {
-                // not across the edges between resolution levels (refine.rs)
+            if multi && model.continuity.is_none() {
+                // with the summation density: not across the edges between
+                // resolution levels (refine.rs)
                 let e = &level_dir[i];
                 let s = dot(&dr, e);
                 for k in 0..D {

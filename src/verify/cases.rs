@@ -556,10 +556,10 @@ pub fn taylor_green(n: usize, end_time: f64, tol: f64) -> Vec<Check> {
 
 /// [`taylor_green`] with the band 1/4 < y < 3/4 at the case's dx = 1/`n`
 /// and the rest at 2 dx ([`crate::physics::levels`]; `n` a multiple of
-/// 8). Checks the momentum to round-off (every pair force antisymmetric
-/// across levels); the decay rate is reported in the note only, since the
-/// particles keep their level and h as they cross the band's edges (no
-/// refinement yet).
+/// 8), particles split and merged as the vortices carry them across the
+/// band's edges: the decay rate against 4νk² within 2 % (issue 20,
+/// acceptance 3) and the momentum to round-off (every pair force
+/// antisymmetric across levels).
 pub fn taylor_green_levels(n: usize, end_time: f64) -> Vec<Check> {
     assert!(
         n.is_multiple_of(8),
@@ -574,46 +574,45 @@ pub fn taylor_green_levels(n: usize, end_time: f64) -> Vec<Check> {
             n / 2
         ),
         end_time,
-        f64::INFINITY,
+        0.02,
     );
-    let rate = c.remove(0);
-    c[0].tolerance = 1e-12;
-    c[0].note = format!(
-        "decay rate {:.4} against 4 nu k^2 = {:.4} ({:+.1} %), {}",
-        rate.measured,
-        rate.expected,
-        100.0 * (rate.measured / rate.expected - 1.0),
-        rate.note
-    );
+    c[1].tolerance = 1e-12;
     c
 }
 
 /// Uniform flow through a band of finer resolution (issue 20, acceptance
-/// 1): a 2D box 2 × 0.5, periodic both ways, at 2 dx outside the band
-/// 0.5 < x < 1.5 and dx = 1/`n` inside, air at U = 1 (c = 10 U, ν = 0.01)
-/// for `flow_throughs` passages of the box; particles are split where they
+/// 1): a box 2 × 0.5 (× 0.5 in 3D), periodic along every axis, at 2 dx
+/// outside the band 0.5 < x < 1.5 and dx = 1/`n` inside, air at U = 1
+/// (c = 10 U, ν = 0.01, the case's background pressure) for
+/// `flow_throughs` passages of the box; particles are split where they
 /// enter the band and merged where they leave it ([`crate::refine`]).
-/// Checks mass and momentum to 1e-12 relative; the number of splits and
-/// merges, the pressure noise `max |p − p̄| / ρU²` and the closest pair over
-/// the local spacing at the end are in the notes (the issue's 1 % noise is
-/// not met yet, see docs/multi-resolution.md).
-pub fn flow_through_levels(n: usize, flow_throughs: f64) -> Vec<Check> {
+/// Checks mass and momentum to 1e-12 relative, the pressure noise
+/// `max |p − p̄| / ρU²` over every particle at the end against the issue's
+/// 1 %, and the closest pair over the local spacing against 0.5.
+pub fn flow_through_levels<const D: usize>(n: usize, flow_throughs: f64) -> Vec<Check> {
     assert!(
         n.is_multiple_of(4),
         "the band's edges on the coarse lattice"
     );
     let t_end = 2.0 * flow_throughs;
+    let v = |a: &str, b: &str| {
+        if D == 3 {
+            format!("[{a}, {b}]")
+        } else {
+            format!("[{a}]")
+        }
+    };
     let text = format!(
         r#"[case]
 name = "flow-through-levels"
-dim = 2
+dim = {D}
 end_time = {t_end:?}
 frame_interval = 0.0
 
 [domain]
-lo = [0.0, 0.0]
-hi = [2.0, 0.5]
-periodic = [true, true]
+lo = {lo}
+hi = {hi}
+periodic = {per}
 
 [resolution]
 dx = {dx:?}
@@ -628,23 +627,29 @@ viscosity = 0.01
 
 [initial]
 fluid = "air"
-velocity = [1.0, 0.0]
+velocity = {vel}
 
 [refinement]
 levels = 2
 
 [[refinement.region]]
 level = 0
-lo = [0.5, 0.0]
-hi = [1.5, 0.5]
+lo = {blo}
+hi = {bhi}
 "#,
-        dx = 1.0 / n as f64
+        dx = 1.0 / n as f64,
+        lo = v("0.0, 0.0", "0.0"),
+        hi = v("2.0, 0.5", "0.5"),
+        per = v("true, true", "true"),
+        vel = v("1.0, 0.0", "0.0"),
+        blo = v("0.5, 0.0", "0.0"),
+        bhi = v("1.5, 0.5", "0.5"),
     );
     let case = format!(
-        "uniform flow through a band at {n} per unit, {} outside",
+        "{D}D uniform flow through a band at {n} per unit, {} outside",
         n / 2
     );
-    let mut sim = setup::<2>(&text, &case);
+    let mut sim = setup::<D>(&text, &case);
     let d0 = sim.diagnostics();
     let n0 = sim.p.n_fluid();
     let m0: f64 = sim.p.m[..sim.p.n_owned].iter().sum();
@@ -659,44 +664,69 @@ hi = [1.5, 0.5]
         .iter()
         .map(|q| (q - pm).abs())
         .fold(0.0, f64::max);
-    let closest = closest_pair(&sim, 1.0 / n as f64, [2.0, 0.5]);
-    let mom = |d: &crate::sim::Diagnostics| (d.momentum[0].powi(2) + d.momentum[1].powi(2)).sqrt();
+    let period: [f64; D] = std::array::from_fn(|k| if k == 0 { 2.0 } else { 0.5 });
+    let closest = closest_pair(&sim, 1.0 / n as f64, period);
+    let mom =
+        |d: &crate::sim::Diagnostics| d.momentum[..D].iter().map(|m| m * m).sum::<f64>().sqrt();
+    let note = format!(
+        "{} splits, {} merges, {} → {n_own} particles, {} steps",
+        sim.refined.split, sim.refined.merged, n0, sim.step
+    );
+    let check = |quantity: &str, measured: f64, expected: f64, tolerance: f64, note: &str| Check {
+        case: case.clone(),
+        quantity: quantity.into(),
+        measured,
+        expected,
+        tolerance,
+        note: note.into(),
+    };
     vec![
-        Check {
-            case: case.clone(),
-            quantity: "mass change / mass".into(),
-            measured: (m1 - m0).abs() / m0,
-            expected: 0.0,
-            tolerance: 1e-12,
-            note: format!(
-                "{} splits, {} merges, {} → {n_own} particles",
-                sim.refined.split, sim.refined.merged, n0
-            ),
-        },
-        Check {
-            case,
-            quantity: "momentum change / momentum".into(),
-            measured: (mom(&d) - mom(&d0)).abs() / mom(&d0),
-            expected: 0.0,
-            tolerance: 1e-12,
-            note: format!(
-                "pressure noise max|p - mean| = {noise:.3} rho U^2; closest pair {closest:.2} local dx"
-            ),
-        },
+        check(
+            "mass change / mass",
+            (m1 - m0).abs() / m0,
+            0.0,
+            1e-12,
+            &note,
+        ),
+        check(
+            "momentum change / momentum",
+            (mom(&d) - mom(&d0)).abs() / mom(&d0),
+            0.0,
+            1e-12,
+            "",
+        ),
+        check(
+            "pressure noise max|p - mean| / rho U^2",
+            noise,
+            0.0,
+            0.01,
+            "every particle, at the end",
+        ),
+        check(
+            "closest pair / local dx",
+            closest,
+            1.0,
+            0.5,
+            "above 0.5: no clumps where particles are split or merged",
+        ),
     ]
 }
 
 /// The closest pair of fluid particles over the smaller one's spacing
-/// (`dx` times its level's scale), in a 2D box periodic along the axes
-/// with a period in `period` (0: not periodic). O(n²): small cases only.
-pub(crate) fn closest_pair(sim: &crate::sim::Simulation<2>, dx: f64, period: [f64; 2]) -> f64 {
+/// (`dx` times its level's scale), in a box periodic along the axes with
+/// a period in `period` (0: not periodic). O(n²): small cases only.
+pub(crate) fn closest_pair<const D: usize>(
+    sim: &crate::sim::Simulation<D>,
+    dx: f64,
+    period: [f64; D],
+) -> f64 {
     let p = &sim.p;
     let fluid: Vec<usize> = (0..p.n_owned).filter(|&i| p.is_fluid(i)).collect();
     let mut closest = f64::INFINITY;
     for (a, &i) in fluid.iter().enumerate() {
         for &j in &fluid[a + 1..] {
             let mut r2 = 0.0;
-            for k in 0..2 {
+            for k in 0..D {
                 let mut dk = p.x[i][k] - p.x[j][k];
                 if period[k] > 0.0 {
                     dk -= period[k] * (dk / period[k]).round();

@@ -127,7 +127,8 @@ fn boundary_cases(
     progress("resolution levels: Poiseuille across two, Taylor-Green momentum");
     out.extend(walls::poiseuille_levels(40, 0.02));
     out.extend(cases::taylor_green_levels(40, 0.5));
-    out.extend(cases::flow_through_levels(40, 2.0));
+    out.extend(cases::flow_through_levels::<2>(40, 2.0));
+    out.extend(cases::flow_through_levels::<3>(20, 2.0));
     out
 }
 
