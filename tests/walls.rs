@@ -11,6 +11,13 @@ fn poiseuille_profile() {
 }
 
 #[test]
+fn circle_inside_a_fine_region_feels_the_drag_of_the_uniformly_fine_run() {
+    // Re 20, 10 per D in a box around the circle and its near wake, 5 per
+    // D outside, against the uniform 10 per D (issue 20, acceptance 4)
+    assert_checks(&dropsph::verify::drag::circle_levels(10, 6.0));
+}
+
+#[test]
 fn poiseuille_across_two_resolution_levels() {
     // the fine lower half (40 across the channel) and the coarse upper
     // half (2 dx) meet along the flow: the same profile and tolerance as

@@ -16,8 +16,9 @@
 //! so that the levels' lattices tile the domain without gaps.
 //! Particles change level where they cross a region's edge
 //! ([`crate::refine`]; `adapt = false` keeps them at their first level).
-//! Only one fluid, without inlets, outlets or obstacles, and on one MPI
-//! rank, may use levels yet.
+//! Only one fluid, without inlets or outlets, and on one MPI rank, may use
+//! levels yet (an obstacle should lie inside one level's box: its wall
+//! particles take the lattice of the level where they are).
 
 use super::Case;
 use crate::physics::levels::MAX_LEVELS;
@@ -106,9 +107,6 @@ impl Refinement {
         }
         if !c.open.is_empty() {
             return not_yet("a case with inlets or outlets");
-        }
-        if c.wall.iter().any(|w| w.face.is_none()) {
-            return not_yet("a case with obstacles");
         }
         if c.droplet.is_some() {
             return not_yet("the droplet experiment");

@@ -283,6 +283,93 @@ pub fn circle_channel(
     ]
 }
 
+/// The case of [`circle_levels`]: a circle of diameter D = 1 at (4, 4) in
+/// a periodic box 16 × 8 D, air started at U = 1 everywhere (Re 20, c =
+/// 10 U), `n` per D; with `levels`, a fine box from 2.6 D upstream to 4 D
+/// downstream of the centre and 2.4 D to either side, twice the spacing
+/// outside it.
+pub fn circle_levels_text(n: usize, levels: bool, t_end: f64) -> String {
+    let mut t = format!(
+        r#"[case]
+name = "circle-levels"
+dim = 2
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [16.0, 8.0]
+periodic = [true, true]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+velocity_scale = 1.0
+wall_repulsion_strength = 0.0
+
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.05
+sound_speed = 10.0
+
+[initial]
+fluid = "air"
+velocity = [1.0, 0.0]
+
+[[wall]]
+name = "circle"
+center = [4.0, 4.0]
+radius = 0.5
+"#,
+        dx = 1.0 / n as f64
+    );
+    if levels {
+        t += "\n[refinement]\nlevels = 2\n\n[[refinement.region]]\nlevel = 0\nlo = [1.4, 1.6]\nhi = [8.0, 6.4]\n";
+    }
+    t
+}
+
+/// The circle of [`circle_levels_text`] inside a fine region with a
+/// coarser level around it, against the same circle in the uniformly fine
+/// box (issue 20, acceptance 4): `Cd = F_x / (½ ρ U² D)` averaged over
+/// 1 D/U to `t_end`, within 2 %. The impulsive start rings in the periodic
+/// box (the pressure part swings by ±1 with the box's acoustic periods,
+/// 0.8 and 1.6 D/U), so the window spans several periods.
+pub fn circle_levels(n: usize, t_end: f64) -> Vec<Check> {
+    let run = |levels: bool| {
+        let mut sim = setup::<2>(&circle_levels_text(n, levels, t_end), "circle with levels");
+        let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
+        while sim.t < t_end * (1.0 - 1e-12) {
+            sim.step(Some(t_end))
+                .unwrap_or_else(|e| panic!("circle with levels failed: {e}"));
+            if sim.t > 1.0 {
+                let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
+                fx += f.total()[0] * dt;
+                fp += f.pressure[0] * dt;
+                tw += dt;
+            }
+        }
+        (2.0 * fx / tw, 2.0 * fp / tw, sim.p.n_fluid())
+    };
+    let (cd_fine, cdp_fine, n_fine) = run(false);
+    let (cd, cdp, n_lev) = run(true);
+    vec![Check {
+        case: format!(
+            "circle Re 20 in a periodic box, {n} per D in a fine region, {} outside",
+            n as f64 / 2.0
+        ),
+        quantity: "Cd, 1 D/U to the end".into(),
+        measured: cd,
+        expected: cd_fine,
+        tolerance: 0.02,
+        note: format!(
+            "against the uniformly fine box; pressure part {cdp:.3} ({cdp_fine:.3}); {n_lev} particles against {n_fine}"
+        ),
+    }]
+}
+
 /// The length of the reversed flow on the symmetry axis behind a body of
 /// radius `r` at `center`, over the diameter: the fluid within one
 /// spacing `dx` of the axis, binned by `dx` along it, and the first bin

@@ -129,6 +129,7 @@ fn boundary_cases(
     out.extend(cases::taylor_green_levels(40, 0.5));
     out.extend(cases::flow_through_levels::<2>(40, 2.0));
     out.extend(cases::flow_through_levels::<3>(20, 2.0));
+    out.extend(drag::circle_levels(10, 8.0));
     out
 }
 
