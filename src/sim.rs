@@ -147,6 +147,8 @@ impl<const D: usize> Simulation<D> {
         } else {
             NeighborSearch::new(model.levels.max_support(), skin)
         };
+        let mut search = search;
+        search.pair_support = model.levels.multi().then_some(model.levels.base.support);
         let mut model = model;
         model.walls = walls.states_at(0.0);
         let mut s = Simulation {

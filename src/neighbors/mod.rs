@@ -314,6 +314,12 @@ pub struct NeighborSearch<const D: usize> {
     pub rebuilds: u64,
     /// The adaptive skin ([`skin`]); None: `skin` stays as set.
     pub control: Option<SkinControl>,
+    /// With resolution levels, the case's kernel support (h factor 1): a
+    /// pair is listed within `support_1 max(s_i, (s_i + s_j)/2) + 1.5 skin`
+    /// (the particle's own support and the pair kernel's, plus their growth
+    /// while a particle crosses the h ramp) instead of the coarsest level's
+    /// support. None: every pair within `support + skin`.
+    pub pair_support: Option<f64>,
 }
 
 impl<const D: usize> NeighborSearch<D> {
@@ -326,6 +332,7 @@ impl<const D: usize> NeighborSearch<D> {
             x_ref: Vec::new(),
             rebuilds: 0,
             control: None,
+            pair_support: None,
         }
     }
 
@@ -539,7 +546,8 @@ impl<const D: usize> NeighborSearch<D> {
             }
         }
         // 6. bucket everything and build the list
-        build_list(&mut self.list, &p.x, n, radius, &p.id)?;
+        let pairs = self.pair_support.map(|b| (&p.hs[..], b, 1.5 * self.skin));
+        build_list(&mut self.list, &p.x, n, radius, &p.id, pairs)?;
         self.list
             .mark_pure(&crate::particles::particle_tags(&p.kind, &p.phase));
         self.x_ref.clear();
@@ -649,6 +657,7 @@ fn build_list<const D: usize>(
     n_owned: usize,
     radius: f64,
     ids: &[u32],
+    pairs: Option<(&[f64], f64, f64)>,
 ) -> Result<(), SearchError> {
     let nchunks = n_owned.div_ceil(LIST_CHUNK);
     list.chunks.resize_with(nchunks, ListChunk::default);
@@ -673,7 +682,17 @@ fn build_list<const D: usize>(
     let items = counting_sort(&keys, grid.ncells);
     // the particles' positions in cell order, so the scan reads memory in order
     let xs: Vec<[f64; D]> = items.iter().map(|&j| x[j as usize]).collect();
+    // with levels: the h factors in cell order
+    let hss: Vec<f64> = pairs.map_or(Vec::new(), |(hs, _, _)| {
+        items.iter().map(|&j| hs[j as usize]).collect()
+    });
     let scan = CellScan {
+        pairs: pairs.map(|(hs, base, pad)| PairRadius {
+            hs,
+            hss: &hss,
+            base,
+            pad,
+        }),
         grid: &grid,
         cell,
         cell_start: &cell_start,
@@ -709,6 +728,16 @@ struct CellScan<'a, const D: usize> {
     xs: &'a [[f64; D]],
     x: &'a [[f64; D]],
     r2: f64,
+    pairs: Option<PairRadius<'a>>,
+}
+
+/// The per-pair list radius with levels (see [`NeighborSearch::pair_support`]).
+struct PairRadius<'a> {
+    /// The h factors in storage order and in cell order.
+    hs: &'a [f64],
+    hss: &'a [f64],
+    base: f64,
+    pad: f64,
 }
 
 /// Lane numbers 0…7 (a constant in memory, loaded as a vector).
@@ -803,7 +832,15 @@ impl<const D: usize> CellScan<'_, D> {
                             let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
                             d2 = d2.add(d.mul(d));
                         }
-                        let keep = d2.lt(V::splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
+                        let mut keep = d2.lt(V::splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
+                        if let Some(pr) = &self.pairs {
+                            // r = base (s_i + max(0, (s_j − s_i)/2)) + pad
+                            let si = V::splat(pr.hs[i]);
+                            let sj = V::gather_at(pr.hss.as_ptr(), V::idx_scale(pos, 1, 0));
+                            let ds = sj.sub(si).mul(V::splat(0.5)).max0();
+                            let r = si.add(ds).mul(V::splat(pr.base)).add(V::splat(pr.pad));
+                            keep &= d2.lt(r.mul(r));
+                        }
                         let room: &mut [u32; W] = (&mut idx[len..len + W]).try_into().expect("8");
                         len += V::compress(ids, keep, room);
                     }
