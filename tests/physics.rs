@@ -38,13 +38,14 @@ fn uniform_flow_through_a_refined_band_is_quiet() {
 
 #[test]
 fn uniform_flow_through_a_refined_box_is_quiet_in_3d() {
-    // the same in 3D at 20 per unit in the band, half a passage (every
-    // particle crosses one edge of the band)
-    assert_checks(&cases::flow_through_levels::<3>(20, 0.5));
+    // the same in 3D at 20 per unit in the band, a quarter of a passage
+    // (the particles within 0.5 of an edge cross it: 100 splits, 100
+    // merges)
+    assert_checks(&cases::flow_through_levels::<3>(20, 0.25));
 }
 
 #[test]
-#[ignore = "acceptance size (about 1.5 min on one AVX2 core); run with --ignored"]
+#[ignore = "acceptance size (about 100 s on two AVX2 cores); run with --ignored"]
 fn uniform_flow_through_a_refined_box_is_quiet_in_3d_two_passages() {
     assert_checks(&cases::flow_through_levels::<3>(20, 2.0));
 }

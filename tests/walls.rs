@@ -18,6 +18,14 @@ fn circle_inside_a_fine_region_feels_the_drag_of_the_uniformly_fine_run() {
 }
 
 #[test]
+#[ignore = "about 5 min on one AVX2 core; run with --ignored"]
+fn circle_in_the_channel_with_levels_feels_the_drag_of_the_uniform_run() {
+    // the Re 20 channel of issue 18, 10 per D near the circle, 5 elsewhere,
+    // against the uniform 10 per D (issue 20, acceptance 4)
+    assert_checks(&dropsph::verify::drag::circle_channel_levels(10, 20.0));
+}
+
+#[test]
 fn poiseuille_across_two_resolution_levels() {
     // the fine lower half (40 across the channel) and the coarse upper
     // half (2 dx) meet along the flow: the same profile and tolerance as

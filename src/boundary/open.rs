@@ -86,6 +86,10 @@ pub struct OpenSpec<const D: usize> {
     pub marker_lo: [f64; D],
     pub marker_dx: [f64; D],
     pub marker_n: [usize; D],
+    /// The resolution level of the face's particles (the coarsest; 0
+    /// without levels) and its h factor.
+    pub level: u8,
+    pub h_scale: f64,
 }
 
 impl<const D: usize> OpenSpec<D> {
@@ -324,6 +328,8 @@ impl<const D: usize> OpenBoundaries<D> {
                 BUFFER0 + b as u8,
                 self.next_id,
             );
+            let j = p.n_owned - 1;
+            (p.level[j], p.hs[j]) = (s.level, s.h_scale);
             self.next_id = self.next_id.wrapping_add(1);
             self.stats.created += 1;
         }
@@ -363,9 +369,10 @@ impl<const D: usize> OpenBoundaries<D> {
         if self.specs.is_empty() {
             return false;
         }
-        let kernel: &Kernel = &model.kernel;
-        let sup = kernel.support;
         for (b, s) in self.specs.iter().enumerate() {
+            // the face's level's kernel (the case's without levels)
+            let kernel: &Kernel = &model.levels.pair(s.h_scale, s.h_scale);
+            let sup = kernel.support;
             let mk = &mut self.markers[b];
             for m in mk.iter_mut() {
                 *m = (0.0, 0.0, [0.0; D]);

@@ -264,8 +264,18 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
     let counts: [usize; D] =
         std::array::from_fn(|k| (((hi[k] - lo[k]) / dx).round() as usize).max(1));
+    // with levels an open face lies in the coarsest level (refinement.rs):
+    // its lattice, kernel and particles
+    let top = model.levels.count - 1;
+    let scale = model.levels.scale[top];
+    let counts: [usize; D] = std::array::from_fn(|k| (counts[k] as f64 / scale).round() as usize);
     let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
-    let v_lat = lattice_volume(&model.kernel, &spacing);
+    let kernel = model.levels.pair(scale, scale);
+    let v_lat = if model.continuity.is_some() {
+        spacing.iter().product()
+    } else {
+        lattice_volume(&kernel, &spacing)
+    };
     let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
         std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
     };
@@ -275,10 +285,7 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
         .enumerate()
         .map(|(i, o)| {
             let (axis, upper) = super::parse_face(&o.face).unwrap_or((0, false));
-            let layers = (model.kernel.support / spacing[axis] - 1e-9)
-                .ceil()
-                .max(1.0)
-                + 1.0;
+            let layers = (kernel.support / spacing[axis] - 1e-9).ceil().max(1.0) + 1.0;
             let fluid = o
                 .fluid
                 .as_deref()
@@ -305,6 +312,8 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
                 marker_lo: lo,
                 marker_dx: spacing,
                 marker_n,
+                level: top as u8,
+                h_scale: scale,
             }
         })
         .collect()

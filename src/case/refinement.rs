@@ -16,9 +16,10 @@
 //! so that the levels' lattices tile the domain without gaps.
 //! Particles change level where they cross a region's edge
 //! ([`crate::refine`]; `adapt = false` keeps them at their first level).
-//! Only one fluid, without inlets or outlets, and on one MPI rank, may use
-//! levels yet (an obstacle should lie inside one level's box: its wall
-//! particles take the lattice of the level where they are).
+//! Only one fluid, on one MPI rank, may use levels yet. An obstacle should
+//! lie inside one level's box (its wall particles take the lattice of the
+//! level where they are); an inlet or outlet face lies in the coarsest
+//! level, two of its kernel supports from every finer box.
 
 use super::Case;
 use crate::physics::levels::MAX_LEVELS;
@@ -105,9 +106,6 @@ impl Refinement {
         if c.fluid.len() > 1 {
             return not_yet("a case with more than one fluid");
         }
-        if !c.open.is_empty() {
-            return not_yet("a case with inlets or outlets");
-        }
         if c.droplet.is_some() {
             return not_yet("the droplet experiment");
         }
@@ -177,6 +175,31 @@ impl Refinement {
                     key("hi"),
                     key("lo")
                 ));
+            }
+            // an open face lies in the coarsest level, two of its kernel
+            // supports from any finer box (its markers average the fluid
+            // within one support)
+            let hf = c
+                .numerics
+                .h_over_dx
+                .unwrap_or(c.kernel().default_h_over_dx());
+            let gap = 2.0 * c.kernel().support_factor() * hf * coarse;
+            for o in &c.open {
+                let Some((axis, upper)) = super::parse_face(&o.face) else {
+                    continue;
+                };
+                let dist = if upper {
+                    c.domain.hi[axis] - r.hi[axis]
+                } else {
+                    r.lo[axis] - c.domain.lo[axis]
+                };
+                if dist < gap * (1.0 - 1e-9) {
+                    return Err(format!(
+                        "key `{}`: the box comes within {dist:e} m of the open face `{}`; keep it two kernel supports of the coarsest level ({gap:e} m) away (the face's particles are of the coarsest level)",
+                        key(if upper { "hi" } else { "lo" }),
+                        o.face
+                    ));
+                }
             }
         }
         Ok(())
@@ -278,6 +301,22 @@ hi = [1.2, 0.5]
         );
         let e = err(&uniform("density_diffusion = 0.1"));
         assert!(e.contains("numerics.density_diffusion"), "{e}");
+        // an open face two coarse supports from every finer box
+        let open = |lo: &str, hi: &str| {
+            CHANNEL
+                .replace("lo = [0.0, 0.0]\nhi = [1.2, 0.5]", &format!("lo = {lo}\nhi = {hi}"))
+                .replace("[refinement]", "[[open]]\nface = \"x-\"\nkind = \"inlet\"\nvelocity = [1.0, 0.0]\n[[open]]\nface = \"x+\"\nkind = \"outlet\"\n[refinement]")
+        };
+        let e = err(&open("[0.0, 0.0]", "[1.2, 0.5]"));
+        assert!(
+            e.contains("refinement.region[0].lo") && e.contains("`x-`"),
+            "{e}"
+        );
+        let e = err(&open("[0.8, 0.0]", "[1.1, 0.5]"));
+        assert!(
+            e.contains("refinement.region[0].hi") && e.contains("`x+`"),
+            "{e}"
+        );
     }
 
     /// With levels the continuity density is the default, with its δ.

@@ -247,8 +247,9 @@ pub enum DensityForm {
 /// `A_i = Σ_j V_j (x_j − x_i) ⊗ ∇W_ij` (the renormalised divergence, exact
 /// for a linear velocity field on any arrangement of particles; Randles &
 /// Libersky 1996), the pair kernel of the mean h, and the diffusion term
-/// of Molteni & Colagrossi (2009) among particles of one fluid. Wall
-/// particles count with their wall's velocity. Then V = m/ρ and p from
+/// of Molteni & Colagrossi (2009) among particles of one fluid (buffer
+/// particles of an open boundary included). Wall particles count with
+/// their wall's velocity. Then V = m/ρ and p from
 /// the equation of state. `near` holds the entries within each pair's
 /// support (the density pass's sub-list); x is at the end of the step and
 /// v at its middle, as for the drift.
@@ -291,10 +292,11 @@ pub fn continuity_pass<const D: usize>(
                 if f == 0.0 {
                     continue;
                 }
-                let vj = if kind[j] == FLUID {
-                    v[j]
-                } else {
+                let wall = crate::particles::is_wall(kind[j]);
+                let vj = if wall {
                     std::array::from_fn(|k| model.walls[kind[j] as usize - 1].velocity[k])
+                } else {
+                    v[j]
                 };
                 // ∇W_ij = f d, x_j − x_i = −d
                 let wf = vol[j] * f;
@@ -305,7 +307,7 @@ pub fn continuity_pass<const D: usize>(
                         gm[a][b] += dva * d[b];
                     }
                 }
-                if kind[j] == FLUID && phase[j] == phase[i] {
+                if !wall && phase[j] == phase[i] {
                     dif -= 2.0 * (rho[j] - rho[i]) * f * vol[j] * hij;
                 }
             }

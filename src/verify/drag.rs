@@ -239,21 +239,7 @@ pub fn circle_channel(
     tol: f64,
 ) -> Vec<Check> {
     let (cd_ref, wake_ref) = dennis_chang(re).expect("Dennis & Chang give Re 20 and 40");
-    let mut sim = setup::<2>(&circle_channel_text(re, n, ch, t_end), "circle channel");
-    let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("circle channel failed: {e}"));
-        if sim.t > t_end - t_avg {
-            let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
-            fx += f.total()[0] * dt;
-            fp += f.pressure[0] * dt;
-            tw += dt;
-        }
-    }
-    // ×2: the half cylinder; over ½ ρ U² D = ½
-    let cd = 4.0 * fx / tw;
-    let cd_p = 4.0 * fp / tw;
+    let (cd, cd_p, sim) = channel_cd(&circle_channel_text(re, n, ch, t_end), t_end, t_avg);
     let wake = recirculation_length(&sim, [ch.upstream, 0.0], 0.5, 1.0 / n as f64);
     let case = format!(
         "circle Re {re}, {n} per D, {}x{} D",
@@ -366,6 +352,59 @@ pub fn circle_levels(n: usize, t_end: f64) -> Vec<Check> {
         tolerance: 0.02,
         note: format!(
             "against the uniformly fine box; pressure part {cdp:.3} ({cdp_fine:.3}); {n_lev} particles against {n_fine}"
+        ),
+    }]
+}
+
+/// The drag coefficient of the half cylinder of a [`circle_channel_text`]
+/// case and its pressure part, averaged over the last `t_avg` D/U, and the
+/// run at its end.
+fn channel_cd(text: &str, t_end: f64, t_avg: f64) -> (f64, f64, crate::sim::Simulation<2>) {
+    let mut sim = setup::<2>(text, "circle channel");
+    let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("circle channel failed: {e}"));
+        if sim.t > t_end - t_avg {
+            let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
+            fx += f.total()[0] * dt;
+            fp += f.pressure[0] * dt;
+            tw += dt;
+        }
+    }
+    // ×2: the half cylinder; over ½ ρ U² D = ½
+    (4.0 * fx / tw, 4.0 * fp / tw, sim)
+}
+
+/// The channel of [`circle_channel`] (the reference channel, Re 20) with
+/// `n` per D in a box from 3 D upstream to 5 D downstream of the centre
+/// and 3 D out from the axis, `n/2` per D elsewhere, against the same
+/// channel uniformly at `n` per D (issue 20, acceptance 4, in the
+/// aerodynamics issue's channel): Cd over the last 8 of `t_end` D/U within
+/// 2 %.
+pub fn circle_channel_levels(n: usize, t_end: f64) -> Vec<Check> {
+    let ch = Channel::reference();
+    let text = circle_channel_text(20.0, n, ch, t_end);
+    let box_text = format!(
+        "\n[refinement]\nlevels = 2\n\n[[refinement.region]]\nlevel = 0\nlo = [{:?}, 0.0]\nhi = [{:?}, 3.0]\n",
+        ch.upstream - 3.0,
+        ch.upstream + 5.0
+    );
+    let (cd_fine, cdp_fine, fine) = channel_cd(&text, t_end, 8.0);
+    let (cd, cdp, lev) = channel_cd(&(text + &box_text), t_end, 8.0);
+    vec![Check {
+        case: format!(
+            "circle Re 20 in the channel, {n} per D near it, {} elsewhere",
+            n as f64 / 2.0
+        ),
+        quantity: "Cd, the last 8 D/U".into(),
+        measured: cd,
+        expected: cd_fine,
+        tolerance: 0.02,
+        note: format!(
+            "against the uniform {n} per D; pressure part {cdp:.3} ({cdp_fine:.3}); {} particles against {}",
+            lev.p.n_fluid(),
+            fine.p.n_fluid()
         ),
     }]
 }

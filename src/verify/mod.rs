@@ -130,6 +130,8 @@ fn boundary_cases(
     out.extend(cases::flow_through_levels::<2>(40, 2.0));
     out.extend(cases::flow_through_levels::<3>(20, 2.0));
     out.extend(drag::circle_levels(10, 8.0));
+    progress("circle in a channel with levels, Re 20, 10 per D near it (about 5 min)");
+    out.extend(drag::circle_channel_levels(10, 20.0));
     out
 }
 
