@@ -124,14 +124,28 @@ fn boundary_cases(
     out.extend(walls::drop_through_outlet());
     progress("a vortex through the outlet");
     out.extend(walls::vortex_through_outlet(30, 3.0, 0.05));
-    progress("resolution levels: Poiseuille across two, Taylor-Green momentum");
+    out
+}
+
+/// The resolution-level cases (issue 20): the `cargo test` sizes with
+/// `quick`, else two passages in 3D, the periodic circle to 8 D/U and the
+/// circle channel.
+fn level_cases(quick: bool, progress: &mut impl FnMut(&str)) -> Vec<Check> {
+    let mut out = Vec::new();
+    progress("resolution levels: Poiseuille, Taylor-Green, flow through a band 2D and 3D");
     out.extend(walls::poiseuille_levels(40, 0.02));
     out.extend(cases::taylor_green_levels(40, 0.5));
     out.extend(cases::flow_through_levels::<2>(40, 2.0));
-    out.extend(cases::flow_through_levels::<3>(20, 2.0));
-    out.extend(drag::circle_levels(10, 8.0));
-    progress("circle in a channel with levels, Re 20, 10 per D near it (about 5 min)");
-    out.extend(drag::circle_channel_levels(10, 20.0));
+    out.extend(cases::flow_through_levels::<3>(
+        20,
+        if quick { 0.25 } else { 2.0 },
+    ));
+    progress("resolution levels: a circle in a periodic box, Re 20");
+    out.extend(drag::circle_levels(10, if quick { 6.0 } else { 8.0 }));
+    if !quick {
+        progress("resolution levels: the circle channel, Re 20, 10 per D near it (about 5 min)");
+        out.extend(drag::circle_channel_levels(10, 20.0));
+    }
     out
 }
 
@@ -155,6 +169,7 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         progress("oscillating drop 2D, 20 per diameter, ratio 1");
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
         out.extend(boundary_cases(20, 20.0, 0.04, 10, &mut progress));
+        out.extend(level_cases(true, &mut progress));
         progress("sessile drop 2D, 30 per diameter, 90 degrees");
         out.extend(walls::sessile_drop(30.0, 90.0, 6.0, 5.0));
         progress("liquid lens 2D, 24 per diameter, equal tensions");
@@ -179,6 +194,7 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
         }
         out.extend(boundary_cases(40, 30.0, 0.02, 20, &mut progress));
+        out.extend(level_cases(false, &mut progress));
         progress("circle in a channel 2D, Re 20, 20 per D (about 25 min)");
         out.extend(drag::circle_channel(
             20.0,
