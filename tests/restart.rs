@@ -174,6 +174,87 @@ fn interrupted_and_resumed_3d_channel_is_byte_identical() {
     interrupt_and_resume(&channel_3d(), "sigint3d");
 }
 
+/// A run with resolution levels resumes bit for bit: the continuity
+/// density is state, carried by the checkpoint (issue 20).
+#[test]
+fn interrupted_and_resumed_run_with_levels_is_byte_identical() {
+    let dir = tmp("levels-case");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("band.toml");
+    std::fs::write(
+        &case,
+        r#"[case]
+name = "band"
+dim = 2
+end_time = 4.0
+frame_interval = 1.0
+history_interval = 0.01
+checkpoint_interval = 0.2
+checkpoints_kept = 10
+[domain]
+lo = [0.0, 0.0]
+hi = [2.0, 0.5]
+periodic = [true, true]
+[resolution]
+dx = 0.025
+[numerics]
+velocity_scale = 1.0
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.01
+[initial]
+fluid = "air"
+velocity = [1.0, 0.0]
+[refinement]
+levels = 2
+[[refinement.region]]
+level = 0
+lo = [0.5, 0.0]
+hi = [1.5, 0.5]
+"#,
+    )
+    .unwrap();
+    let args = vec![case.display().to_string()];
+    let a = tmp("levels-a");
+    let o = run(&args, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let total = rows(&a);
+    let b = tmp("levels-b");
+    let child = start(&args, &b);
+    let t0 = Instant::now();
+    while rows(&b) < total / 3 && t0.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    signal(&child, libc::SIGINT);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(rows(&b) < total, "the run was stopped before its end");
+    let o = resume(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("resumed from"), "{}", stderr(&o));
+    for f in ["history.csv", "frames.pvd"] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let mut frames = 0;
+    for e in std::fs::read_dir(a.join("frames")).unwrap() {
+        let name = e.unwrap().file_name();
+        let x = std::fs::read(a.join("frames").join(&name)).unwrap();
+        assert!(
+            std::fs::read(b.join("frames").join(&name)).is_ok_and(|y| y == x),
+            "frame {name:?} differs"
+        );
+        frames += 1;
+    }
+    assert!(frames >= 2, "frames compared: {frames}");
+    for d in [a, b, dir] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// xorshift64* for the kill moments (deterministic).
 fn rng(s: &mut u64) -> u64 {
     *s ^= *s >> 12;
