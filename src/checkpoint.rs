@@ -1,7 +1,7 @@
 //! Checkpoints: the whole dynamic state of a run in one versioned binary
 //! file with a checksum, written atomically, the last N kept.
 //!
-//! # File format (version 4, little-endian)
+//! # File format (version 5, little-endian)
 //!
 //! | bytes | content |
 //! |---|---|
@@ -38,9 +38,12 @@
 //! within 1e-9 of the uninterrupted run rather than bit for bit). Version 2
 //! added that flag, version 3 the adaptive skin's width and the list's age
 //! before it (see [`crate::neighbors::skin`]), version 4 each particle's
-//! resolution level (see [`crate::physics::levels`]); version-3 files are
-//! still read (every particle at level 0), so a run resumes across the
-//! upgrade, bit for bit (checked on the default case).
+//! resolution level (see [`crate::physics::levels`]), version 5 (with
+//! levels only) the h factors of the last rebuild after the flag, on which
+//! the list's pair radii depend; version-3 and -4 files are still read
+//! (every particle at level 0 from version 3; a version-4 file with levels
+//! rebuilds its list from the current h factors), so a run resumes across
+//! the upgrade, bit for bit (checked on the default case).
 //!
 //! # Files
 //!
@@ -53,8 +56,10 @@ use std::io;
 use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8; 8] = b"DSPHCKPT";
-/// The format version this build writes and reads.
-pub const VERSION: u32 = 4;
+/// The format version this build writes and reads (5: with resolution
+/// levels, the h factors at the last list rebuild follow the reference
+/// positions).
+pub const VERSION: u32 = 5;
 
 /// The oldest format version this build still reads (a version-3 file has
 /// no particle levels: every particle is read at level 0).

@@ -426,6 +426,10 @@ impl<const D: usize> Simulation<D> {
             e.u64(self.search.age());
             e.bool(true);
         }
+        // version 5: with levels, the h factors of the last rebuild
+        if self.search.pair_support.is_some() {
+            e.f64s(self.search.reference_h());
+        }
     }
 
     /// Puts the state [`save_state`](Self::save_state) wrote into a
@@ -512,11 +516,16 @@ impl<const D: usize> Simulation<D> {
         // written by a serial run: the list as it was (bit for bit); by
         // a parallel one, or read by several ranks: rebuilt
         let exact = d.bool()?;
+        let hs_ref = if self.search.pair_support.is_some() && d.version >= 5 {
+            Some(d.f64s()?)
+        } else {
+            None
+        };
         self.model.walls = self.walls.states_at(self.t);
         if exact && !comm.is_parallel() {
             self.p = p;
             self.search
-                .rebuild_as_at(&mut self.p, &self.domain, x_ref)
+                .rebuild_as_at(&mut self.p, &self.domain, x_ref, hs_ref)
                 .map_err(|e| CheckpointError::Payload(e.to_string()))?;
             self.search.set_state(skin, age);
         } else {

@@ -273,7 +273,13 @@ fn sigkill_at_random_moments_always_resumes_and_history_always_parses() {
     let b = tmp("kill-b");
     let mut seed = 0x1234_5678_9abc_def0u64;
     let mut last_rows = 0;
+    let mut kills = 0;
     for trial in 0..24 {
+        // on a fast machine the run may end before the last trial
+        if b.join("summary.json").exists() {
+            break;
+        }
+        kills += 1;
         let child = if trial == 0 {
             start(&args, &b)
         } else {
@@ -306,8 +312,11 @@ fn sigkill_at_random_moments_always_resumes_and_history_always_parses() {
         last_rows = r.len();
     }
     assert!(last_rows > 1);
-    let o = resume(&b);
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(kills >= 8, "only {kills} kills before the run ended");
+    if !b.join("summary.json").exists() {
+        let o = resume(&b);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
     assert_same_outputs(&a, &b);
     for d in [a, b] {
         let _ = std::fs::remove_dir_all(d);

@@ -311,6 +311,8 @@ pub struct NeighborSearch<const D: usize> {
     pub near: NeighborList,
     /// Positions of the owned particles at the last rebuild.
     x_ref: Vec<[f64; D]>,
+    /// Their h factors then (with `pair_support`: the list depends on them).
+    hs_ref: Vec<f64>,
     pub rebuilds: u64,
     /// The adaptive skin ([`skin`]); None: `skin` stays as set.
     pub control: Option<SkinControl>,
@@ -330,6 +332,7 @@ impl<const D: usize> NeighborSearch<D> {
             list: NeighborList::default(),
             near: NeighborList::default(),
             x_ref: Vec::new(),
+            hs_ref: Vec::new(),
             rebuilds: 0,
             control: None,
             pair_support: None,
@@ -405,6 +408,12 @@ impl<const D: usize> NeighborSearch<D> {
         &self.x_ref
     }
 
+    /// The owned particles' h factors at the last rebuild (with
+    /// `pair_support`; empty otherwise).
+    pub fn reference_h(&self) -> &[f64] {
+        &self.hs_ref
+    }
+
     /// Rebuilds the list a checkpoint's run had: `p` holds the owned
     /// particles in the order of their last rebuild, `x_ref` their
     /// positions then. The rebuild from `x_ref` keeps that order (the
@@ -416,6 +425,7 @@ impl<const D: usize> NeighborSearch<D> {
         p: &mut Particles<D>,
         dom: &Domain<D>,
         x_ref: Vec<[f64; D]>,
+        hs_ref: Option<Vec<f64>>,
     ) -> Result<(), SearchError> {
         let n = p.n_owned;
         assert_eq!(
@@ -424,12 +434,20 @@ impl<const D: usize> NeighborSearch<D> {
             "reference positions for every owned particle"
         );
         let x_now = std::mem::replace(&mut p.x, x_ref);
+        // with levels the list depends on the h factors then too
+        let hs_now = hs_ref.filter(|h| h.len() == n).map(|mut h| {
+            h.extend_from_slice(&p.hs[n..]);
+            std::mem::replace(&mut p.hs, h)
+        });
         let ids: Vec<u32> = p.id[..n].to_vec();
         self.rebuild(p, dom)?;
         if p.id[..n] != ids[..] {
             return Err(SearchError::Inconsistent);
         }
         p.x[..n].copy_from_slice(&x_now[..n]);
+        if let Some(h) = hs_now {
+            p.hs[..n].copy_from_slice(&h[..n]);
+        }
         crate::parallel::refresh_halo(p, HaloFields::Kinematics);
         Ok(())
     }
@@ -552,6 +570,10 @@ impl<const D: usize> NeighborSearch<D> {
             .mark_pure(&crate::particles::particle_tags(&p.kind, &p.phase));
         self.x_ref.clear();
         self.x_ref.extend_from_slice(&p.x[..n]);
+        self.hs_ref.clear();
+        if self.pair_support.is_some() {
+            self.hs_ref.extend_from_slice(&p.hs[..n]);
+        }
         self.rebuilds += 1;
         if let Some(c) = self.control.as_mut() {
             c.age = 0;
