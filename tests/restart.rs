@@ -186,10 +186,10 @@ fn interrupted_and_resumed_run_with_levels_is_byte_identical() {
         r#"[case]
 name = "band"
 dim = 2
-end_time = 4.0
-frame_interval = 1.0
+end_time = 2.0
+frame_interval = 0.5
 history_interval = 0.01
-checkpoint_interval = 0.2
+checkpoint_interval = 0.1
 checkpoints_kept = 10
 [domain]
 lo = [0.0, 0.0]

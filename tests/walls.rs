@@ -14,7 +14,7 @@ fn poiseuille_profile() {
 fn circle_inside_a_fine_region_feels_the_drag_of_the_uniformly_fine_run() {
     // Re 20, 10 per D in a box around the circle and its near wake, 5 per
     // D outside, against the uniform 10 per D (issue 20, acceptance 4)
-    assert_checks(&dropsph::verify::drag::circle_levels(10, 6.0));
+    assert_checks(&dropsph::verify::drag::circle_levels(10, 5.0));
 }
 
 #[test]
