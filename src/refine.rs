@@ -33,7 +33,8 @@
 //!   ramp plus two supports) its component normal to the edge is removed.
 //!   With the continuity density the full shift is kept: with the
 //!   tangential one the Taylor–Green vortex across levels decayed 8.9 %
-//!   too fast, with the full one 1.5 % (transition 4 h; docs/multi-resolution.md).
+//!   too fast, with the full one −1.4 % (both at zero background pressure,
+//!   transition 4 h; docs/multi-resolution.md).
 //!
 //! This runs where the neighbour list is rebuilt (as the open boundaries'
 //! creations do), so a particle crossing an edge keeps its level for at
