@@ -103,7 +103,12 @@ fn stderr(o: &Output) -> String {
 /// history.csv, summary.json, frames.pvd and every frame of `b` are the
 /// bytes of `a`.
 fn assert_same_outputs(a: &Path, b: &Path) {
+    // summary.json: droplet cases only
+    let summary = a.join("summary.json").exists();
     for f in ["history.csv", "frames.pvd", "summary.json"] {
+        if f == "summary.json" && !summary {
+            continue;
+        }
         let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)));
         assert!(
             y.as_ref().is_ok_and(|y| *y == x),
@@ -215,44 +220,8 @@ hi = [1.5, 0.5]
 "#,
     )
     .unwrap();
-    let args = vec![case.display().to_string()];
-    let a = tmp("levels-a");
-    let o = run(&args, &a);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let total = rows(&a);
-    let b = tmp("levels-b");
-    let child = start(&args, &b);
-    let t0 = Instant::now();
-    while rows(&b) < total / 3 && t0.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    signal(&child, libc::SIGINT);
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(rows(&b) < total, "the run was stopped before its end");
-    let o = resume(&b);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("resumed from"), "{}", stderr(&o));
-    for f in ["history.csv", "frames.pvd"] {
-        assert!(
-            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs"
-        );
-    }
-    let mut frames = 0;
-    for e in std::fs::read_dir(a.join("frames")).unwrap() {
-        let name = e.unwrap().file_name();
-        let x = std::fs::read(a.join("frames").join(&name)).unwrap();
-        assert!(
-            std::fs::read(b.join("frames").join(&name)).is_ok_and(|y| y == x),
-            "frame {name:?} differs"
-        );
-        frames += 1;
-    }
-    assert!(frames >= 2, "frames compared: {frames}");
-    for d in [a, b, dir] {
-        let _ = std::fs::remove_dir_all(d);
-    }
+    interrupt_and_resume(&[case.display().to_string()], "levels");
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// xorshift64* for the kill moments (deterministic).

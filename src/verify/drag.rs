@@ -325,19 +325,9 @@ radius = 0.5
 /// 0.8 and 1.6 D/U), so the window spans several periods.
 pub fn circle_levels(n: usize, t_end: f64) -> Vec<Check> {
     let run = |levels: bool| {
-        let mut sim = setup::<2>(&circle_levels_text(n, levels, t_end), "circle with levels");
-        let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
-        while sim.t < t_end * (1.0 - 1e-12) {
-            sim.step(Some(t_end))
-                .unwrap_or_else(|e| panic!("circle with levels failed: {e}"));
-            if sim.t > 1.0 {
-                let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
-                fx += f.total()[0] * dt;
-                fp += f.pressure[0] * dt;
-                tw += dt;
-            }
-        }
-        (2.0 * fx / tw, 2.0 * fp / tw, sim.p.n_fluid())
+        let text = circle_levels_text(n, levels, t_end);
+        let (fx, fp, sim) = mean_force_x(&text, t_end, 1.0);
+        (2.0 * fx, 2.0 * fp, sim.p.n_fluid())
     };
     let (cd_fine, cdp_fine, n_fine) = run(false);
     let (cd, cdp, n_lev) = run(true);
@@ -356,24 +346,31 @@ pub fn circle_levels(n: usize, t_end: f64) -> Vec<Check> {
     }]
 }
 
-/// The drag coefficient of the half cylinder of a [`circle_channel_text`]
-/// case and its pressure part, averaged over the last `t_avg` D/U, and the
-/// run at its end.
-fn channel_cd(text: &str, t_end: f64, t_avg: f64) -> (f64, f64, crate::sim::Simulation<2>) {
-    let mut sim = setup::<2>(text, "circle channel");
+/// The mean x force on obstacle 0 of the case `text` (total and pressure
+/// part) over the steps after `from`, run to `t_end`, and the run.
+fn mean_force_x(text: &str, t_end: f64, from: f64) -> (f64, f64, crate::sim::Simulation<2>) {
+    let mut sim = setup::<2>(text, "circle");
     let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
     while sim.t < t_end * (1.0 - 1e-12) {
         sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("circle channel failed: {e}"));
-        if sim.t > t_end - t_avg {
+            .unwrap_or_else(|e| panic!("circle case failed: {e}"));
+        if sim.t > from {
             let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
             fx += f.total()[0] * dt;
             fp += f.pressure[0] * dt;
             tw += dt;
         }
     }
+    (fx / tw, fp / tw, sim)
+}
+
+/// The drag coefficient of the half cylinder of a [`circle_channel_text`]
+/// case and its pressure part, averaged over the last `t_avg` D/U, and the
+/// run at its end.
+fn channel_cd(text: &str, t_end: f64, t_avg: f64) -> (f64, f64, crate::sim::Simulation<2>) {
     // ×2: the half cylinder; over ½ ρ U² D = ½
-    (4.0 * fx / tw, 4.0 * fp / tw, sim)
+    let (fx, fp, sim) = mean_force_x(text, t_end, t_end - t_avg);
+    (4.0 * fx, 4.0 * fp, sim)
 }
 
 /// The channel of [`circle_channel`] (the reference channel, Re 20) with
