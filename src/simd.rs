@@ -10,9 +10,10 @@
 //! approximate reciprocal), so the portable [`Portable`] and the AVX-512
 //! [`Avx512`] versions agree bit for bit and a run's results do not depend
 //! on which one the CPU gets. The choice is made once at run time
-//! ([`Impl::chosen`]); `DROPSPH_LANES` forces one. [`Avx2`] composes its
-//! gathers from scalar loads: on an AMD EPYC the hardware gather made the
-//! force pass 1.5× slower than that (README, "AVX2 lanes"). The
+//! ([`Impl::chosen`]); `DROPSPH_LANES` forces one. [`Avx2`] and [`Avx512`]
+//! compose their gathers from scalar loads: the hardware gathers were
+//! slower on both CPUs timed, the force pass 1.5× on an AMD EPYC, the
+//! whole bench 1.5× on a Skylake-SP Xeon (README, "AVX2 lanes"). The
 //! default build stays portable (no `target-cpu`); on x86-64 the portable
 //! loops run compiled for AVX2 + FMA where the CPU has them
 //! ([`Impl::Fma`]), since without FMA a fused multiply-add is a libm call.
@@ -219,7 +220,8 @@ mod x86 {
     use super::{Lanes, W};
     use std::arch::x86_64::*;
 
-    /// One AVX-512 register (needs AVX-512F, AVX-512VL and AVX2).
+    /// One AVX-512 register (needs AVX-512F, AVX-512VL and AVX2); gathers
+    /// from scalar loads, as [`Avx2`].
     #[derive(Clone, Copy, Debug)]
     pub struct Avx512(__m512d);
 
@@ -253,13 +255,25 @@ mod x86 {
         #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
-            unsafe { Avx512(_mm512_i32gather_pd::<8>(idx, base)) }
+            unsafe {
+                let mut a = [0i32; W];
+                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
+                let g = |l: usize| *base.add(a[l] as usize);
+                let lo = _mm256_setr_pd(g(0), g(1), g(2), g(3));
+                let hi = _mm256_setr_pd(g(4), g(5), g(6), g(7));
+                Avx512(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo), hi))
+            }
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
         unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
             // SAFETY: the caller guarantees every index is in bounds
-            unsafe { _mm256_i32gather_epi32::<4>(base, idx) }
+            unsafe {
+                let mut a = [0i32; W];
+                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
+                let g = |l: usize| *base.add(a[l] as usize);
+                _mm256_setr_epi32(g(0), g(1), g(2), g(3), g(4), g(5), g(6), g(7))
+            }
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
@@ -320,7 +334,7 @@ mod x86 {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
                 let vi = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
-                Avx512(_mm512_i32gather_pd::<8>(vi, base))
+                Self::gather_at(base, vi)
             }
         }
         #[inline]
