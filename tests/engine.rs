@@ -355,6 +355,39 @@ fn an_inlet_ramp_rises_smoothly_and_bad_ramps_are_refused() {
     let inlet = &sim.open.specs[0];
     // u(t) = U (1 − cos(π t/T))/2: 0 at the start, U/2 at T/2, U from T on
     for (t, u) in [(0.0, 0.0), (1.0, 0.5), (2.0, 1.0), (5.0, 1.0)] {
-        assert!((inlet.velocity_at(t)[0] - u).abs() < 1e-15, "u({t})");
+        assert!(
+            (inlet.velocity_at(t, &[0.0, 2.0])[0] - u).abs() < 1e-15,
+            "u({t})"
+        );
     }
+}
+
+#[test]
+fn a_parabolic_inlet_is_the_laminar_profile_between_walls_and_needs_them() {
+    use dropsph::verify::drag::{Channel, circle_channel_text, schafer_turek_text};
+    let good = schafer_turek_text(5, 2.0);
+    let case = Case::parse(&good, "t.toml", &[]).unwrap().resolve();
+    let sim = build::simulation::<2>(&case, "t.toml").unwrap();
+    let inlet = &sim.open.specs[0];
+    // u = U 4 s (1 − s) across the 0.41 channel, U = 0.3 from the ramp's end
+    for (y, u) in [(0.0, 0.0), (0.41 / 4.0, 0.225), (0.205, 0.3), (0.41, 0.0)] {
+        let v = inlet.velocity_at(1.5, &[0.0, y]);
+        assert!((v[0] - u).abs() < 1e-15 && v[1] == 0.0, "u({y}) = {v:?}");
+    }
+    assert!((inlet.velocity_at(0.5, &[0.0, 0.205])[0] - 0.15).abs() < 1e-15);
+    let e = refusal(&good, &["open.1.profile=\"parabolic\""]);
+    assert!(e.contains("open[1].profile") && e.contains("inlet"), "{e}");
+    let e = refusal(&good, &["open.0.profile=\"cubic\""]);
+    assert!(e.contains("profile") || e.contains("cubic"), "{e}");
+    // the circle channel's lower face is a symmetry plane, not a wall
+    let ch = Channel {
+        width: 8.0,
+        upstream: 3.0,
+        downstream: 5.0,
+    };
+    let e = refusal(
+        &circle_channel_text(20.0, 8, ch, 1.0),
+        &["open.0.profile=\"parabolic\""],
+    );
+    assert!(e.contains("open[0].profile") && e.contains("\"y-\""), "{e}");
 }

@@ -73,6 +73,14 @@ fn open_channel_2d() {
 }
 
 #[test]
+fn a_parabolic_inlet_feeds_plane_poiseuille_flow() {
+    // 20 across: the profile within 2 % (L2 over the peak; measured
+    // 1.2 %), dp/dx within 5 % of -8 mu U/H^2 (measured -0.5 %), mass out
+    // against in within 1 % (measured -0.5 %); about 6 s
+    assert_checks(&walls::parabolic_inlet(20, 0.02));
+}
+
+#[test]
 fn open_channel_3d() {
     assert_checks(&walls::open_channel(3, 10, 1.2, 10.0));
 }

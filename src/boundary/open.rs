@@ -15,7 +15,10 @@
 //! particle reads the marker at its place on the face:
 //!
 //! * inlet: velocity imposed (`u_in`, raised smoothly from zero over
-//!   `ramp_time`, switchable at `change_time`: the sudden load), pressure from the marker (zero normal gradient);
+//!   `ramp_time`, switchable at `change_time`: the sudden load; uniform, or
+//!   with `profile = "parabolic"` the laminar profile between the walls
+//!   across the face, `u_in` its peak), pressure from the marker (zero
+//!   normal gradient);
 //! * outlet: pressure imposed (`p_out`), velocity from the marker (zero
 //!   normal gradient), except that its normal component is clipped to
 //!   outflow: where the fluid at the face runs back into the domain (a
@@ -74,6 +77,10 @@ pub struct OpenSpec<const D: usize> {
     pub fluid: u8,
     pub velocity: [f64; D],
     pub change: Option<(f64, [f64; D])>,
+    /// Inlet: the axes across which the inflow is parabolic, each with the
+    /// walls' coordinates, `u(x) = u_in Π 4 s (1 − s)`, `s = (x_k − lo)/(hi
+    /// − lo)` (empty: uniform).
+    pub profile: Vec<(usize, f64, f64)>,
     /// Inlet: the inflow rises as `(1 − cos(π t/ramp))/2` up to `ramp`
     /// (0: none).
     pub ramp: f64,
@@ -104,15 +111,28 @@ impl<const D: usize> OpenSpec<D> {
         self.inward() * (x[self.axis] - self.plane)
     }
 
-    pub fn velocity_at(&self, t: f64) -> [f64; D] {
-        match self.change {
+    /// The inflow velocity at time `t` and place `x`.
+    pub fn velocity_at(&self, t: f64, x: &[f64; D]) -> [f64; D] {
+        let v = match self.change {
             Some((tc, v)) if t >= tc => v,
             _ if t < self.ramp => {
                 let s = 0.5 * (1.0 - (std::f64::consts::PI * t / self.ramp).cos());
                 self.velocity.map(|u| s * u)
             }
             _ => self.velocity,
+        };
+        if self.profile.is_empty() {
+            return v;
         }
+        let f: f64 = self
+            .profile
+            .iter()
+            .map(|&(k, lo, hi)| {
+                let s = ((x[k] - lo) / (hi - lo)).clamp(0.0, 1.0);
+                4.0 * s * (1.0 - s)
+            })
+            .product();
+        v.map(|u| f * u)
     }
 
     fn n_markers(&self) -> usize {
@@ -236,7 +256,7 @@ impl<const D: usize> OpenBoundaries<D> {
             }
         }
         for (b, x) in self.pending.iter_mut() {
-            let v = self.specs[*b].velocity_at(t);
+            let v = self.specs[*b].velocity_at(t, x);
             for k in 0..D {
                 x[k] += v[k] * dt;
             }
@@ -271,7 +291,7 @@ impl<const D: usize> OpenBoundaries<D> {
                         }
                         OpenKind::Inlet => {
                             p.x[i][s.axis] = 2.0 * s.plane - p.x[i][s.axis];
-                            let vin = s.velocity_at(t)[s.axis];
+                            let vin = s.velocity_at(t, &p.x[i])[s.axis];
                             p.v[i][s.axis] = 2.0 * vin - p.v[i][s.axis];
                             self.stats.inlet_backflow += 1;
                         }
@@ -321,7 +341,7 @@ impl<const D: usize> OpenBoundaries<D> {
             let rho0 = model.eos[s.fluid as usize].rho0;
             p.push_owned(
                 x,
-                s.velocity_at(t),
+                s.velocity_at(t, &x),
                 s.mass,
                 rho0,
                 s.fluid,
@@ -479,7 +499,7 @@ impl<const D: usize> OpenBoundaries<D> {
             let eos = &model.eos[p.phase[i] as usize];
             match s.kind {
                 OpenKind::Inlet => {
-                    p.v[i] = s.velocity_at(t);
+                    p.v[i] = s.velocity_at(t, &p.x[i]);
                     p.p[i] = if sw > 0.0 {
                         sp / sw
                     } else {

@@ -307,6 +307,15 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
                 velocity: arr(&o.velocity),
                 change: o.change_time.map(|t| (t, arr(&o.change_velocity))),
                 ramp: o.ramp_time.unwrap_or(0.0),
+                profile: if o.profile == Some(super::OpenProfile::Parabolic) {
+                    let periodic = c.periodic();
+                    (0..D)
+                        .filter(|&k| k != axis && !periodic[k])
+                        .map(|k| (k, lo[k], hi[k]))
+                        .collect()
+                } else {
+                    Vec::new()
+                },
                 pressure: model.p_background + o.pressure.unwrap_or(0.0),
                 mass: model.eos[fluid].rho0 * v_lat,
                 marker_lo: lo,

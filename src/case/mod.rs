@@ -242,10 +242,24 @@ pub struct OpenCase {
     /// pulse through the channel, unlike a sudden start.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ramp_time: Option<f64>,
+    /// Inlet: "uniform" (default) or "parabolic": the laminar profile
+    /// `u_in Π 4 s (1 − s)` across every transverse axis that is not
+    /// periodic (walls on both of its faces), `velocity` its peak; the
+    /// Schäfer–Turek channel's inflow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<OpenProfile>,
     /// Outlet: the imposed pressure [Pa], relative to the background
     /// pressure (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pressure: Option<f64>,
+}
+
+/// The inflow's shape across an inlet face.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum OpenProfile {
+    Uniform,
+    Parabolic,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -286,6 +300,28 @@ impl OpenCase {
             only("change_time", self.change_time.is_some(), "inlet")?;
             only("change_velocity", self.change_velocity.is_some(), "inlet")?;
             only("ramp_time", self.ramp_time.is_some(), "inlet")?;
+            only("profile", self.profile.is_some(), "inlet")?;
+        }
+        if self.profile == Some(OpenProfile::Parabolic) {
+            let periodic = c.periodic();
+            for a in (0..d).filter(|&a| a != axis && !periodic[a]) {
+                for up in [false, true] {
+                    if !c.wall.iter().any(|w| w.face() == Some((a, up))) {
+                        return Err(format!(
+                            "key `{}`: a parabolic profile needs walls on both faces of axis {a} (the face \"{}{}\" has none)",
+                            key("profile"),
+                            ["x", "y", "z"][a],
+                            if up { '+' } else { '-' }
+                        ));
+                    }
+                }
+            }
+            if (0..d).all(|a| a == axis || periodic[a]) {
+                return Err(format!(
+                    "key `{}`: a parabolic profile needs an axis across the face with walls on both sides (every other axis is periodic)",
+                    key("profile")
+                ));
+            }
         }
         if let Some(t) = self.ramp_time
             && !(t >= 0.0 && t.is_finite())

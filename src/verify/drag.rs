@@ -406,6 +406,193 @@ pub fn circle_channel_levels(n: usize, t_end: f64) -> Vec<Check> {
     }]
 }
 
+/// Schäfer & Turek (1996), benchmark 2D-1: steady flow past a cylinder of
+/// diameter D = 0.1 centred at (0.2, 0.2) in a channel 2.2 long and 0.41
+/// wide between no-slip walls (the cylinder 0.005 below the axis), the
+/// parabolic inflow of peak 0.3 (mean Ū = 0.2), ν = 1e-3, ρ = 1: Re = Ū
+/// D/ν = 20. Reference values (the benchmark's fine-grid finite elements,
+/// John & Matthies 2001): `Cd = 2 F_x/(ρ Ū² D)` 5.5795, `Cl` 0.010619,
+/// the pressure difference between the cylinder's front and back points
+/// `Δp = p(0.15, 0.2) − p(0.25, 0.2)` 0.11752, the recirculation length
+/// behind the cylinder `L_a` 0.0845 (Schäfer & Turek's range 0.0842–0.0852).
+/// The confinement is part of the problem, so the reference carries no
+/// blockage correction and no spread of unbounded-flow values.
+pub const SCHAFER_TUREK_2D1: (f64, f64, f64, f64) = (5.5795, 0.010619, 0.11752, 0.0845);
+
+/// The case file of [`schafer_turek`]: `n` particles per D, c = 10 U_max,
+/// the fluid started at rest and the inflow raised over 1 s (5 D/Ū), no
+/// wall repulsion (as in the circle channel).
+pub fn schafer_turek_text(n: usize, t_end: f64) -> String {
+    format!(
+        r#"[case]
+name = "schafer-turek-2d1"
+dim = 2
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [2.2, 0.41]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+background_pressure = 0.1
+wall_repulsion_strength = 0.0
+
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.001
+sound_speed = 3.0
+
+[initial]
+fluid = "air"
+
+[[wall]]
+name = "circle"
+center = [0.2, 0.2]
+radius = 0.05
+
+[[wall]]
+name = "wall y-"
+face = "y-"
+
+[[wall]]
+name = "wall y+"
+face = "y+"
+
+[[open]]
+name = "inlet"
+face = "x-"
+kind = "inlet"
+fluid = "air"
+velocity = [0.3, 0.0]
+profile = "parabolic"
+ramp_time = 1.0
+
+[[open]]
+name = "outlet"
+face = "x+"
+kind = "outlet"
+"#,
+        dx = 0.1 / n as f64,
+    )
+}
+
+/// The fluid's pressure at `x0`, a point on a wall: the constant term of
+/// a quadratic least-squares fit `p ≈ a + b·d + d·C·d` (d = x − x0) over
+/// the fluid particles within `r` of it, weighted by `(1 − |d|/r)²`. A
+/// one-sided Shepard mean would carry the pressure gradient times the half
+/// support's offset, and a linear fit the curvature of the pressure at a
+/// stagnation point (−20 % in Δp at 10 per D).
+fn wall_pressure(sim: &crate::sim::Simulation<2>, x0: [f64; 2], r: f64) -> f64 {
+    let p = &sim.p;
+    let mut a = [[0.0; 6]; 6];
+    let mut b = [0.0; 6];
+    for i in 0..p.n_owned {
+        let d = [(p.x[i][0] - x0[0]) / r, (p.x[i][1] - x0[1]) / r];
+        let q = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        if !p.is_fluid(i) || q >= 1.0 {
+            continue;
+        }
+        let w = (1.0 - q) * (1.0 - q);
+        let f = [1.0, d[0], d[1], d[0] * d[0], d[0] * d[1], d[1] * d[1]];
+        for j in 0..6 {
+            for k in 0..6 {
+                a[j][k] += w * f[j] * f[k];
+            }
+            b[j] += w * f[j] * (p.p[i] - sim.model.p_background);
+        }
+    }
+    solve(a, b)[0]
+}
+
+/// Solves a small dense linear system by Gaussian elimination with
+/// partial pivoting.
+fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
+    for c in 0..N {
+        let piv = (c..N)
+            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+            .unwrap_or(c);
+        a.swap(c, piv);
+        b.swap(c, piv);
+        for r in c + 1..N {
+            let f = a[r][c] / a[c][c];
+            for k in c..N {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; N];
+    for c in (0..N).rev() {
+        let s: f64 = (c + 1..N).map(|k| a[c][k] * x[k]).sum();
+        x[c] = (b[c] - s) / a[c][c];
+    }
+    x
+}
+
+/// [`SCHAFER_TUREK_2D1`] at `n` per D: Cd and Cl averaged over the last
+/// `t_avg` of `t_end` (several periods of the channel's acoustic mode,
+/// 4 L/c = 2.9 s), Δp and L_a at the end; Cd and Δp within `tol`, L_a
+/// within 10 %.
+pub fn schafer_turek(n: usize, t_end: f64, t_avg: f64, tol: f64) -> Vec<Check> {
+    let (cd_ref, cl_ref, dp_ref, la_ref) = SCHAFER_TUREK_2D1;
+    let mut sim = setup::<2>(&schafer_turek_text(n, t_end), "Schäfer-Turek 2D-1");
+    let (mut fx, mut fy, mut fp, mut tw) = (0.0, 0.0, 0.0, 0.0);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("Schäfer-Turek case failed: {e}"));
+        if sim.t > t_end - t_avg {
+            let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
+            fx += f.total()[0] * dt;
+            fy += f.total()[1] * dt;
+            fp += f.pressure[0] * dt;
+            tw += dt;
+        }
+    }
+    // 2 F / (ρ Ū² D), Ū = 0.2, D = 0.1
+    let k = 2.0 / (0.2 * 0.2 * 0.1) / tw;
+    let (cd, cl, cdp) = (k * fx, k * fy, k * fp);
+    let dx = 0.1 / n as f64;
+    let support = sim.model.kernel.support;
+    let dp = wall_pressure(&sim, [0.15, 0.2], support) - wall_pressure(&sim, [0.25, 0.2], support);
+    let la = 0.1 * recirculation_length(&sim, [0.2, 0.2], 0.05, dx);
+    let case = format!("Schäfer-Turek 2D-1 (Re 20, confined), {n} per D");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: format!("Cd, the last {t_avg} s"),
+            measured: cd,
+            expected: cd_ref,
+            tolerance: tol,
+            note: format!(
+                "pressure part {cdp:.3}, viscous {:.3}; Cl {cl:.4} (reference {cl_ref}); {} particles",
+                cd - cdp,
+                sim.p.n_fluid()
+            ),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "Δp front − back".into(),
+            measured: dp,
+            expected: dp_ref,
+            tolerance: tol,
+            note: "quadratic fit of the fluid's pressure over one support at each point".into(),
+        },
+        Check {
+            case,
+            quantity: "recirculation length L_a".into(),
+            measured: la,
+            expected: la_ref,
+            tolerance: 0.1,
+            note: "reversed flow on y = 0.2 behind the cylinder".into(),
+        },
+    ]
+}
+
 /// The length of the reversed flow on the symmetry axis behind a body of
 /// radius `r` at `center`, over the diameter: the fluid within one
 /// spacing `dx` of the axis, binned by `dx` along it, and the first bin

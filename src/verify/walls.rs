@@ -442,6 +442,130 @@ kind = "outlet"
     text
 }
 
+/// Plane Poiseuille flow fed by a parabolic inlet (`profile =
+/// "parabolic"`): a channel H = 1 wide and 2 long between fixed no-slip
+/// walls, the inflow `u = 4 U s (1 − s)` with U = 1 raised over 0.5, an
+/// outlet at the background pressure, ν = 0.1 (Re_H = 6.7 on the mean
+/// speed), c = 10 U, `n` across, to t = 4 (four flow-throughs at the
+/// mean, 0.4 viscous times H²/ν: the profile is the inlet's, so nothing
+/// has to diffuse across). Checks over the fluid in 0.5 < x < 1.5: the
+/// streamwise velocity against the inflow's profile (L2 over the peak,
+/// `tol`), the mean pressure gradient against −8 μ U / H² (a straight-
+/// line fit of the pressure against x; 5 %), and the mass flux out
+/// against in over the last 1.5 (1 %).
+pub fn parabolic_inlet(n: usize, tol: f64) -> Vec<Check> {
+    let t_end = 4.0;
+    let (u, nu, h) = (1.0, 0.1, 1.0);
+    let text = format!(
+        r#"[case]
+name = "parabolic-inlet"
+dim = 2
+end_time = {t_end:?}
+frame_interval = 0.0
+
+[domain]
+lo = [0.0, 0.0]
+hi = [2.0, {h:?}]
+
+[resolution]
+dx = {dx:?}
+
+[numerics]
+background_pressure = 1.0
+
+[[fluid]]
+name = "oil"
+density = 1.0
+viscosity = {nu:?}
+sound_speed = 10.0
+
+[initial]
+fluid = "oil"
+
+[[wall]]
+face = "y-"
+
+[[wall]]
+face = "y+"
+
+[[open]]
+name = "inlet"
+face = "x-"
+kind = "inlet"
+velocity = [{u:?}, 0.0]
+profile = "parabolic"
+ramp_time = 0.5
+
+[[open]]
+name = "outlet"
+face = "x+"
+kind = "outlet"
+"#,
+        dx = h / n as f64,
+    );
+    let case = format!("parabolic inlet 2D, {n} across");
+    let mut sim = setup::<2>(&text, &case);
+    let t_flux = t_end - 1.5;
+    let (mut m_in0, mut m_out0) = (None, None);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("{case} failed: {e}"));
+        if sim.t >= t_flux && m_in0.is_none() {
+            let s = sim.open.global_stats();
+            (m_in0, m_out0) = (Some(s.mass_in), Some(s.mass_out));
+        }
+    }
+    let s = sim.open.global_stats();
+    let flux_ratio = (s.mass_out - m_out0.unwrap_or(0.0)) / (s.mass_in - m_in0.unwrap_or(0.0));
+    let p = &sim.p;
+    let (mut se, mut ne) = (0.0, 0usize);
+    let (mut sx, mut sp, mut sxx, mut sxp) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..p.n_owned {
+        let [x, y] = p.x[i];
+        if !p.is_fluid(i) || !(0.5..1.5).contains(&x) {
+            continue;
+        }
+        let s = y / h;
+        let e = p.v[i][0] - 4.0 * u * s * (1.0 - s);
+        se += e * e;
+        ne += 1;
+        let pr = p.p[i];
+        (sx, sp, sxx, sxp) = (sx + x, sp + pr, sxx + x * x, sxp + x * pr);
+    }
+    let nf = ne.max(1) as f64;
+    let slope = (sxp - sx * sp / nf) / (sxx - sx * sx / nf);
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "L2 error / peak, 0.5 < x < 1.5".into(),
+            measured: (se / nf).sqrt() / u,
+            expected: 0.0,
+            tolerance: tol,
+            note: "u = 4 U s (1 - s), the inflow's profile".into(),
+        },
+        Check {
+            case: case.clone(),
+            quantity: "dp/dx".into(),
+            measured: slope,
+            expected: -8.0 * nu * u / (h * h),
+            tolerance: 0.05,
+            note: "-8 mu U / H^2 (rho = 1); a line fitted to the fluid's pressure".into(),
+        },
+        Check {
+            case,
+            quantity: "mass out / mass in, the last 1.5".into(),
+            measured: flux_ratio,
+            expected: 1.0,
+            tolerance: 0.01,
+            note: format!(
+                "{} fluid particles; {} inlet backflow events",
+                sim.p.n_fluid(),
+                s.inlet_backflow
+            ),
+        },
+    ]
+}
+
 /// Open channel (see [`open_channel_text`]): over the second half of the
 /// run, mass flux out against in (1 %), the fluid particle count (its mean
 /// over the second half against the initial count, 1 %; the instantaneous
