@@ -116,6 +116,17 @@ fn stokes_drag_of_a_square_array_of_cylinders() {
     assert_checks(&dropsph::verify::drag::cylinder_array(40, 0.1, 0.05));
 }
 
+/// The Schäfer–Turek benchmark 2D-1 (a cylinder in a channel between
+/// no-slip walls, parabolic inflow, Re 20), 10 per D: Cd within 5 % of
+/// 5.5795 (measured +2.6 %; 20 per D +1.1 %), the recirculation length
+/// within 10 % (+5.5 %); Δp is reported. About 5 min on one core.
+#[test]
+#[ignore = "about 5 min on one core; run with --ignored"]
+fn schafer_turek_2d1_confined_cylinder() {
+    use dropsph::verify::drag::schafer_turek;
+    assert_checks(&schafer_turek(10, 20.0, 10.0, 0.05));
+}
+
 /// Steady flow past a circular cylinder at Re 20, 20 per D, in a channel
 /// 32 D wide with the inlet 10 D upstream (blockage below 0.3 %:
 /// docs/verification.md). It fails today: Cd 2.179, +6.5 % against

@@ -121,6 +121,8 @@ fn boundary_cases(
         "open channel 2D, {n_open} across; a drop through the outlet"
     ));
     out.extend(walls::open_channel(2, n_open, 2.0, 10.0));
+    progress("a parabolic inlet feeding plane Poiseuille flow, 20 across");
+    out.extend(walls::parabolic_inlet(20, 0.02));
     out.extend(walls::drop_through_outlet());
     progress("a vortex through the outlet");
     out.extend(walls::vortex_through_outlet(30, 3.0, 0.05));
@@ -204,6 +206,8 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             8.0,
             0.05,
         ));
+        progress("Schäfer-Turek 2D-1, a confined cylinder at Re 20, 10 per D (about 5 min)");
+        out.extend(drag::schafer_turek(10, 20.0, 10.0, 0.05));
         progress("open channel 3D, 10 across");
         out.extend(walls::open_channel(3, 10, 1.2, 10.0));
         for theta in [60.0, 90.0, 120.0] {
