@@ -8,8 +8,9 @@ use dropsph::case::{Case, build};
 fn seeds() -> Vec<String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
     let mut v = vec![std::fs::read_to_string(root.join("default.toml")).unwrap()];
-    let mut paper: Vec<_> = std::fs::read_dir(root.join("paper"))
-        .unwrap()
+    let mut paper: Vec<_> = ["paper", "verify"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap())
         .map(|e| e.unwrap().path())
         .collect();
     paper.sort();
