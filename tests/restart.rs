@@ -261,7 +261,16 @@ fn sigkill_at_random_moments_always_resumes_and_history_always_parses() {
                 .unwrap()
         };
         // the first kill only once the case is written (before that
-        // there is nothing to resume: the user reruns the command)
+        // there is nothing to resume: the user reruns the command); every
+        // kill once the run has written a row past those it started with
+        // (at most 10 s), so that a slow, loaded host still makes progress
+        // between kills (fixed delays alone once let no resume write a row)
+        let rows = |b: &Path| read_history(&b.join("history.csv")).map_or(0, |(_, r)| r.len());
+        let before = rows(&b);
+        let t0 = Instant::now();
+        while rows(&b) <= before && t0.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let wait = if trial == 0 { 300 } else { 20 } + rng(&mut seed) % 400;
         std::thread::sleep(Duration::from_millis(wait));
         signal(&child, libc::SIGKILL);
