@@ -349,19 +349,34 @@ pub fn circle_levels(n: usize, t_end: f64) -> Vec<Check> {
 /// The mean x force on obstacle 0 of the case `text` (total and pressure
 /// part) over the steps after `from`, run to `t_end`, and the run.
 fn mean_force_x(text: &str, t_end: f64, from: f64) -> (f64, f64, crate::sim::Simulation<2>) {
+    let (f, fp, sim) = mean_force(text, t_end, from, |_| {});
+    (f[0], fp, sim)
+}
+
+/// The first obstacle's force (both components) and the x component of
+/// its pressure part, time-averaged after `from`, and the run at its end;
+/// `each` sees the run after every step of the window.
+fn mean_force(
+    text: &str,
+    t_end: f64,
+    from: f64,
+    mut each: impl FnMut(&crate::sim::Simulation<2>),
+) -> ([f64; 2], f64, crate::sim::Simulation<2>) {
     let mut sim = setup::<2>(text, "circle");
-    let (mut fx, mut fp, mut tw) = (0.0, 0.0, 0.0);
+    let (mut fx, mut fy, mut fp, mut tw) = (0.0, 0.0, 0.0, 0.0);
     while sim.t < t_end * (1.0 - 1e-12) {
         sim.step(Some(t_end))
             .unwrap_or_else(|e| panic!("circle case failed: {e}"));
         if sim.t > from {
             let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
             fx += f.total()[0] * dt;
+            fy += f.total()[1] * dt;
             fp += f.pressure[0] * dt;
             tw += dt;
+            each(&sim);
         }
     }
-    (fx / tw, fp / tw, sim)
+    ([fx / tw, fy / tw], fp / tw, sim)
 }
 
 /// The drag coefficient of the half cylinder of a [`circle_channel_text`]
@@ -543,38 +558,27 @@ fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> [f64; N] {
 /// docs/verification.md).
 pub fn schafer_turek(n: usize, t_end: f64, t_avg: f64, tol: f64) -> Vec<Check> {
     let (cd_ref, cl_ref, dp_ref, la_ref) = SCHAFER_TUREK_2D1;
-    let mut sim = setup::<2>(&schafer_turek_text(n, t_end), "Schäfer-Turek 2D-1");
-    let support = sim.model.kernel.support;
     // Δp with fits over 0.75, 1 and 1.5 supports (the first two reported)
-    let dp_now = |sim: &crate::sim::Simulation<2>| -> [f64; 3] {
+    let dp_now = |sim: &crate::sim::Simulation<2>, support: f64| -> [f64; 3] {
         [0.75, 1.0, 1.5].map(|f| {
             wall_pressure(sim, [0.15, 0.2], f * support)
                 - wall_pressure(sim, [0.25, 0.2], f * support)
         })
     };
-    let (mut fx, mut fy, mut fp, mut tw) = (0.0, 0.0, 0.0, 0.0);
     let (mut dp_sum, mut dp_n) = ([0.0; 3], 0usize);
-    while sim.t < t_end * (1.0 - 1e-12) {
-        sim.step(Some(t_end))
-            .unwrap_or_else(|e| panic!("Schäfer-Turek case failed: {e}"));
-        if sim.t > t_end - t_avg {
-            let (f, dt) = (sim.obstacle_force[0], sim.dt_last());
-            fx += f.total()[0] * dt;
-            fy += f.total()[1] * dt;
-            fp += f.pressure[0] * dt;
-            tw += dt;
+    let ([fx, fy], fp, sim) =
+        mean_force(&schafer_turek_text(n, t_end), t_end, t_end - t_avg, |sim| {
             // the acoustic ringing moves a point's pressure by ~10 %
             if sim.step.is_multiple_of(20) {
-                let d = dp_now(&sim);
+                let d = dp_now(sim, sim.model.kernel.support);
                 for k in 0..3 {
                     dp_sum[k] += d[k];
                 }
                 dp_n += 1;
             }
-        }
-    }
+        });
     // 2 F / (ρ Ū² D), Ū = 0.2, D = 0.1
-    let k = 2.0 / (0.2 * 0.2 * 0.1) / tw;
+    let k = 2.0 / (0.2 * 0.2 * 0.1);
     let (cd, cl, cdp) = (k * fx, k * fy, k * fp);
     let dx = 0.1 / n as f64;
     let dp = dp_sum.map(|d| d / dp_n.max(1) as f64);
