@@ -1,6 +1,10 @@
-//! With the `mpi` feature: compiles the MPI shim (src/parallel/mpi_shim.c)
-//! with the system's `mpicc` and links the MPI library it names. Without
-//! the feature: nothing.
+//! The MPI shim: where an MPI compiler wrapper (`mpicc`, or `$MPICC`) is on
+//! the PATH, compiles src/parallel/mpi_shim.c into a shared library that
+//! the binary carries and loads at run time, only when `mpirun` (or
+//! another MPI launcher) started it. So one build serves serial runs and
+//! MPI runs, and no MPI library is linked into the program. Without
+//! `mpicc` the build runs on one rank and says so; `--features mpi` makes
+//! a missing `mpicc` an error instead. `DROPSPH_NO_MPI=1` leaves MPI out.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -9,50 +13,30 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-changed=src/parallel/mpi_shim.c");
     println!("cargo:rerun-if-env-changed=MPICC");
-    if std::env::var_os("CARGO_FEATURE_MPI").is_none() {
+    println!("cargo:rerun-if-env-changed=DROPSPH_NO_MPI");
+    println!("cargo::rustc-check-cfg=cfg(dsph_mpi)");
+    let required = std::env::var_os("CARGO_FEATURE_MPI").is_some();
+    if std::env::var("DROPSPH_NO_MPI").is_ok_and(|v| v == "1") {
+        assert!(!required, "--features mpi and DROPSPH_NO_MPI=1 contradict");
         return;
     }
     let mpicc = std::env::var("MPICC").unwrap_or_else(|_| "mpicc".into());
-    let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR"));
-    let obj = out.join("mpi_shim.o");
-    let run = |cmd: &mut Command, what: &str| {
-        let s = cmd.status().unwrap_or_else(|e| {
-            panic!("the mpi feature needs {what} (`{mpicc}`): {e}; install OpenMPI or MPICH (see docs/cluster.md) or set MPICC")
-        });
-        assert!(s.success(), "{what} failed");
-    };
-    run(
-        Command::new(&mpicc)
-            .args(["-O2", "-fPIC", "-c", "src/parallel/mpi_shim.c", "-o"])
-            .arg(&obj),
-        "the MPI C compiler wrapper",
-    );
-    run(
-        Command::new("ar")
-            .arg("crs")
-            .arg(out.join("libdsph_mpi.a"))
-            .arg(&obj),
-        "ar",
-    );
-    println!("cargo:rustc-link-search=native={}", out.display());
-    println!("cargo:rustc-link-lib=static=dsph_mpi");
-    // the link line of the MPI library: OpenMPI `--showme:link`, MPICH
-    // `-link_info` (its first word is the compiler)
-    let flags = ["--showme:link", "-link_info"].iter().find_map(|f| {
-        let o = Command::new(&mpicc).arg(f).output().ok()?;
-        o.status
-            .success()
-            .then(|| String::from_utf8_lossy(&o.stdout).into_owned())
-    });
-    let flags = flags.expect("cannot get the MPI link flags from mpicc");
-    for w in flags.split_whitespace() {
-        if let Some(d) = w.strip_prefix("-L") {
-            println!("cargo:rustc-link-search=native={d}");
-            println!("cargo:rustc-link-arg=-Wl,-rpath,{d}");
-        } else if let Some(l) = w.strip_prefix("-l") {
-            println!("cargo:rustc-link-lib={l}");
-        } else if w.starts_with("-Wl,") || w == "-pthread" {
-            println!("cargo:rustc-link-arg={w}");
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("OUT_DIR")).join("libdsph_mpi.so");
+    let built = Command::new(&mpicc)
+        .args(["-O2", "-fPIC", "-shared", "src/parallel/mpi_shim.c", "-o"])
+        .arg(&out)
+        .status();
+    match built {
+        Ok(s) if s.success() => {
+            println!("cargo:rustc-cfg=dsph_mpi");
+            println!("cargo:rustc-env=DSPH_MPI_SHIM={}", out.display());
         }
+        Ok(s) => panic!("`{mpicc}` failed to compile src/parallel/mpi_shim.c ({s})"),
+        Err(e) if required => panic!(
+            "the mpi feature needs an MPI compiler wrapper (`{mpicc}`): {e}; install OpenMPI or MPICH (./.ci/install-mpi, docs/cluster.md) or set MPICC"
+        ),
+        Err(_) => println!(
+            "cargo:warning=no `{mpicc}` on the PATH: this build runs on one rank only; for mpirun install MPI (./.ci/install-mpi) and rebuild (touch build.rs)"
+        ),
     }
 }

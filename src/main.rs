@@ -129,7 +129,7 @@ enum Cmd {
         set: Vec<String>,
         /// Strong scaling: run the benchmark under `mpirun` on each rank count of
         /// --ranks (one rayon thread per rank) and print speed-up and efficiency
-        /// against the first; needs a build with `--features mpi`.
+        /// against the first; needs MPI at build time (`mpicc` on the PATH).
         #[arg(long)]
         scaling: bool,
         /// Rank counts for --scaling, comma-separated.
@@ -140,7 +140,7 @@ enum Cmd {
 
 fn main() {
     let cli = Cli::parse();
-    // with the mpi feature under mpirun: one process per rank (not for
+    // under mpirun: one process per rank, MPI loaded (not for
     // `bench --scaling`, which starts mpirun itself)
     let driver = matches!(cli.cmd, Cmd::Bench { scaling: true, .. });
     let comm = if driver {
@@ -593,9 +593,9 @@ fn verify(quick: bool) -> i32 {
 
 /// `bench --scaling`: the benchmark under mpirun on each rank count.
 fn scaling_bench(n: usize, steps: u64, set: &[String], ranks: &[usize]) -> i32 {
-    if !cfg!(feature = "mpi") {
+    if !dropsph::parallel::MPI_BUILT {
         eprintln!(
-            "error: bench --scaling needs a build with the MPI feature: cargo build --release --features mpi (docs/cluster.md)"
+            "error: bench --scaling needs MPI, and this dropsph was built without it (no `mpicc` on the PATH at build time): install MPI (./.ci/install-mpi, docs/cluster.md), then `touch build.rs && cargo build --release`"
         );
         return 1;
     }

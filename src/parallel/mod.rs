@@ -1,10 +1,9 @@
 //! Distributed memory: the communicator, the slab decomposition and the
 //! ghost (halo) exchange between ranks.
 //!
-//! Without the cargo feature `mpi` (the default) [`world`] is a single
-//! rank and every collective is the identity, so the serial program runs
-//! as before. With `--features mpi` (see docs/cluster.md) a run started by
-//! `mpirun -np N dropsph run CASE` decomposes the domain into N boxes by
+//! A run that no MPI launcher started is a single rank ([`world`]) and
+//! every collective is the identity. A run started by `mpirun -np N
+//! dropsph run CASE` (see docs/cluster.md) loads MPI and decomposes the domain into N boxes by
 //! recursive coordinate bisection ([`decomp`]), balanced by particle count
 //! at every neighbour-list rebuild; each rank integrates the particles of
 //! its box and receives *ghost* copies of the particles of other boxes
@@ -13,14 +12,31 @@
 //! so all ranks take the same steps. Each rank uses its rayon threads
 //! inside (hybrid MPI + threads).
 //!
-//! The MPI calls go through a small C shim (`mpi_shim.c`, compiled with
-//! `mpicc` by build.rs), so no bindings generator is needed and any MPI
-//! library works.
+//! The MPI calls go through a small C shim (`mpi_shim.c`, compiled into a
+//! shared library with `mpicc` by build.rs and loaded only under a
+//! launcher), so no bindings generator is needed, any MPI library works,
+//! and one build serves serial and MPI runs.
 
 pub mod decomp;
 pub mod ghosts;
-#[cfg(feature = "mpi")]
 mod mpi;
+
+/// Whether this build can run under `mpirun` (build.rs found `mpicc`).
+pub const MPI_BUILT: bool = mpi::BUILT;
+
+/// Whether an MPI launcher started this process: OpenMPI, MPICH / Intel
+/// MPI (Hydra's PMI) or a PMIx launcher set these; `DROPSPH_MPI=1` starts
+/// MPI anyway (a singleton), `DROPSPH_MPI=0` never.
+pub fn launched_by_mpi() -> bool {
+    match std::env::var("DROPSPH_MPI").as_deref() {
+        Ok("1") => return true,
+        Ok("0") => return false,
+        _ => {}
+    }
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"]
+        .iter()
+        .any(|v| std::env::var_os(v).is_some())
+}
 
 use crate::particles::{HaloFields, Particles};
 use std::sync::OnceLock;
@@ -44,21 +60,19 @@ pub struct Comm {
 
 static WORLD: OnceLock<Comm> = OnceLock::new();
 /// Whether MPI was started (and so must be finalized).
-#[cfg(feature = "mpi")]
 static STARTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-/// Starts MPI (with the `mpi` feature; a no-op without it) and returns the
-/// world communicator. Call once, early in `main`.
+/// Starts MPI where a launcher started this process ([`launched_by_mpi`];
+/// a build without MPI then stops with the reason) and returns the world
+/// communicator. Call once, early in `main`.
 pub fn init() -> &'static Comm {
     WORLD.get_or_init(|| {
-        #[cfg(feature = "mpi")]
-        {
-            let (rank, size) = mpi::init();
-            STARTED.store(true, std::sync::atomic::Ordering::SeqCst);
-            Comm { rank, size }
+        if !launched_by_mpi() {
+            return Comm { rank: 0, size: 1 };
         }
-        #[cfg(not(feature = "mpi"))]
-        Comm { rank: 0, size: 1 }
+        let (rank, size) = mpi::init();
+        STARTED.store(true, std::sync::atomic::Ordering::SeqCst);
+        Comm { rank, size }
     })
 }
 
@@ -67,9 +81,8 @@ pub fn world() -> &'static Comm {
     WORLD.get_or_init(|| Comm { rank: 0, size: 1 })
 }
 
-/// Ends MPI (with the `mpi` feature).
+/// Ends MPI (where [`init`] started it).
 pub fn finalize() {
-    #[cfg(feature = "mpi")]
     if STARTED.load(std::sync::atomic::Ordering::SeqCst) {
         mpi::finalize();
     }
@@ -77,7 +90,6 @@ pub fn finalize() {
 
 /// Stops every rank at once (after an error on one of them).
 pub fn abort(code: i32) -> ! {
-    #[cfg(feature = "mpi")]
     if world().size > 1 {
         mpi::abort(code);
     }
@@ -112,10 +124,8 @@ impl Comm {
     }
     fn reduce_f64(&self, v: &mut [f64], op: i32) {
         if self.size > 1 && !v.is_empty() {
-            #[cfg(feature = "mpi")]
             mpi::allreduce_f64(v, op);
         }
-        let _ = op;
     }
     /// Element-wise sum over ranks of integers, in place.
     pub fn sum_i64(&self, v: &mut [i64]) {
@@ -126,10 +136,8 @@ impl Comm {
     }
     fn reduce_i64(&self, v: &mut [i64], op: i32) {
         if self.size > 1 && !v.is_empty() {
-            #[cfg(feature = "mpi")]
             mpi::allreduce_i64(v, op);
         }
-        let _ = op;
     }
     /// Whether `x` holds on any rank.
     pub fn any(&self, x: bool) -> bool {
@@ -143,42 +151,23 @@ impl Comm {
         if self.size == 1 {
             return send;
         }
-        #[cfg(feature = "mpi")]
-        {
-            mpi::alltoallv(send)
-        }
-        #[cfg(not(feature = "mpi"))]
-        unreachable!("a parallel communicator without the mpi feature")
+        mpi::alltoallv(send)
     }
     /// Every rank's `mine`, in rank order, on every rank.
     pub fn allgatherv(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
         if self.size == 1 {
             return vec![mine];
         }
-        #[cfg(feature = "mpi")]
-        {
-            mpi::allgatherv(&mine)
-        }
-        #[cfg(not(feature = "mpi"))]
-        unreachable!("a parallel communicator without the mpi feature")
+        mpi::allgatherv(&mine)
     }
     /// Root's `buf` on every rank.
     pub fn bcast(&self, buf: Vec<u8>, root: usize) -> Vec<u8> {
         if self.size == 1 {
             return buf;
         }
-        #[cfg(feature = "mpi")]
-        {
-            mpi::bcast(buf, root, self.rank)
-        }
-        #[cfg(not(feature = "mpi"))]
-        {
-            let _ = root;
-            unreachable!("a parallel communicator without the mpi feature")
-        }
+        mpi::bcast(buf, root, self.rank)
     }
     pub fn barrier(&self) {
-        #[cfg(feature = "mpi")]
         if self.size > 1 {
             mpi::barrier();
         }

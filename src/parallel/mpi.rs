@@ -1,32 +1,113 @@
-//! Safe wrappers over the C shim (`mpi_shim.c`).
+//! Safe wrappers over the C shim (`mpi_shim.c`), loaded at run time.
 
 use std::os::raw::{c_char, c_double, c_int};
+use std::sync::OnceLock;
 
-unsafe extern "C" {
-    fn dsph_mpi_init(rank: *mut c_int, size: *mut c_int) -> c_int;
-    fn dsph_mpi_finalize();
-    fn dsph_mpi_abort(code: c_int);
-    fn dsph_mpi_barrier();
-    fn dsph_mpi_allreduce_f64(buf: *mut c_double, n: c_int, op: c_int);
-    fn dsph_mpi_allreduce_i64(buf: *mut i64, n: c_int, op: c_int);
-    fn dsph_mpi_alltoall_i32(send: *const c_int, recv: *mut c_int);
-    fn dsph_mpi_alltoallv(
-        sbuf: *const c_char,
-        scounts: *const c_int,
-        sdispls: *const c_int,
-        rbuf: *mut c_char,
-        rcounts: *const c_int,
-        rdispls: *const c_int,
-    ) -> c_int;
-    fn dsph_mpi_allgather_i32(mine: c_int, all: *mut c_int);
-    fn dsph_mpi_allgatherv(
-        sbuf: *const c_char,
-        scount: c_int,
-        rbuf: *mut c_char,
-        rcounts: *const c_int,
-        rdispls: *const c_int,
-    ) -> c_int;
-    fn dsph_mpi_bcast(buf: *mut c_char, n: c_int, root: c_int) -> c_int;
+type FnInit = unsafe extern "C" fn(*mut c_int, *mut c_int) -> c_int;
+type FnVoid = unsafe extern "C" fn();
+type FnInt = unsafe extern "C" fn(c_int);
+type FnReduceF64 = unsafe extern "C" fn(*mut c_double, c_int, c_int);
+type FnReduceI64 = unsafe extern "C" fn(*mut i64, c_int, c_int);
+type FnAlltoallI32 = unsafe extern "C" fn(*const c_int, *mut c_int);
+type FnAlltoallv = unsafe extern "C" fn(
+    *const c_char,
+    *const c_int,
+    *const c_int,
+    *mut c_char,
+    *const c_int,
+    *const c_int,
+) -> c_int;
+type FnAllgatherI32 = unsafe extern "C" fn(c_int, *mut c_int);
+type FnAllgatherv =
+    unsafe extern "C" fn(*const c_char, c_int, *mut c_char, *const c_int, *const c_int) -> c_int;
+type FnBcast = unsafe extern "C" fn(*mut c_char, c_int, c_int) -> c_int;
+
+/// The shim's entry points, resolved from the shared library build.rs
+/// compiled (`dlopen` at [`init`]; the library links the MPI it was built
+/// with).
+struct Shim {
+    init: FnInit,
+    finalize: FnVoid,
+    abort: FnInt,
+    barrier: FnVoid,
+    allreduce_f64: FnReduceF64,
+    allreduce_i64: FnReduceI64,
+    alltoall_i32: FnAlltoallI32,
+    alltoallv: FnAlltoallv,
+    allgather_i32: FnAllgatherI32,
+    allgatherv: FnAllgatherv,
+    bcast: FnBcast,
+}
+
+static SHIM: OnceLock<Shim> = OnceLock::new();
+
+fn shim() -> &'static Shim {
+    SHIM.get().expect("MPI used before parallel::init")
+}
+
+/// The shim library's bytes, carried by the binary.
+#[cfg(dsph_mpi)]
+const LIBRARY: Option<&[u8]> = Some(include_bytes!(env!("DSPH_MPI_SHIM")));
+#[cfg(not(dsph_mpi))]
+const LIBRARY: Option<&[u8]> = None;
+
+/// Whether this build carries the MPI shim (`mpicc` was found by build.rs).
+pub const BUILT: bool = LIBRARY.is_some();
+
+/// Writes the shim to a private file, loads it with its MPI library
+/// (`RTLD_GLOBAL`: MPI's plugins resolve symbols against it) and resolves
+/// the entry points.
+fn load() -> Result<Shim, String> {
+    let bytes = LIBRARY.ok_or_else(|| {
+        "this dropsph was built without MPI (no `mpicc` on the PATH when it was built): install MPI (./.ci/install-mpi, docs/cluster.md), then `touch build.rs && cargo build --release`".to_string()
+    })?;
+    let path = std::env::temp_dir().join(format!("dropsph-mpi-shim-{}.so", std::process::id()));
+    std::fs::write(&path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let cpath = std::ffi::CString::new(path.as_os_str().as_encoded_bytes())
+        .map_err(|_| format!("{}: a NUL in the path", path.display()))?;
+    // SAFETY: a NUL-terminated path; the library's initialisers are the MPI
+    // library's own.
+    let handle = unsafe { libc::dlopen(cpath.as_ptr(), libc::RTLD_NOW | libc::RTLD_GLOBAL) };
+    let _ = std::fs::remove_file(&path);
+    if handle.is_null() {
+        // SAFETY: dlerror returns a NUL-terminated message or null.
+        let why = unsafe {
+            let e = libc::dlerror();
+            if e.is_null() {
+                "unknown".to_string()
+            } else {
+                std::ffi::CStr::from_ptr(e).to_string_lossy().into_owned()
+            }
+        };
+        return Err(format!(
+            "cannot load the MPI shim (is the MPI it was built with still installed?): {why}"
+        ));
+    }
+    macro_rules! sym {
+        ($name:literal, $t:ty) => {{
+            // SAFETY: a NUL-terminated name from a live handle.
+            let f = unsafe { libc::dlsym(handle, concat!($name, "\0").as_ptr().cast()) };
+            if f.is_null() {
+                return Err(format!("the MPI shim lacks {}", $name));
+            }
+            // SAFETY: the symbol is the shim's function of this signature
+            // (mpi_shim.c).
+            unsafe { std::mem::transmute::<*mut libc::c_void, $t>(f) }
+        }};
+    }
+    Ok(Shim {
+        init: sym!("dsph_mpi_init", FnInit),
+        finalize: sym!("dsph_mpi_finalize", FnVoid),
+        abort: sym!("dsph_mpi_abort", FnInt),
+        barrier: sym!("dsph_mpi_barrier", FnVoid),
+        allreduce_f64: sym!("dsph_mpi_allreduce_f64", FnReduceF64),
+        allreduce_i64: sym!("dsph_mpi_allreduce_i64", FnReduceI64),
+        alltoall_i32: sym!("dsph_mpi_alltoall_i32", FnAlltoallI32),
+        alltoallv: sym!("dsph_mpi_alltoallv", FnAlltoallv),
+        allgather_i32: sym!("dsph_mpi_allgather_i32", FnAllgatherI32),
+        allgatherv: sym!("dsph_mpi_allgatherv", FnAllgatherv),
+        bcast: sym!("dsph_mpi_bcast", FnBcast),
+    })
 }
 
 fn count(n: usize) -> c_int {
@@ -37,10 +118,20 @@ fn count(n: usize) -> c_int {
     })
 }
 
+/// Loads the shim and starts MPI; the rank and the number of ranks.
 pub fn init() -> (usize, usize) {
+    match load() {
+        Ok(s) => {
+            let _ = SHIM.set(s);
+        }
+        Err(e) => {
+            eprintln!("error: started by an MPI launcher, but {e}");
+            std::process::exit(1);
+        }
+    }
     let (mut r, mut s) = (0, 1);
     // SAFETY: plain out-parameters.
-    let e = unsafe { dsph_mpi_init(&mut r, &mut s) };
+    let e = unsafe { (shim().init)(&mut r, &mut s) };
     if e != 0 {
         eprintln!("error: MPI_Init_thread failed");
         std::process::exit(1);
@@ -50,27 +141,27 @@ pub fn init() -> (usize, usize) {
 
 pub fn finalize() {
     // SAFETY: no arguments; MPI_Finalize is called at most once (guarded in C).
-    unsafe { dsph_mpi_finalize() }
+    unsafe { (shim().finalize)() }
 }
 
 pub fn abort(code: i32) {
     // SAFETY: no pointers.
-    unsafe { dsph_mpi_abort(code) }
+    unsafe { (shim().abort)(code) }
 }
 
 pub fn barrier() {
     // SAFETY: no pointers.
-    unsafe { dsph_mpi_barrier() }
+    unsafe { (shim().barrier)() }
 }
 
 pub fn allreduce_f64(v: &mut [f64], op: i32) {
     // SAFETY: v is a valid buffer of v.len() doubles.
-    unsafe { dsph_mpi_allreduce_f64(v.as_mut_ptr(), count(v.len()), op) }
+    unsafe { (shim().allreduce_f64)(v.as_mut_ptr(), count(v.len()), op) }
 }
 
 pub fn allreduce_i64(v: &mut [i64], op: i32) {
     // SAFETY: v is a valid buffer of v.len() i64.
-    unsafe { dsph_mpi_allreduce_i64(v.as_mut_ptr(), count(v.len()), op) }
+    unsafe { (shim().allreduce_i64)(v.as_mut_ptr(), count(v.len()), op) }
 }
 
 fn displs(counts: &[c_int]) -> Vec<c_int> {
@@ -88,7 +179,7 @@ pub fn alltoallv(send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
     let scounts: Vec<c_int> = send.iter().map(|b| count(b.len())).collect();
     let mut rcounts = vec![0 as c_int; n];
     // SAFETY: both arrays hold one int per rank.
-    unsafe { dsph_mpi_alltoall_i32(scounts.as_ptr(), rcounts.as_mut_ptr()) };
+    unsafe { (shim().alltoall_i32)(scounts.as_ptr(), rcounts.as_mut_ptr()) };
     let sdispls = displs(&scounts);
     let rdispls = displs(&rcounts);
     // never an empty Vec: its dangling pointer is 0x1, which OpenMPI reads
@@ -99,7 +190,7 @@ pub fn alltoallv(send: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
     let mut rbuf = vec![0u8; total.max(1)];
     // SAFETY: buffers and count/displacement arrays are sized as MPI reads them.
     let e = unsafe {
-        dsph_mpi_alltoallv(
+        (shim().alltoallv)(
             sbuf.as_ptr().cast(),
             scounts.as_ptr(),
             sdispls.as_ptr(),
@@ -128,7 +219,7 @@ pub fn allgatherv(mine: &[u8]) -> Vec<Vec<u8>> {
     let size = super::world().size();
     let mut counts = vec![0 as c_int; size];
     // SAFETY: counts holds one int per rank.
-    unsafe { dsph_mpi_allgather_i32(count(mine.len()), counts.as_mut_ptr()) };
+    unsafe { (shim().allgather_i32)(count(mine.len()), counts.as_mut_ptr()) };
     let d = displs(&counts);
     let total: usize = counts.iter().map(|&c| c as usize).sum();
     let mut rbuf = vec![0u8; total.max(1)];
@@ -137,7 +228,7 @@ pub fn allgatherv(mine: &[u8]) -> Vec<Vec<u8>> {
     sbuf.push(0);
     // SAFETY: as for alltoallv.
     let e = unsafe {
-        dsph_mpi_allgatherv(
+        (shim().allgatherv)(
             sbuf.as_ptr().cast(),
             count(mine.len()),
             rbuf.as_mut_ptr().cast(),
@@ -160,7 +251,7 @@ pub fn bcast(mut buf: Vec<u8>, root: usize, rank: usize) -> Vec<u8> {
         return buf;
     }
     // SAFETY: buf holds len bytes on every rank.
-    let e = unsafe { dsph_mpi_bcast(buf.as_mut_ptr().cast(), count(buf.len()), root as c_int) };
+    let e = unsafe { (shim().bcast)(buf.as_mut_ptr().cast(), count(buf.len()), root as c_int) };
     if e != 0 {
         eprintln!("error: MPI_Bcast failed");
         abort(1);
