@@ -8,16 +8,18 @@ use dropsph::verify::{assert_checks, contact};
 
 #[test]
 fn lens_equal_tensions_meets_at_120_degrees() {
-    // 2D, 24 per lens diameter, from a disc (90° at the start): the three
-    // angles within 5 % of 120°
-    assert_checks(&contact::lens(2, 24.0, [1.0, 1.0, 1.0], 4.0, 0.05, true));
+    // 2D, 16 per lens diameter, from a disc (90° at the start): the three
+    // angles within 5 % of 120° (measured +2.6 %, +0.4 %, -3.0 %; dropsph
+    // verify runs 24 and 32 per diameter)
+    assert_checks(&contact::lens(2, 16.0, [1.0, 1.0, 1.0], 4.0, 0.05, true));
 }
 
 #[test]
 fn lens_unequal_tensions_meets_at_its_neumann_angles() {
     // σ lens-top 1, lens-bottom 0.8, top-bottom 1.2: Neumann angles 97.2°
-    // (lens), 138.6° (top), 124.2° (bottom), each within 5 %
-    assert_checks(&contact::lens(2, 24.0, [1.0, 0.8, 1.2], 4.0, 0.05, true));
+    // (lens), 138.6° (top), 124.2° (bottom), each within 5 % at 16 per
+    // diameter (measured +2.2 %, -1.1 %, -0.5 %)
+    assert_checks(&contact::lens(2, 16.0, [1.0, 0.8, 1.2], 4.0, 0.05, true));
 }
 
 #[test]
@@ -28,6 +30,7 @@ fn lens_3d_equal_tensions() {
 }
 
 #[test]
+#[ignore = "30 per diameter, about 110 s on a slow 2-core host (the 20 per diameter test below runs in the suite); dropsph verify runs it"]
 fn fuel_engulfs_water_in_air_2d() {
     // the paper's tensions: the water-air contact falls below 5 % of its
     // initial length and stays there (last third of the run)
@@ -54,6 +57,7 @@ fn fuel_engulfs_water_in_air_3d() {
 }
 
 #[test]
+#[ignore = "two runs at 20 per diameter, about 210 s on a slow 2-core host; dropsph verify runs them at 30 per diameter"]
 fn water_in_fuel_at_rest_keeps_its_water_inside() {
     // the paper's density, viscosity and tension ratios, φ = 0.23, 20 per
     // diameter, 5.7 capillary times: no water particle touches air,

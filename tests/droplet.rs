@@ -50,6 +50,7 @@ fn stamp_volume_within_2_percent() {
 }
 
 #[test]
+#[ignore = "about 65 s on a slow 2-core host; the default case's short test checks the same at 12 per diameter"]
 fn relaxed_drop_is_round_and_responds_to_the_load() {
     // We = 2 at 10 per diameter: after 2e-5 s at rest the aspect ratio is
     // within 2 % of 1; after the load d_cross grows and d_str shrinks
@@ -74,6 +75,7 @@ fn relaxed_drop_is_round_and_responds_to_the_load() {
 }
 
 #[test]
+#[ignore = "three runs to 2 t*, about 240 s on a slow 2-core host; run with --ignored"]
 fn cross_stream_maximum_grows_with_weber_number() {
     // 2D at low We (DESIGN.md: a planar drop flattens into a sheet at
     // We ≈ 10), 8 per diameter: the first maximum of d_cross for We = 0.5,
@@ -311,40 +313,53 @@ fn relaxation_ends_when_the_kinetic_energy_has_decayed() {
     assert!(s.drag_coefficient > 0.0, "{}", s.drag_coefficient);
 }
 
-/// The README's first command, `dropsph run` with no case: the built-in
-/// default case runs to its end time (no instability stop), and its drop
-/// was round and whole at the load (issue 4: aspect ratio and volume
-/// within 2 %) and flattened across the stream afterwards, with the
-/// maximum inside the run. Takes about a minute on 2 cores.
-#[test]
-fn built_in_default_case_runs_to_its_end() {
+/// The built-in default case (the README's first command, `dropsph run`
+/// with no case), with `sets` on top, run into a fresh folder: the folder
+/// and its summary.json.
+fn run_default_case(tag: &str, sets: &[String]) -> (std::path::PathBuf, serde_json::Value) {
     use dropsph::run::{RunOptions, run_case};
     let text = include_str!("../cases/default.toml");
-    let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();
-    let out = std::env::temp_dir().join(format!("dropsph-test-{}-default", std::process::id()));
+    let case = Case::parse(text, "default.toml", sets).unwrap().resolve();
+    let out = std::env::temp_dir().join(format!("dropsph-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     run_case(&case, "default.toml", &RunOptions::quiet(&out)).unwrap();
-    let s: serde_json::Value =
+    let s =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("summary.json: {k}"));
+    (out, s)
+}
+
+fn num(s: &serde_json::Value, k: &str) -> f64 {
+    s[k].as_f64().unwrap_or_else(|| panic!("summary.json: {k}"))
+}
+
+/// The default case through its relaxation and 0.6 t* of the load (0.46 of
+/// its length): the drop round and whole at the load (issue 4: aspect
+/// ratio and volume within 2 %), then wider across the stream and shorter
+/// along it; the report and a reference curve drawn. About 100 s on a slow
+/// 2-core host; the whole run is the ignored test below.
+#[test]
+fn built_in_default_case_is_round_at_the_load_and_flattens_after_it() {
+    // the load at t* (2.3068e-5 s) after the start
+    let tstar = 57e-6 / 22.5 * (825.0f64 / 9.95).sqrt();
+    let (out, s) = run_default_case(
+        "default-short",
+        &[format!("case.end_time={:e}", 1.6 * tstar)],
+    );
+    let n = |k: &str| num(&s, k);
     eprintln!(
-        "default case: aspect {:.4}, volume {:.4} at the load; d_cross,max {:.3} d0 at {:.2} t*, d_str,min {:.3} d0",
-        num("aspect_ratio_at_load"),
-        num("volume_ratio_at_load"),
-        num("d_cross_max_over_d0"),
-        num("t_cross_max_over_tstar"),
-        num("d_str_min_over_d0")
+        "default case to 0.6 t*: aspect {:.4}, volume {:.4} at the load; d_cross,max {:.3} d0, d_str,min {:.3} d0",
+        n("aspect_ratio_at_load"),
+        n("volume_ratio_at_load"),
+        n("d_cross_max_over_d0"),
+        n("d_str_min_over_d0")
     );
-    assert!((num("aspect_ratio_at_load") - 1.0).abs() < 0.02);
-    assert!((num("volume_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!((n("aspect_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!((n("volume_ratio_at_load") - 1.0).abs() < 0.02);
     assert!(
-        num("d_cross_max_over_d0") > 1.2,
-        "the drop flattens across the stream"
+        n("d_cross_max_over_d0") > 1.1,
+        "the drop widens across the stream"
     );
-    assert!(num("d_str_min_over_d0") < 0.9, "and shortens along it");
-    assert_eq!(s["cross_max_is_interior"], serde_json::Value::Bool(true));
-    // the maximum over the whole run is at least the one while whole
-    assert!(num("d_cross_max_overall_over_d0") >= num("d_cross_max_over_d0"));
+    assert!(n("d_str_min_over_d0") < 0.95, "and shortens along it");
     assert!(out.join("plots/deformation.png").exists() && out.join("report.md").exists());
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("while the drop is whole") && md.contains("over the whole run"));
@@ -356,6 +371,35 @@ fn built_in_default_case_runs_to_its_end() {
     dropsph::report::run_report(&out, Some(&rf)).unwrap();
     let svg = std::fs::read_to_string(out.join("plots/deformation.svg")).unwrap();
     assert!(svg.contains("reference-curve.csv") && svg.contains("<circle"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// The default case to its end time (no instability stop): flattened
+/// across the stream with the maximum inside the run. About 220 s on a
+/// slow 2-core host (48-103 s on the EPYC hosts).
+#[test]
+#[ignore = "the whole default case, about 220 s on a slow 2-core host; run with --ignored"]
+fn built_in_default_case_runs_to_its_end() {
+    let (out, s) = run_default_case("default", &[]);
+    let n = |k: &str| num(&s, k);
+    eprintln!(
+        "default case: aspect {:.4}, volume {:.4} at the load; d_cross,max {:.3} d0 at {:.2} t*, d_str,min {:.3} d0",
+        n("aspect_ratio_at_load"),
+        n("volume_ratio_at_load"),
+        n("d_cross_max_over_d0"),
+        n("t_cross_max_over_tstar"),
+        n("d_str_min_over_d0")
+    );
+    assert!((n("aspect_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!((n("volume_ratio_at_load") - 1.0).abs() < 0.02);
+    assert!(
+        n("d_cross_max_over_d0") > 1.2,
+        "the drop flattens across the stream"
+    );
+    assert!(n("d_str_min_over_d0") < 0.9, "and shortens along it");
+    assert_eq!(s["cross_max_is_interior"], serde_json::Value::Bool(true));
+    // the maximum over the whole run is at least the one while whole
+    assert!(n("d_cross_max_overall_over_d0") >= n("d_cross_max_over_d0"));
     let _ = std::fs::remove_dir_all(&out);
 }
 

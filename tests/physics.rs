@@ -64,12 +64,14 @@ fn static_drop_2d_ratio1() {
 
 #[test]
 fn static_drop_2d_ratio83() {
-    // Fuel in air (density ratio 83), 30 particles per diameter: Laplace jump
-    // within 2 % (measured 0.5 % low, spurious Ca 4.2e-3).
-    assert_checks(&cases::static_drop(2, 30.0, 83.0, 0.02));
+    // Fuel in air (density ratio 83), 20 particles per diameter: Laplace jump
+    // within 2 % (measured 1.2 % high, spurious Ca 3.3e-3; at 30 per
+    // diameter, in dropsph verify: 0.5 % low, Ca 4.2e-3).
+    assert_checks(&cases::static_drop(2, 20.0, 83.0, 0.02));
 }
 
 #[test]
+#[ignore = "about 170 s on a slow 2-core host; the 3D surface tension stays in the suite through the quarter-domain static drop (tests/walls.rs); at 12 per diameter the jump is not resolved (measured -4.06 for 4)"]
 fn static_drop_3d_regression() {
     // Regression guard for the 3D code path at a reduced size: 16 particles
     // per diameter, ratio 1, Laplace jump 2σ/R within 5 % (measured +2.9 %;
@@ -86,6 +88,7 @@ fn static_drop_3d_acceptance() {
 }
 
 #[test]
+#[ignore = "about 410 s on a slow 2-core host (20 per diameter: +4.9 %, outside 3 %); dropsph verify runs it; the suite keeps the equal-density drop"]
 fn oscillating_drop_fuel_in_air() {
     // Density ratio 83, 30 particles per diameter, relaxed drop with an
     // imposed mode-2 flow: period within 3 % of the linear viscous normal

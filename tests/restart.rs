@@ -19,8 +19,29 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// The 2D droplet channel (walls, inlet, outlet, the sudden load at
-/// 2.3e-5 s) at 8 particles per diameter: 2960 particles, ~2000 steps.
+/// 6e-6 s) at 8 particles per diameter: 2960 particles, ~800 steps, a
+/// checkpoint every 2e-6 s.
 fn channel_2d() -> Vec<String> {
+    let mut a = channel_2d_long();
+    a.extend(
+        [
+            "--set",
+            "droplet.relax_time=6e-6",
+            "--set",
+            "case.end_time=1.2e-5",
+            "--set",
+            "case.checkpoint_interval=2e-6",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    a
+}
+
+/// The same channel with the load at 2.3e-5 s (t*): ~2000 steps, a
+/// checkpoint every 5e-6 s; the tests that need a long run (the SIGKILL
+/// trials, the full disks, which are sized for its frames and checkpoints).
+fn channel_2d_long() -> Vec<String> {
     [
         "--resolution",
         "8",
@@ -40,8 +61,8 @@ fn channel_2d() -> Vec<String> {
     .collect()
 }
 
-/// The same channel in 3D (quarter symmetry, shortened), the load at 3e-6 s:
-/// 6698 particles, ~500 steps.
+/// The same channel in 3D (quarter symmetry, shortened), the load at 2e-6 s:
+/// 6698 particles, ~320 steps.
 fn channel_3d() -> Vec<String> {
     [
         "--dim",
@@ -57,11 +78,11 @@ fn channel_3d() -> Vec<String> {
         "--set",
         "droplet.position=1.2",
         "--set",
-        "droplet.relax_time=3e-6",
+        "droplet.relax_time=2e-6",
         "--set",
-        "case.end_time=7e-6",
+        "case.end_time=4.5e-6",
         "--set",
-        "case.checkpoint_interval=1.5e-6",
+        "case.checkpoint_interval=1e-6",
         "--set",
         "case.checkpoints_kept=10",
     ]
@@ -234,7 +255,7 @@ fn rng(s: &mut u64) -> u64 {
 
 #[test]
 fn sigkill_at_random_moments_always_resumes_and_history_always_parses() {
-    let mut args = channel_2d();
+    let mut args = channel_2d_long();
     args.extend(["--set".into(), "case.checkpoint_interval=1e-6".into()]);
     args.extend(["--set".into(), "case.checkpoints_kept=2".into()]);
     let a = tmp("kill-a");
@@ -387,7 +408,7 @@ fn an_unstable_run_stops_with_a_diagnosis_and_keeps_its_checkpoint() {
 /// resumed from them on a disk with room ends as the run that never
 /// stopped. `what` names the file that fills the disk.
 fn full_disk(extra: &[&str], what: &str) {
-    let mut case = channel_2d();
+    let mut case = channel_2d_long();
     for e in extra {
         case.extend(["--set".to_string(), e.to_string()]);
     }
@@ -512,7 +533,7 @@ fn a_folder_in_use_or_holding_a_run_is_refused() {
             "run",
             "--quiet",
             "--set",
-            "case.end_time=3.2e-5",
+            "case.end_time=1.4e-5",
             "--resume",
         ])
         .arg(&out)
@@ -532,7 +553,7 @@ fn a_log_gets_progress_lines_and_quiet_prints_nothing() {
         .args(channel_2d())
         .args([
             "--set",
-            "case.end_time=1e-5",
+            "case.end_time=8e-6",
             "--log-interval",
             "0.05",
             "--out",

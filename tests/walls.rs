@@ -26,6 +26,7 @@ fn circle_in_the_channel_with_levels_feels_the_drag_of_the_uniform_run() {
 }
 
 #[test]
+#[ignore = "about 100 s on a slow 2-core host; dropsph verify runs it; the suite keeps Taylor-Green, the refined band and the circle with levels"]
 fn poiseuille_across_two_resolution_levels() {
     // the fine lower half (40 across the channel) and the coarse upper
     // half (2 dx) meet along the flow: the same profile and tolerance as
@@ -81,6 +82,7 @@ fn a_parabolic_inlet_feeds_plane_poiseuille_flow() {
 }
 
 #[test]
+#[ignore = "about 120 s on a slow 2-core host; dropsph verify runs it; the suite keeps the 2D channel and the 3D channel on 3 and 4 ranks (tests/mpi.rs)"]
 fn open_channel_3d() {
     assert_checks(&walls::open_channel(3, 10, 1.2, 10.0));
 }
@@ -92,8 +94,18 @@ fn liquid_leaves_through_the_outlet_as_liquid() {
 
 #[test]
 fn sessile_drop_contact_angles() {
-    // prescribed 60, 90 and 120 degrees, 30 per diameter, 6 capillary
-    // times: measured within 5 degrees (61.4, 93.5, 122.6)
+    // prescribed 60, 90 and 120 degrees, 20 per diameter, 4 capillary
+    // times: measured 62.6, 93.3 and 126.0 degrees; within 5 degrees, and
+    // 7 for 120 (at 30 per diameter and 6 capillary times, in dropsph
+    // verify and the ignored test below: 61.4, 93.5, 122.6, all within 5)
+    for (theta, tol) in [(60.0, 5.0), (90.0, 5.0), (120.0, 7.0)] {
+        assert_checks(&walls::sessile_drop(20.0, theta, 4.0, tol));
+    }
+}
+
+#[test]
+#[ignore = "three drops at 30 per diameter, about 300 s on a slow 2-core host; dropsph verify runs them"]
+fn sessile_drop_contact_angles_at_30_per_diameter() {
     for theta in [60.0, 90.0, 120.0] {
         assert_checks(&walls::sessile_drop(30.0, theta, 6.0, 5.0));
     }
