@@ -215,7 +215,7 @@ fn walls_are_filled_to_the_kernel_support() {
 
 #[test]
 fn built_in_default_case_is_valid() {
-    let text = include_str!("../cases/default.toml");
+    let text = include_str!("../../cases/default.toml");
     let case = Case::parse(text, "default.toml", &[]).unwrap().resolve();
     assert_eq!(case.case.dim, 2);
     // sound-speed rule: ρc² ≥ 100 P in every fluid; the air (which flows at
@@ -242,7 +242,7 @@ fn lane_implementations_agree_bit_for_bit() {
     use dropsph::physics::{density, forces, surface};
     use dropsph::simd::Impl;
     let lens = dropsph::verify::contact::lens_text(2, 16.0, [1.0, 1.0, 1.0], 1.0, true);
-    let default = include_str!("../cases/default.toml");
+    let default = include_str!("../../cases/default.toml");
     for (name, text) in [("lens", lens.as_str()), ("default", default)] {
         let case = Case::parse(text, name, &[]).unwrap().resolve();
         let mut sim = build::simulation::<2>(&case, name).unwrap();

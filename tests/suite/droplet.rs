@@ -318,7 +318,7 @@ fn relaxation_ends_when_the_kinetic_energy_has_decayed() {
 /// and its summary.json.
 fn run_default_case(tag: &str, sets: &[String]) -> (std::path::PathBuf, serde_json::Value) {
     use dropsph::run::{RunOptions, run_case};
-    let text = include_str!("../cases/default.toml");
+    let text = include_str!("../../cases/default.toml");
     let case = Case::parse(text, "default.toml", sets).unwrap().resolve();
     let out = std::env::temp_dir().join(format!("dropsph-test-{}-{tag}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -408,7 +408,7 @@ fn built_in_default_case_runs_to_its_end() {
 #[test]
 fn a_run_that_ends_before_the_load_has_no_meaningless_numbers() {
     use dropsph::run::{RunOptions, run_case};
-    let text = include_str!("../cases/default.toml");
+    let text = include_str!("../../cases/default.toml");
     let case = Case::parse(text, "default.toml", &["case.end_time=5e-7".into()])
         .unwrap()
         .resolve();
