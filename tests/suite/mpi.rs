@@ -1,7 +1,9 @@
-//! MPI: the same case on 1 to 4 ranks (each case on the counts that its
-//! decomposition needs: the droplet experiment and the sheared channel on
-//! all four, the 3D cases on 3 and 4; and 8, with empty boxes) gives the
-//! serial history within 1e-9 over at least 200 steps.
+//! MPI: the same case on 1 to 4 ranks gives the serial history within
+//! 1e-9 over at least 200 steps. Each rank count is covered by two cases
+//! or more, each case runs on the counts its decomposition needs (the
+//! sheared channel on 1-4, the droplet experiment on 1, 2 and 4, the
+//! periodic 2D drop and the 3D droplet on 3, the periodic 3D drop and the
+//! open channel on 4), and 8 ranks with empty boxes.
 //!
 //! The tests run this build's binary (which carries the MPI shim where
 //! build.rs found `mpicc`) with `mpirun --oversubscribe`, one rayon thread
@@ -183,13 +185,13 @@ fn drop_2d() -> String {
 }
 
 #[test]
-fn periodic_2d_drop_on_2_and_3_ranks_matches_the_serial_run() {
+fn periodic_2d_drop_on_3_ranks_matches_the_serial_run() {
     if skipped() {
         return;
     }
-    // 1 and 4 ranks are covered by the sheared channel and the droplet
+    // 1, 2 and 4 ranks are covered by the sheared channel and the droplet
     // experiment
-    compare("drop2d", &drop_2d(), &[2, 3]);
+    compare("drop2d", &drop_2d(), &[3]);
 }
 
 #[test]
@@ -275,7 +277,7 @@ contact_angle = { "water-oil" = 60.0 }
 }
 
 #[test]
-fn channel_with_inlet_outlet_and_walls_on_2_and_4_ranks_matches_the_serial_run() {
+fn channel_with_inlet_outlet_and_walls_on_4_ranks_matches_the_serial_run() {
     if skipped() {
         return;
     }
@@ -288,11 +290,11 @@ fn channel_with_inlet_outlet_and_walls_on_2_and_4_ranks_matches_the_serial_run()
     let text = dropsph::verify::walls::open_channel_text(2, 16, 4.0, 1.0)
         .replace("end_time = 8.410666666666668e-5", "end_time = 2.4e-5");
     assert!(text.contains("end_time = 2.4e-5"));
-    compare("open", &text, &[2, 4]);
+    compare("open", &text, &[4]);
 }
 
 #[test]
-fn droplet_experiment_on_1_to_4_ranks_matches_the_serial_run() {
+fn droplet_experiment_on_1_2_and_4_ranks_matches_the_serial_run() {
     if skipped() {
         return;
     }
@@ -316,7 +318,8 @@ fn droplet_experiment_on_1_to_4_ranks_matches_the_serial_run() {
         .unwrap();
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
-    compare("droplet", &text, &[1, 2, 3, 4]);
+    // 3 ranks: the periodic 2D drop
+    compare("droplet", &text, &[1, 2, 4]);
 }
 
 #[test]
@@ -402,7 +405,7 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
 }
 
 #[test]
-fn droplet_experiment_in_3d_on_3_and_4_ranks_matches_the_serial_run() {
+fn droplet_experiment_in_3d_on_3_ranks_matches_the_serial_run() {
     if skipped() {
         return;
     }
@@ -419,8 +422,9 @@ fn droplet_experiment_in_3d_on_3_and_4_ranks_matches_the_serial_run() {
         .output()
         .unwrap();
     assert!(o.status.success());
-    // 3 and 4 ranks (1 and 2 are covered by the 2D droplet experiment)
-    compare("droplet3d", &String::from_utf8(o.stdout).unwrap(), &[3, 4]);
+    // 3 ranks (1 and 2 are covered by the 2D droplet experiment, 4 by the
+    // periodic 3D drop)
+    compare("droplet3d", &String::from_utf8(o.stdout).unwrap(), &[3]);
 }
 
 #[test]

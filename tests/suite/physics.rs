@@ -63,6 +63,7 @@ fn static_drop_2d_ratio1() {
 }
 
 #[test]
+#[ignore = "about 90 s on a slow 2-core host; dropsph verify runs it at 20 (quick) and 30 per diameter; the suite keeps the quarter-domain 3D drop at ratio 83, the flat interface and the lone particles"]
 fn static_drop_2d_ratio83() {
     // Fuel in air (density ratio 83), 20 particles per diameter: Laplace jump
     // within 2 % (measured 1.2 % high, spurious Ca 3.3e-3; at 30 per

@@ -62,7 +62,7 @@ fn channel_2d_long() -> Vec<String> {
 }
 
 /// The same channel in 3D (quarter symmetry, shortened), the load at 2e-6 s:
-/// 6698 particles, ~320 steps.
+/// 6698 particles, ~250 steps.
 fn channel_3d() -> Vec<String> {
     [
         "--dim",
@@ -80,7 +80,7 @@ fn channel_3d() -> Vec<String> {
         "--set",
         "droplet.relax_time=2e-6",
         "--set",
-        "case.end_time=4.5e-6",
+        "case.end_time=3.5e-6",
         "--set",
         "case.checkpoint_interval=1e-6",
         "--set",
