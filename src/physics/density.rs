@@ -6,7 +6,7 @@
 //! light phase). The sum includes the particle itself. Pressure follows from
 //! the fluid's Tait law (7) in the same pass. Wall particles count in the
 //! sum like fluid ones (a complete support at the wall); their own values
-//! come from [`crate::boundary::walls::wall_pass`].
+//! come from [`super::wall_pass`].
 //!
 //! With resolution levels the density is by default advanced by the
 //! continuity equation ([`continuity_pass`], after the sum, which still

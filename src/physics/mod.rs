@@ -14,6 +14,7 @@ pub mod pressure;
 pub mod shifting;
 pub mod surface;
 pub mod viscosity;
+pub mod wall_pass;
 
 use crate::kernel::Kernel;
 use crate::neighbors::NeighborList;
@@ -116,7 +117,7 @@ pub fn evaluate_with<const D: usize>(
         crate::parallel::refresh_halo(p, HaloFields::Wall);
     }
     if !model.walls.is_empty() {
-        crate::boundary::walls::wall_pass(p, nl, model);
+        wall_pass::wall_pass(p, nl, model);
         crate::parallel::refresh_halo(p, HaloFields::Wall);
     }
     let split = model.pressure_form == PressureForm::Split && model.nphase() > 1;

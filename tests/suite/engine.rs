@@ -257,7 +257,7 @@ fn lane_implementations_agree_bit_for_bit() {
             density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
             dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
             if !sim.model.walls.is_empty() {
-                dropsph::boundary::walls::wall_pass(&mut p, &near, &sim.model);
+                dropsph::physics::wall_pass::wall_pass(&mut p, &near, &sim.model);
                 dropsph::parallel::refresh_halo(&mut p, HaloFields::Wall);
             }
             surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
