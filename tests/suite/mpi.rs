@@ -298,28 +298,33 @@ fn droplet_experiment_on_1_2_and_4_ranks_matches_the_serial_run() {
     if skipped() {
         return;
     }
-    // the default case (channel, walls, inlet, outlet, stamp, sudden load,
-    // the drop measured across slabs) at 8 particles per diameter, the load
-    // at 4e-6 s, about 550 steps
+    // 3 ranks: the periodic 2D drop
+    compare("droplet", &dry_run(&DROPLET_2D), &[1, 2, 4]);
+}
+
+/// The default case (channel, walls, inlet, outlet, stamp, sudden load,
+/// the drop measured across slabs) at 8 particles per diameter, the load
+/// at 4e-6 s, about 550 steps.
+const DROPLET_2D: [&str; 8] = [
+    "--resolution",
+    "8",
+    "--set",
+    "droplet.relax_time=4e-6",
+    "--set",
+    "case.end_time=8e-6",
+    "--set",
+    "droplet.channel_length=8",
+];
+
+/// The case file `dropsph run --dry-run ARGS` prints.
+fn dry_run(args: &[&str]) -> String {
     let o = Command::new(serial())
-        .args([
-            "run",
-            "--dry-run",
-            "--resolution",
-            "8",
-            "--set",
-            "droplet.relax_time=4e-6",
-            "--set",
-            "case.end_time=8e-6",
-            "--set",
-            "droplet.channel_length=8",
-        ])
+        .args(["run", "--dry-run"])
+        .args(args)
         .output()
         .unwrap();
-    assert!(o.status.success());
-    let text = String::from_utf8(o.stdout).unwrap();
-    // 3 ranks: the periodic 2D drop
-    compare("droplet", &text, &[1, 2, 4]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8(o.stdout).unwrap()
 }
 
 #[test]
@@ -327,28 +332,16 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
     if skipped() {
         return;
     }
-    let args = [
-        "--resolution",
-        "8",
-        "--set",
-        "droplet.relax_time=4e-6",
-        "--set",
-        "case.end_time=8e-6",
-        "--set",
-        "droplet.channel_length=8",
+    let mut args = DROPLET_2D.to_vec();
+    args.extend([
         "--set",
         "case.checkpoint_interval=1e-6",
         "--set",
         "case.checkpoints_kept=10",
-    ];
-    let o = Command::new(serial())
-        .args(["run", "--dry-run"])
-        .args(args)
-        .output()
-        .unwrap();
+    ]);
     let dir = tmp("ckpt");
     let case = dir.join("case.toml");
-    std::fs::write(&case, &o.stdout).unwrap();
+    std::fs::write(&case, dry_run(&args)).unwrap();
     run_serial(&case, &dir.join("serial"));
     let four = dir.join("np4");
     run_mpi(4, &case, &four);
@@ -411,20 +404,27 @@ fn droplet_experiment_in_3d_on_3_ranks_matches_the_serial_run() {
     }
     // the channel in 3D: a quarter (symmetry planes y- and z-), walls,
     // inlet, outlet, the load at 2e-6 s; 6700 particles, about 320 steps
-    let o = Command::new(serial())
-        .args(["run", "--dry-run", "--dim", "3", "--resolution", "8"])
-        .args(["--set", "droplet.symmetry=quarter"])
-        .args(["--set", "droplet.channel_length=3.0"])
-        .args(["--set", "droplet.channel_height=2.5"])
-        .args(["--set", "droplet.position=1.2"])
-        .args(["--set", "droplet.relax_time=2e-6"])
-        .args(["--set", "case.end_time=4.5e-6"])
-        .output()
-        .unwrap();
-    assert!(o.status.success());
+    let text = dry_run(&[
+        "--dim",
+        "3",
+        "--resolution",
+        "8",
+        "--set",
+        "droplet.symmetry=quarter",
+        "--set",
+        "droplet.channel_length=3.0",
+        "--set",
+        "droplet.channel_height=2.5",
+        "--set",
+        "droplet.position=1.2",
+        "--set",
+        "droplet.relax_time=2e-6",
+        "--set",
+        "case.end_time=4.5e-6",
+    ]);
     // 3 ranks (1 and 2 are covered by the 2D droplet experiment, 4 by the
     // periodic 3D drop)
-    compare("droplet3d", &String::from_utf8(o.stdout).unwrap(), &[3]);
+    compare("droplet3d", &text, &[3]);
 }
 
 #[test]
