@@ -61,14 +61,25 @@ fn load() -> Result<Shim, String> {
     let bytes = LIBRARY.ok_or_else(|| {
         "this dropsph was built without MPI (no `mpicc` on the PATH when it was built): install MPI (./.ci/install-mpi, docs/cluster.md), then `touch build.rs && cargo build --release`".to_string()
     })?;
-    let path = std::env::temp_dir().join(format!("dropsph-mpi-shim-{}.so", std::process::id()));
-    std::fs::write(&path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    // an anonymous in-memory file (so a /tmp mounted noexec, common on
+    // clusters, does not matter), else a private file in the temp folder
+    let (path, temp) = match memory_file(bytes) {
+        Some(p) => (p, false),
+        None => {
+            let p =
+                std::env::temp_dir().join(format!("dropsph-mpi-shim-{}.so", std::process::id()));
+            std::fs::write(&p, bytes).map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            (p, true)
+        }
+    };
     let cpath = std::ffi::CString::new(path.as_os_str().as_encoded_bytes())
         .map_err(|_| format!("{}: a NUL in the path", path.display()))?;
     // SAFETY: a NUL-terminated path; the library's initialisers are the MPI
     // library's own.
     let handle = unsafe { libc::dlopen(cpath.as_ptr(), libc::RTLD_NOW | libc::RTLD_GLOBAL) };
-    let _ = std::fs::remove_file(&path);
+    if temp {
+        let _ = std::fs::remove_file(&path);
+    }
     if handle.is_null() {
         // SAFETY: dlerror returns a NUL-terminated message or null.
         let why = unsafe {
@@ -116,6 +127,24 @@ fn count(n: usize) -> c_int {
         abort(1);
         unreachable!()
     })
+}
+
+/// `bytes` in a `memfd_create` file, named by its `/proc/self/fd` path
+/// (left open for the life of the process); None where that fails.
+fn memory_file(bytes: &[u8]) -> Option<std::path::PathBuf> {
+    use std::io::Write;
+    use std::os::fd::FromRawFd;
+    // SAFETY: a NUL-terminated name; the flags are plain bits.
+    let fd = unsafe { libc::memfd_create(c"dropsph-mpi-shim".as_ptr(), 0) };
+    if fd < 0 {
+        return None;
+    }
+    // SAFETY: fd is a fresh descriptor that this File now owns.
+    let mut f = unsafe { std::fs::File::from_raw_fd(fd) };
+    f.write_all(bytes).ok()?;
+    let path = std::path::PathBuf::from(format!("/proc/self/fd/{fd}"));
+    std::mem::forget(f);
+    path.exists().then_some(path)
 }
 
 /// Loads the shim and starts MPI; the rank and the number of ranks.
