@@ -31,7 +31,12 @@ fn main() {
             println!("cargo:rustc-cfg=dsph_mpi");
             println!("cargo:rustc-env=DSPH_MPI_SHIM={}", out.display());
         }
-        Ok(s) => panic!("`{mpicc}` failed to compile src/parallel/mpi_shim.c ({s})"),
+        Ok(s) if required => {
+            panic!("`{mpicc}` failed to compile src/parallel/mpi_shim.c ({s})")
+        }
+        Ok(s) => println!(
+            "cargo:warning=`{mpicc}` failed to compile src/parallel/mpi_shim.c ({s}): this build runs on one rank only"
+        ),
         Err(e) if required => panic!(
             "the mpi feature needs an MPI compiler wrapper (`{mpicc}`): {e}; install OpenMPI or MPICH (./.ci/install-mpi, docs/cluster.md) or set MPICC"
         ),

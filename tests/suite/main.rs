@@ -4,6 +4,7 @@
 //! nine binaries one after the other (docs/testing.md).
 
 mod case_fuzz;
+mod channels;
 mod contact;
 mod droplet;
 mod engine;

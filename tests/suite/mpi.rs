@@ -12,6 +12,7 @@
 //! `.ci/run` calls); `DROPSPH_SKIP_MPI=1` leaves the MPI tests out (each
 //! then passes without running, saying so on stderr).
 
+use crate::channels::{CHANNEL_2D, CHANNEL_3D, with};
 use dropsph::output::csv::read_history;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -299,25 +300,20 @@ fn droplet_experiment_on_1_2_and_4_ranks_matches_the_serial_run() {
         return;
     }
     // 3 ranks: the periodic 2D drop
-    compare("droplet", &dry_run(&DROPLET_2D), &[1, 2, 4]);
+    compare("droplet", &dry_run(&droplet_2d(&[])), &[1, 2, 4]);
 }
 
 /// The default case (channel, walls, inlet, outlet, stamp, sudden load,
 /// the drop measured across slabs) at 8 particles per diameter, the load
 /// at 4e-6 s, about 550 steps.
-const DROPLET_2D: [&str; 8] = [
-    "--resolution",
-    "8",
-    "--set",
-    "droplet.relax_time=4e-6",
-    "--set",
-    "case.end_time=8e-6",
-    "--set",
-    "droplet.channel_length=8",
-];
+fn droplet_2d(sets: &[&str]) -> Vec<String> {
+    let mut all = vec!["droplet.relax_time=4e-6", "case.end_time=8e-6"];
+    all.extend(sets);
+    with(CHANNEL_2D, &all)
+}
 
 /// The case file `dropsph run --dry-run ARGS` prints.
-fn dry_run(args: &[&str]) -> String {
+fn dry_run(args: &[String]) -> String {
     let o = Command::new(serial())
         .args(["run", "--dry-run"])
         .args(args)
@@ -332,13 +328,7 @@ fn a_checkpoint_written_on_4_ranks_resumes_on_2_ranks_and_serially() {
     if skipped() {
         return;
     }
-    let mut args = DROPLET_2D.to_vec();
-    args.extend([
-        "--set",
-        "case.checkpoint_interval=1e-6",
-        "--set",
-        "case.checkpoints_kept=10",
-    ]);
+    let args = droplet_2d(&["case.checkpoint_interval=1e-6", "case.checkpoints_kept=10"]);
     let dir = tmp("ckpt");
     let case = dir.join("case.toml");
     std::fs::write(&case, dry_run(&args)).unwrap();
@@ -404,24 +394,7 @@ fn droplet_experiment_in_3d_on_3_ranks_matches_the_serial_run() {
     }
     // the channel in 3D: a quarter (symmetry planes y- and z-), walls,
     // inlet, outlet, the load at 2e-6 s; 6700 particles, about 320 steps
-    let text = dry_run(&[
-        "--dim",
-        "3",
-        "--resolution",
-        "8",
-        "--set",
-        "droplet.symmetry=quarter",
-        "--set",
-        "droplet.channel_length=3.0",
-        "--set",
-        "droplet.channel_height=2.5",
-        "--set",
-        "droplet.position=1.2",
-        "--set",
-        "droplet.relax_time=2e-6",
-        "--set",
-        "case.end_time=4.5e-6",
-    ]);
+    let text = dry_run(&with(CHANNEL_3D, &["case.end_time=4.5e-6"]));
     // 3 ranks (1 and 2 are covered by the 2D droplet experiment, 4 by the
     // periodic 3D drop)
     compare("droplet3d", &text, &[3]);

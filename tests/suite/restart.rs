@@ -3,6 +3,7 @@
 //! disk, a folder already in use. Each test drives the `dropsph` binary as
 //! a user would.
 
+use crate::channels::{CHANNEL_2D, CHANNEL_3D, with};
 use dropsph::output::csv::read_history;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -19,76 +20,44 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// The 2D droplet channel (walls, inlet, outlet, the sudden load at
-/// 6e-6 s) at 8 particles per diameter: 2960 particles, ~800 steps, a
-/// checkpoint every 2e-6 s.
+/// 6e-6 s) at 8 particles per diameter: ~800 steps, a checkpoint every
+/// 2e-6 s.
 fn channel_2d() -> Vec<String> {
-    let mut a = channel_2d_long();
-    a.extend(
-        [
-            "--set",
+    with(
+        CHANNEL_2D,
+        &[
             "droplet.relax_time=6e-6",
-            "--set",
             "case.end_time=1.2e-5",
-            "--set",
             "case.checkpoint_interval=2e-6",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    a
+            "case.checkpoints_kept=10",
+        ],
+    )
 }
 
 /// The same channel with the load at 2.3e-5 s (t*): ~2000 steps, a
 /// checkpoint every 5e-6 s; the tests that need a long run (the SIGKILL
 /// trials, the full disks, which are sized for its frames and checkpoints).
 fn channel_2d_long() -> Vec<String> {
-    [
-        "--resolution",
-        "8",
-        "--set",
-        "case.end_time=3e-5",
-        // the 8 d0 channel the tests were sized for (the default has 12;
-        // the 3 MB disk of the full-disk tests holds two checkpoints of it)
-        "--set",
-        "droplet.channel_length=8",
-        "--set",
-        "case.checkpoint_interval=5e-6",
-        "--set",
-        "case.checkpoints_kept=10",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    with(
+        CHANNEL_2D,
+        &[
+            "case.end_time=3e-5",
+            "case.checkpoint_interval=5e-6",
+            "case.checkpoints_kept=10",
+        ],
+    )
 }
 
-/// The same channel in 3D (quarter symmetry, shortened), the load at 2e-6 s:
-/// 6698 particles, ~250 steps.
+/// The 3D quarter channel to 3.5e-6 s: ~250 steps.
 fn channel_3d() -> Vec<String> {
-    [
-        "--dim",
-        "3",
-        "--resolution",
-        "8",
-        "--set",
-        "droplet.symmetry=quarter",
-        "--set",
-        "droplet.channel_length=3.0",
-        "--set",
-        "droplet.channel_height=2.5",
-        "--set",
-        "droplet.position=1.2",
-        "--set",
-        "droplet.relax_time=2e-6",
-        "--set",
-        "case.end_time=3.5e-6",
-        "--set",
-        "case.checkpoint_interval=1e-6",
-        "--set",
-        "case.checkpoints_kept=10",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+    with(
+        CHANNEL_3D,
+        &[
+            "case.end_time=3.5e-6",
+            "case.checkpoint_interval=1e-6",
+            "case.checkpoints_kept=10",
+        ],
+    )
 }
 
 fn start(args: &[String], out: &Path) -> std::process::Child {
