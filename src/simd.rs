@@ -434,13 +434,30 @@ mod x86avx2 {
         t
     };
 
+    /// The indices of [`Avx2`]: the vector (for compares, masks and
+    /// `compress`) and the same entries as `usize` lanes, from which the
+    /// scalar loads of a gather take their addresses. The compiler keeps
+    /// whichever form a loop uses: a gather then needs no `vpextrd` per
+    /// lane, and the components `3j + c` of one entry share one address
+    /// register with a displacement (wrapping `usize` arithmetic is the
+    /// pointer's own).
+    #[derive(Clone, Copy, Debug)]
+    pub struct Idx2 {
+        v: __m256i,
+        a: [usize; W],
+    }
+
     impl Lanes for Avx2 {
-        type Idx = __m256i;
+        type Idx = Idx2;
         #[inline]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
             // SAFETY: an unaligned load of eight u32
-            unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) }
+            let v = unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) };
+            Idx2 {
+                v,
+                a: std::array::from_fn(|l| p[l] as usize),
+            }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
@@ -453,24 +470,30 @@ mod x86avx2 {
             // SAFETY: a masked load reads only the lanes of the mask, all
             // within `p`
             let v = unsafe { _mm256_maskload_epi32(p.as_ptr() as *const i32, on) };
-            _mm256_blendv_epi8(_mm256_set1_epi32(fill as i32), v, on)
+            Idx2 {
+                v: _mm256_blendv_epi8(_mm256_set1_epi32(fill as i32), v, on),
+                a: std::array::from_fn(|l| p.get(l).copied().unwrap_or(fill) as usize),
+            }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
-            _mm256_add_epi32(
-                _mm256_mullo_epi32(idx, _mm256_set1_epi32(m)),
-                _mm256_set1_epi32(c),
-            )
+            Idx2 {
+                v: _mm256_add_epi32(
+                    _mm256_mullo_epi32(idx.v, _mm256_set1_epi32(m)),
+                    _mm256_set1_epi32(c),
+                ),
+                a: idx
+                    .a
+                    .map(|j| j.wrapping_mul(m as usize).wrapping_add(c as usize)),
+            }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
-                let mut a = [0i32; W];
-                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
-                let g = |l: usize| *base.add(a[l] as usize);
+                let g = |l: usize| *base.add(idx.a[l]);
                 Avx2(
                     _mm256_setr_pd(g(0), g(1), g(2), g(3)),
                     _mm256_setr_pd(g(4), g(5), g(6), g(7)),
@@ -483,21 +506,25 @@ mod x86avx2 {
             // eight scalar loads (see `gather_at`)
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
-                let mut a = [0i32; W];
-                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
-                let g = |l: usize| *base.add(a[l] as usize);
-                _mm256_setr_epi32(g(0), g(1), g(2), g(3), g(4), g(5), g(6), g(7))
+                let g: [i32; W] = std::array::from_fn(|l| *base.add(idx.a[l]));
+                Idx2 {
+                    v: _mm256_setr_epi32(g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7]),
+                    a: g.map(|t| t as u32 as usize),
+                }
             }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
-            _mm256_and_si256(idx, _mm256_set1_epi32(m))
+            Idx2 {
+                v: _mm256_and_si256(idx.v, _mm256_set1_epi32(m)),
+                a: idx.a.map(|j| j & m as u32 as usize),
+            }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
-            let e = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(v));
+            let e = _mm256_cmpeq_epi32(idx.v, _mm256_set1_epi32(v));
             _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
         }
         #[inline]
@@ -505,7 +532,10 @@ mod x86avx2 {
         unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
             let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
             let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
-            _mm256_blendv_epi8(b, a, on)
+            Idx2 {
+                v: _mm256_blendv_epi8(b.v, a.v, on),
+                a: std::array::from_fn(|l| if m >> l & 1 == 1 { a.a[l] } else { b.a[l] }),
+            }
         }
         #[inline]
         #[target_feature(enable = "avx2,fma")]
@@ -517,7 +547,7 @@ mod x86avx2 {
                 _mm256_srlv_epi32(_mm256_set1_epi32(COMPRESS[m as usize] as i32), shifts),
                 _mm256_set1_epi32(0xf),
             );
-            let packed = _mm256_permutevar8x32_epi32(idx, perm);
+            let packed = _mm256_permutevar8x32_epi32(idx.v, perm);
             // SAFETY: `out` has room for eight u32
             unsafe { _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, packed) };
             m.count_ones() as usize
@@ -554,8 +584,11 @@ mod x86avx2 {
         unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
             // SAFETY: the caller guarantees every index is in bounds
             unsafe {
-                let vi = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
-                Self::gather_at(base, vi)
+                let g = |l: usize| *base.add(idx[l] as usize);
+                Avx2(
+                    _mm256_setr_pd(g(0), g(1), g(2), g(3)),
+                    _mm256_setr_pd(g(4), g(5), g(6), g(7)),
+                )
             }
         }
         #[inline]
