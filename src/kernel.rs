@@ -21,7 +21,7 @@
 //! The gradient is returned in the form `∇_i W(x_i - x_j) = F(r) (x_i - x_j)`
 //! so that the hot loops never divide by `r` (F is finite at r = 0).
 
-use crate::simd::Lanes;
+use crate::simd::{Lanes, Real};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -104,45 +104,58 @@ impl Kernel {
     /// W(r); zero beyond the support.
     #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
-        let q = r * self.inv_h;
-        match self.kind {
-            KernelKind::Wendland => {
-                if q >= 2.0 {
-                    return 0.0;
+        // SAFETY: f64 arithmetic needs no CPU feature
+        unsafe { self.w_q(r * self.inv_h) }
+    }
+
+    /// W at `q = r/h`, zero beyond the support, for one value or eight
+    /// lanes alike (the same bits value for value; [`w`](Self::w) and
+    /// [`w_r2`](Self::w_r2) are this on f64). No branches: `max(1 − q/2,
+    /// 0)` ends the Wendland C2 support, as each bracket's positive part
+    /// ends the quintic's. [`w_lanes`](Self::w_lanes) is the variant with
+    /// fused multiply-adds of the density pass.
+    ///
+    /// # Safety
+    /// A lane type must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn w_q<T: Real>(&self, q: T) -> T {
+        unsafe {
+            let one = T::lit(1.0);
+            match self.kind {
+                KernelKind::Wendland => {
+                    let t = one.minus(T::lit(0.5).times(q)).max_zero();
+                    let t2 = t.times(t);
+                    T::lit(self.alpha)
+                        .times(t2)
+                        .times(t2)
+                        .times(T::lit(2.0).times(q).plus(one))
                 }
-                let t = 1.0 - 0.5 * q;
-                let t2 = t * t;
-                self.alpha * t2 * t2 * (2.0 * q + 1.0)
-            }
-            KernelKind::Quintic => {
-                let p5 = |x: f64| {
-                    if x > 0.0 {
-                        let x2 = x * x;
-                        x2 * x2 * x
-                    } else {
-                        0.0
-                    }
-                };
-                self.alpha * (p5(3.0 - q) - 6.0 * p5(2.0 - q) + 15.0 * p5(1.0 - q))
+                KernelKind::Quintic => {
+                    let p5 = |x: T| {
+                        let x = x.max_zero();
+                        let x2 = x.times(x);
+                        x2.times(x2).times(x)
+                    };
+                    let br = p5(T::lit(3.0).minus(q))
+                        .minus(T::lit(6.0).times(p5(T::lit(2.0).minus(q))))
+                        .plus(T::lit(15.0).times(p5(one.minus(q))));
+                    T::lit(self.alpha).times(br)
+                }
             }
         }
     }
 
-    /// W from the squared distance, without branches for Wendland C2
-    /// (zero beyond the support through `max(1 − q/2, 0)`), so that the
-    /// density loop does not mispredict on the ~35 % of list entries that
-    /// lie in the Verlet skin.
+    /// 1/h.
+    #[inline(always)]
+    pub fn inv_h(&self) -> f64 {
+        self.inv_h
+    }
+
+    /// W from the squared distance (see [`w_q`](Self::w_q)).
     #[inline(always)]
     pub fn w_r2(&self, r2: f64) -> f64 {
-        match self.kind {
-            KernelKind::Wendland => {
-                let q = r2.sqrt() * self.inv_h;
-                let t = (1.0 - 0.5 * q).max(0.0);
-                let t2 = t * t;
-                self.alpha * t2 * t2 * (2.0 * q + 1.0)
-            }
-            KernelKind::Quintic => self.w(r2.sqrt()),
-        }
+        // SAFETY: f64 arithmetic needs no CPU feature
+        unsafe { self.w_q(r2.sqrt() * self.inv_h) }
     }
 
     /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond

@@ -93,6 +93,77 @@ pub trait Lanes: Copy {
     }
 }
 
+/// One f64 or eight lanes: the operations of a formula written once for
+/// both (e.g. [`crate::kernel::Kernel::w_q`]). Each is correctly rounded,
+/// so the f64 and the lane evaluation of one formula give the same bits
+/// value for value. Implemented by `f64` and by every [`Lanes`] type (the
+/// names differ from the [`Lanes`] methods so that both traits can be in
+/// scope).
+///
+/// # Safety
+/// As [`Lanes`]: a lane type's methods need its CPU features; `f64`'s are
+/// always safe to call.
+#[allow(clippy::missing_safety_doc)]
+pub trait Real: Copy {
+    unsafe fn lit(v: f64) -> Self;
+    unsafe fn plus(self, o: Self) -> Self;
+    unsafe fn minus(self, o: Self) -> Self;
+    unsafe fn times(self, o: Self) -> Self;
+    /// `x` where `x > 0`, else `+0` (also for NaN).
+    unsafe fn max_zero(self) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    unsafe fn lit(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    unsafe fn plus(self, o: Self) -> Self {
+        self + o
+    }
+    #[inline(always)]
+    unsafe fn minus(self, o: Self) -> Self {
+        self - o
+    }
+    #[inline(always)]
+    unsafe fn times(self, o: Self) -> Self {
+        self * o
+    }
+    #[inline(always)]
+    unsafe fn max_zero(self) -> Self {
+        if self > 0.0 { self } else { 0.0 }
+    }
+}
+
+impl<V: Lanes> Real for V {
+    #[inline(always)]
+    unsafe fn lit(v: f64) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { V::splat(v) }
+    }
+    #[inline(always)]
+    unsafe fn plus(self, o: Self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { self.add(o) }
+    }
+    #[inline(always)]
+    unsafe fn minus(self, o: Self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { self.sub(o) }
+    }
+    #[inline(always)]
+    unsafe fn times(self, o: Self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { self.mul(o) }
+    }
+    #[inline(always)]
+    unsafe fn max_zero(self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { self.max0() }
+    }
+}
+
 /// Plain arrays: runs everywhere.
 #[derive(Clone, Copy, Debug)]
 pub struct Portable([f64; W]);

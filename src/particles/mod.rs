@@ -52,6 +52,20 @@ pub fn particle_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
         .collect()
 }
 
+/// Each particle's phase | [`WALL_TAG`] for every particle that is not
+/// fluid (walls and the buffers of open boundaries), for the lane loops
+/// that sum over fluid neighbours only (the phase clamped as in
+/// [`particle_tags`]).
+pub fn fluid_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
+    use rayon::prelude::*;
+    kind.par_iter()
+        .zip(phase.par_iter())
+        .map(|(&k, &ph)| {
+            (ph as i32).min(MAX_PHASES as i32 - 1) | if k != FLUID { WALL_TAG } else { 0 }
+        })
+        .collect()
+}
+
 /// Whether a kind is a buffer particle of an inlet or outlet.
 #[inline(always)]
 pub fn is_buffer(kind: u8) -> bool {

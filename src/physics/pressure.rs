@@ -71,6 +71,17 @@ pub fn own_pressure_pass<const D: usize>(
     nl: &crate::neighbors::NeighborList,
     model: &super::Model,
 ) {
+    own_pressure_pass_with(p, nl, model, crate::simd::Impl::chosen());
+}
+
+/// [`own_pressure_pass`] with a given lane implementation (all give the
+/// same bits; tests compare them).
+pub fn own_pressure_pass_with<const D: usize>(
+    p: &mut crate::particles::Particles<D>,
+    nl: &crate::neighbors::NeighborList,
+    model: &super::Model,
+    lanes: crate::simd::Impl,
+) {
     use crate::particles::FLUID;
     use rayon::prelude::*;
     let n = p.n_owned;
@@ -79,6 +90,23 @@ pub fn own_pressure_pass<const D: usize>(
     own.clear();
     own.extend_from_slice(&p.p);
     let (x, vol, pr, phase, kind) = (&p.x, &p.vol, &p.p, &p.phase, &p.kind);
+    let tag = crate::particles::fluid_tags(kind, phase);
+    // the lane loop reads without bounds checks (see simd.rs)
+    nl.check_bounds(x.len());
+    for len in [vol.len(), pr.len(), tag.len()] {
+        assert_eq!(len, x.len(), "particle arrays of one length");
+    }
+    assert!(
+        lanes.available(),
+        "lane implementation {} on this CPU",
+        lanes.name()
+    );
+    let arrays = OwnArrays {
+        x,
+        vol,
+        pr,
+        tag: &tag,
+    };
     own[..n]
         .par_iter_mut()
         .enumerate()
@@ -88,22 +116,86 @@ pub fn own_pressure_pass<const D: usize>(
                 return;
             }
             let w0 = vol[i] * k.w(0.0);
-            let (mut s, mut c) = (w0 * pr[i], w0);
-            for &j in nl.of(i) {
-                let j = j as usize;
-                if kind[j] != FLUID || phase[j] != phase[i] {
-                    continue;
-                }
-                let d: [f64; D] = std::array::from_fn(|a| x[i][a] - x[j][a]);
-                let r2 = crate::vector::norm2(&d);
-                if r2 >= k.support2 {
-                    continue;
-                }
-                let w = vol[j] * k.w(r2.sqrt());
-                s += w * pr[j];
-                c += w;
-            }
+            // SAFETY: the CPU has the lanes' instructions and every list
+            // entry indexes the particle arrays (both checked above)
+            let (s, c) = unsafe { own_sums_with(lanes, &k, &arrays, i, w0 * pr[i], w0, nl.of(i)) };
             *out = s / c;
         });
     p.p_own = own;
 }
+
+/// What [`own_sums`] reads of all particles; `tag` from
+/// [`crate::particles::fluid_tags`].
+struct OwnArrays<'a, const D: usize> {
+    x: &'a [[f64; D]],
+    vol: &'a [f64],
+    pr: &'a [f64],
+    tag: &'a [i32],
+}
+
+/// `s0 + Σ V_j W_ij p_j` and `c0 + Σ V_j W_ij` over the fluid neighbours
+/// of i's phase in `list`, eight entries at a time (see [`crate::simd`]):
+/// the kernel in the lanes, the sums term by term in list order.
+///
+/// # Safety
+/// `V` must be usable on this CPU and every entry of `list` must index the
+/// arrays of `a` (all of one length).
+#[inline(always)]
+unsafe fn own_sums<V: crate::simd::Lanes, const D: usize>(
+    k: &crate::kernel::Kernel,
+    a: &OwnArrays<'_, D>,
+    i: usize,
+    s0: f64,
+    c0: f64,
+    list: &[u32],
+) -> (f64, f64) {
+    let xi = a.x[i];
+    let ti = a.tag[i];
+    let (xb, volb, prb, tagb) = (
+        a.x.as_ptr() as *const f64,
+        a.vol.as_ptr(),
+        a.pr.as_ptr(),
+        a.tag.as_ptr(),
+    );
+    unsafe {
+        let zero = V::splat(0.0);
+        let inv_h = V::splat(k.inv_h());
+        let (mut s, mut c) = (s0, c0);
+        crate::for_blocks!(V, list, i as u32, |idx, valid| {
+            let same = V::idx_eq(V::gather_i32(tagb, idx), ti) & valid;
+            if same != 0 {
+                let mut r2 = zero;
+                for q in 0..D {
+                    let ic = V::idx_scale(idx, D as i32, q as i32);
+                    let d = V::splat(xi[q]).sub(V::gather_at(xb, ic));
+                    r2 = r2.add(d.mul(d));
+                }
+                let inside = same & r2.lt(V::splat(k.support2));
+                if inside != 0 {
+                    let w = V::gather_at(volb, idx).mul(k.w_q(r2.sqrt().mul(inv_h)));
+                    let wp = w.mul(V::gather_at(prb, idx));
+                    // summed one by one in list order, as the scalar loop
+                    // did (the same bits)
+                    let (wa, pa) = (w.to_array(), wp.to_array());
+                    let mut m = inside;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        s += pa[l];
+                        c += wa[l];
+                        m &= m - 1;
+                    }
+                }
+            }
+        });
+        (s, c)
+    }
+}
+
+crate::lane_dispatch!(unsafe fn own_sums_with[const D: usize](
+    k: &crate::kernel::Kernel,
+    a: &OwnArrays<'_, D>,
+    i: usize,
+    s0: f64,
+    c0: f64,
+    list: &[u32],
+) -> (f64, f64) = own_sums[D]);

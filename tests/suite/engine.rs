@@ -232,9 +232,10 @@ fn built_in_default_case_is_valid() {
     assert!(p >= air.density * u0 * u0 * (1.0 - 1e-12));
 }
 
-/// The portable and the AVX-512 lane loops (where the CPU has AVX-512)
-/// give the same bits: density, the within-support list, and every
-/// particle's acceleration, on a three-fluid lens (periodic, contact
+/// Every lane implementation this CPU runs (portable, portable+fma, AVX2,
+/// AVX-512) gives the same bits: density, the within-support list, the
+/// own-fluid pressures of the split form, and every particle's
+/// acceleration, on a three-fluid lens (periodic, contact
 /// lines) and on the default droplet channel (walls, inlet, outlet).
 #[test]
 fn lane_implementations_agree_bit_for_bit() {
@@ -260,6 +261,11 @@ fn lane_implementations_agree_bit_for_bit() {
                 dropsph::physics::wall_pass::wall_pass(&mut p, &near, &sim.model);
                 dropsph::parallel::refresh_halo(&mut p, HaloFields::Wall);
             }
+            if sim.model.pressure_form == dropsph::physics::pressure::PressureForm::Split {
+                dropsph::physics::pressure::own_pressure_pass_with(
+                    &mut p, &near, &sim.model, lanes,
+                );
+            }
             surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
             dropsph::parallel::refresh_halo(&mut p, HaloFields::Normals);
             forces::force_pass_with(&mut p, &near, &sim.model, lanes);
@@ -271,6 +277,7 @@ fn lane_implementations_agree_bit_for_bit() {
                 .chain(p.normal[..n * p.nphase].iter().flatten())
                 .chain(p.nmag[..n * p.nphase].iter())
                 .chain(p.cfrac[..n * p.nphase].iter())
+                .chain(p.p_own[..n].iter())
                 .map(|f| f.to_bits())
                 .collect();
             out.push((bits, near.entries()));
