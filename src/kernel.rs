@@ -163,36 +163,55 @@ impl Kernel {
     #[inline(always)]
     pub fn f(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
-        match self.kind {
-            KernelKind::Wendland => {
-                if q >= 2.0 {
-                    return 0.0;
+        if q >= self.kind.support_factor() {
+            return 0.0;
+        }
+        // SAFETY: f64 arithmetic needs no CPU feature
+        unsafe { self.f_q(q) }
+    }
+
+    /// F at `q = r/h` inside the support, for one value or eight lanes
+    /// alike (the same bits value for value; [`f`](Self::f) is this on
+    /// f64 with `+0` beyond the support, [`f_lanes`](Self::f_lanes) the
+    /// fused variant of the force loop). Wendland C2: `dW/dr = −5 α q t³/h`
+    /// with `t = 1 − q/2`, so `F = −5 α t³/h²`. Quintic: `dW/dq = −5 α
+    /// [(3−q)⁴ − 6(2−q)⁴ + 15(1−q)⁴]` over `q h²`, and at `q → 0` its limit
+    /// `−120 α/h²` (the bracket's second derivative at 0 is
+    /// 20[3³ − 6·2³ + 15] = −120, so dW/dq ≈ −120 α q).
+    ///
+    /// # Safety
+    /// A lane type must be usable on this CPU (see [`crate::simd::Lanes`]).
+    #[inline(always)]
+    pub unsafe fn f_q<T: Real>(&self, q: T) -> T {
+        unsafe {
+            let one = T::lit(1.0);
+            match self.kind {
+                KernelKind::Wendland => {
+                    let t = one.minus(T::lit(0.5).times(q)).max_zero();
+                    T::lit(-5.0 * self.alpha)
+                        .times(t)
+                        .times(t)
+                        .times(t)
+                        .times(T::lit(self.inv_h))
+                        .times(T::lit(self.inv_h))
                 }
-                let t = 1.0 - 0.5 * q;
-                // dW/dr = -5 α q t³ / h ;  F = dW/dr / r = -5 α t³ / h²
-                -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
-            }
-            KernelKind::Quintic => {
-                if q >= 3.0 {
-                    return 0.0;
+                KernelKind::Quintic => {
+                    let p4 = |x: T| {
+                        let x = x.max_zero();
+                        let x2 = x.times(x);
+                        x2.times(x2)
+                    };
+                    let br = p4(T::lit(3.0).minus(q))
+                        .minus(T::lit(6.0).times(p4(T::lit(2.0).minus(q))))
+                        .plus(T::lit(15.0).times(p4(one.minus(q))));
+                    let dwdq = T::lit(-5.0 * self.alpha).times(br);
+                    dwdq.over(q.times(T::lit(self.h)).times(T::lit(self.h)))
+                        .or_where_below(
+                            q,
+                            1e-12,
+                            T::lit(-120.0 * self.alpha * self.inv_h * self.inv_h),
+                        )
                 }
-                let p4 = |x: f64| {
-                    if x > 0.0 {
-                        let x2 = x * x;
-                        x2 * x2
-                    } else {
-                        0.0
-                    }
-                };
-                // dW/dq = -5 α [(3-q)^4 - 6(2-q)^4 + 15(1-q)^4]
-                let dwdq =
-                    -5.0 * self.alpha * (p4(3.0 - q) - 6.0 * p4(2.0 - q) + 15.0 * p4(1.0 - q));
-                if q < 1e-12 {
-                    // Limit r→0: the bracket's second derivative at 0 is
-                    // 20[3³ - 6·2³ + 15] = -120, so dW/dq ≈ -120 α q.
-                    return -120.0 * self.alpha * self.inv_h * self.inv_h;
-                }
-                dwdq / (q * self.h * self.h)
             }
         }
     }
@@ -203,10 +222,8 @@ impl Kernel {
     #[inline(always)]
     pub fn f_r2(&self, r2: f64) -> f64 {
         match self.kind {
-            KernelKind::Wendland => {
-                let t = (1.0 - 0.5 * r2.sqrt() * self.inv_h).max(0.0);
-                -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
-            }
+            // SAFETY: f64 arithmetic needs no CPU feature
+            KernelKind::Wendland => unsafe { self.f_q(r2.sqrt() * self.inv_h) },
             KernelKind::Quintic => self.f(r2.sqrt()),
         }
     }

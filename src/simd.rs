@@ -109,8 +109,11 @@ pub trait Real: Copy {
     unsafe fn plus(self, o: Self) -> Self;
     unsafe fn minus(self, o: Self) -> Self;
     unsafe fn times(self, o: Self) -> Self;
+    unsafe fn over(self, o: Self) -> Self;
     /// `x` where `x > 0`, else `+0` (also for NaN).
     unsafe fn max_zero(self) -> Self;
+    /// `self`, or `other` where `q < bound`.
+    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self;
 }
 
 impl Real for f64 {
@@ -131,8 +134,16 @@ impl Real for f64 {
         self * o
     }
     #[inline(always)]
+    unsafe fn over(self, o: Self) -> Self {
+        self / o
+    }
+    #[inline(always)]
     unsafe fn max_zero(self) -> Self {
         if self > 0.0 { self } else { 0.0 }
+    }
+    #[inline(always)]
+    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
+        if q < bound { other } else { self }
     }
 }
 
@@ -158,9 +169,22 @@ impl<V: Lanes> Real for V {
         unsafe { self.mul(o) }
     }
     #[inline(always)]
+    unsafe fn over(self, o: Self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe { self.div(o) }
+    }
+    #[inline(always)]
     unsafe fn max_zero(self) -> Self {
         // SAFETY: passed on from the caller
         unsafe { self.max0() }
+    }
+    #[inline(always)]
+    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
+        // SAFETY: passed on from the caller
+        unsafe {
+            let m = q.lt(V::splat(bound));
+            self.keep(!m).add(other.keep(m))
+        }
     }
 }
 

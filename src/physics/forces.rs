@@ -36,7 +36,7 @@ use super::{Model, pressure, viscosity};
 use crate::boundary::walls;
 use crate::neighbors::NeighborList;
 use crate::particles::{FLUID, MAX_PHASES, PHASE_TAG, Particles, WALL_TAG, is_wall, particle_tags};
-use crate::simd::Lanes;
+use crate::simd::{Lanes, W};
 use crate::vector::{axpy, dot, norm2, sub};
 use rayon::prelude::*;
 
@@ -79,6 +79,18 @@ pub fn force_pass_with<const D: usize>(
         }
     }
     let tag = particle_tags(kind, phase);
+    let ftag = if normal_visc {
+        crate::particles::fluid_tags(kind, phase)
+    } else {
+        Vec::new()
+    };
+    if normal_visc {
+        assert_eq!(normal.len(), x.len() * np, "np normals per particle");
+        assert!(
+            normal.len() * D < i32::MAX as usize,
+            "normal indices fit the lanes' i32"
+        );
+    }
     let multi = model.levels.multi();
     let ctx = Ctx {
         tag: &tag,
@@ -177,7 +189,22 @@ pub fn force_pass_with<const D: usize>(
             };
             let (mut f, gc, cg, a_wall) = (sums.f, sums.gc, sums.cg, sums.a_wall);
             if normal_visc && !is_pure {
-                interface_normal_viscosity(&ctx, &pc, normal, &excess, list, &mut f);
+                // SAFETY: as for the pair sums above; the normals hold np
+                // entries per particle (asserted above)
+                unsafe {
+                    interface_normal_viscosity_with(
+                        lanes,
+                        &ctx,
+                        &pc,
+                        &NormalViscCtx {
+                            normal,
+                            ftag: &ftag,
+                            excess: &excess[phi],
+                        },
+                        list,
+                        &mut f,
+                    )
+                };
             }
             // curvature sums for each interface of i
             let (num, den) = if iface {
@@ -250,47 +277,101 @@ pub fn force_pass_with<const D: usize>(
 /// Δμ the arithmetic minus the harmonic mean and n̂ the pair's interface
 /// normal, `n_i − n_j` normalised (i's unit normal towards j's phase minus
 /// j's towards i's; either may be missing). Antisymmetric in i and j.
-fn interface_normal_viscosity<const D: usize>(
+/// The pair terms eight at a time in the lanes (see [`crate::simd`]),
+/// added to `f` one by one in list order.
+///
+/// # Safety
+/// As [`pair_sums`]; `normal` holds `np` entries per particle of `ctx`.
+#[inline(always)]
+unsafe fn interface_normal_viscosity<V: Lanes, const D: usize>(
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
-    normal: &[[f64; D]],
-    excess: &[[f64; MAX_PHASES]; MAX_PHASES],
+    nc: &NormalViscCtx<'_, D>,
     list: &[u32],
     f: &mut [f64; D],
 ) {
+    let (normal, ftag, excess) = (nc.normal, nc.ftag, nc.excess);
     let (i, phi, np) = (pc.i, pc.phi, ctx.np);
     let k = &ctx.kernel;
-    for &j in list {
-        let j = j as usize;
-        if ctx.kind[j] != FLUID {
-            continue;
-        }
-        let phj = (ctx.tag[j] & PHASE_TAG) as usize;
-        if phj == phi || excess[phi][phj] == 0.0 {
-            continue;
-        }
-        let d = sub(&ctx.x[i], &ctx.x[j]);
-        let r2 = dot(&d, &d);
-        if r2 >= k.support2 {
-            continue;
-        }
-        let nv = sub(&normal[i * np + phj], &normal[j * np + phi]);
-        let nn = dot(&nv, &nv);
-        if nn == 0.0 {
-            continue;
-        }
-        let dv = sub(&ctx.v[i], &ctx.v[j]);
-        let s = viscosity::pair_coefficient(
-            pc.voli,
-            ctx.vol[j],
-            excess[phi][phj],
-            k.f(r2.sqrt()),
-            r2,
-            ctx.eta2,
-        ) * dot(&dv, &nv)
-            / nn;
-        axpy(f, s, &nv);
+    let (xi, vi) = (ctx.x[i], ctx.v[i]);
+    let xb = ctx.x.as_ptr() as *const f64;
+    let vb = ctx.v.as_ptr() as *const f64;
+    let nb = normal.as_ptr() as *const f64;
+    let (volb, tagb) = (ctx.vol.as_ptr(), ftag.as_ptr());
+    // i's normals start at entry i·np·D of the flat array
+    let ni0 = (i * np * D) as i32;
+    unsafe {
+        let zero = V::splat(0.0);
+        let (voli, eta2) = (V::splat(pc.voli), V::splat(ctx.eta2));
+        let (inv_h, support2) = (V::splat(k.inv_h()), V::splat(k.support2));
+        let sf = V::splat(k.kind.support_factor());
+        crate::for_blocks!(V, list, i as u32, |idx, valid| {
+            let tag = V::gather_i32(tagb, idx);
+            // fluid neighbours of another phase with Δμ ≠ 0
+            let nonfluid = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+            let phj = V::idx_and(tag, PHASE_TAG);
+            let ex = V::gather_at(excess.as_ptr(), phj);
+            let mut m =
+                valid & !nonfluid & !V::idx_eq(phj, phi as i32) & (ex.lt(zero) | zero.lt(ex));
+            if m != 0 {
+                let mut d = [zero; D];
+                let mut r2 = zero;
+                for c in 0..D {
+                    let ic = V::idx_scale(idx, D as i32, c as i32);
+                    d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
+                    r2 = r2.add(d[c].mul(d[c]));
+                }
+                let q = r2.sqrt().mul(inv_h);
+                m &= r2.lt(support2) & q.lt(sf);
+                if m != 0 {
+                    let mut nv = [zero; D];
+                    let (mut nn, mut dvn) = (zero, zero);
+                    for c in 0..D {
+                        // n_i of colour φ_j minus n_j of colour φ_i
+                        let nic = V::gather_at(nb, V::idx_scale(phj, D as i32, ni0 + c as i32));
+                        let nj = V::idx_scale(idx, np as i32, phi as i32);
+                        let njc = V::gather_at(nb, V::idx_scale(nj, D as i32, c as i32));
+                        nv[c] = nic.sub(njc);
+                        nn = nn.add(nv[c].mul(nv[c]));
+                        let dv = V::splat(vi[c])
+                            .sub(V::gather_at(vb, V::idx_scale(idx, D as i32, c as i32)));
+                        dvn = dvn.add(dv.mul(nv[c]));
+                    }
+                    m &= zero.lt(nn);
+                    let volj = V::gather_at(volb, idx);
+                    let s = viscosity::pair_coefficient_of(voli, volj, ex, k.f_q(q), r2, eta2)
+                        .mul(dvn)
+                        .div(nn);
+                    // added one by one in list order, as the scalar loop did
+                    let terms: [[f64; W]; D] = std::array::from_fn(|c| s.mul(nv[c]).to_array());
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        for c in 0..D {
+                            f[c] += terms[c][l];
+                        }
+                        m &= m - 1;
+                    }
+                }
+            }
+        });
     }
+}
+
+crate::lane_dispatch!(unsafe fn interface_normal_viscosity_with[const D: usize](
+    ctx: &Ctx<'_, D>,
+    pc: &PairCtx<'_>,
+    nc: &NormalViscCtx<'_, D>,
+    list: &[u32],
+    f: &mut [f64; D],
+) -> () = interface_normal_viscosity[D]);
+
+/// What [`interface_normal_viscosity`] reads besides [`Ctx`]: the normals
+/// (`np` per particle), [`crate::particles::fluid_tags`], and Δμ of i's
+/// phase with each phase.
+struct NormalViscCtx<'a, const D: usize> {
+    normal: &'a [[f64; D]],
+    ftag: &'a [i32],
+    excess: &'a [f64; MAX_PHASES],
 }
 
 /// What the pair loop reads of all particles.
@@ -483,13 +564,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
             }
             .keep(fluid);
             // viscosity coefficient, see viscosity.rs
-            let sv = voli
-                .mul(volj)
-                .mul(mu)
-                .mul(fk)
-                .mul(r2)
-                .div(r2.add(eta2))
-                .keep(fluid);
+            let sv = viscosity::pair_coefficient_of(voli, volj, mu, fk, r2, eta2).keep(fluid);
             for c in 0..D {
                 gc[c] = g.mul_add(d[c], gc[c]);
                 if !PURE {
