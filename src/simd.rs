@@ -12,26 +12,13 @@
 //! on which one the CPU gets. The choice is made once at run time
 //! ([`Impl::chosen`]); `DROPSPH_LANES` forces one. [`Avx2`] and [`Avx512`]
 //! compose their gathers from scalar loads: the hardware gathers were
-//! slower on both CPUs timed, the force pass 1.5× on an AMD EPYC, the
-//! whole bench 1.5× on a Skylake-SP Xeon (README, "AVX2 lanes"). The
+//! slower on both CPUs timed (1.5×). The
 //! default build stays portable (no `target-cpu`); on x86-64 the portable
 //! loops run compiled for AVX2 + FMA where the CPU has them
 //! ([`Impl::Fma`]), since without FMA a fused multiply-add is a libm call.
 //!
-//! The fused multiply-adds (the squared distance, the kernel polynomial,
-//! the pair sums of the force pass) took the force pass of the 3D bench
-//! from 0.0771 to 0.0635 s and the density pass from 0.0300 to 0.0281 s
-//! (64 000 particles, one thread, the fastest of 4–5 runs alternating
-//! with the build before). Factoring the per-particle constants (f_unit,
-//! V_i, μ) out of the pair sums, which needs three more lane sums, and
-//! one division for both 1/(ρ_i+ρ_j) and 1/(r²+η²) were both slower
-//! (0.074 s, and 8 %).
-//!
-//! Measured (3D bench, 27 000 particles, one thread, the same minute):
-//! a whole step 0.164 s with the scalar loops before, 0.118 s with the
-//! portable lanes, 0.075 s with AVX-512 (the force pass 0.107 → 0.057 →
-//! 0.037 s, the density pass 0.036 → 0.049 → 0.029 s; both with the
-//! within-support list of the density pass).
+//! Measurements behind each choice (the scalar gathers, FMA, the index
+//! lanes of [`Avx2`]): `docs/performance.md`.
 
 /// Lanes per vector.
 pub const W: usize = 8;
@@ -491,7 +478,8 @@ mod x86avx2 {
     use std::arch::x86_64::*;
 
     /// Two AVX2 registers of four f64 (needs AVX2 and FMA): lanes 0–3 and
-    /// 4–7. Gathers are the hardware's, compares give a mask by movemask.
+    /// 4–7. Gathers compose each register from scalar loads (addressed
+    /// from [`Idx2`]'s `usize` lanes), compares give a mask by movemask.
     #[derive(Clone, Copy, Debug)]
     pub struct Avx2(__m256d, __m256d);
 
@@ -929,16 +917,10 @@ macro_rules! lane_dispatch {
 /// end, with the mask of its real lanes.
 ///
 /// A macro, not a function taking a closure: a closure is not inlined into
-/// a generic helper compiled without the caller's target features (25×
-/// slower on the 3D bench). The full blocks' body is compiled with its mask
-/// known, and no call sits among the loop's lane sums, so they stay in
-/// registers: a `chunks(W)` loop that copied a short block into a padded
-/// array (`memcpy`) kept the force sums in stack memory (density pass
-/// 2.1 → 1.7 ns per pair), and copying the last block before the loop
-/// still cost a `memcpy` call per list; the masked load took the force
-/// pass from 0.0647 to 0.0555 s and the normal pass from 0.0083 to
-/// 0.0066 s (64 000 particles, one thread, the fastest of 4 runs
-/// alternating).
+/// a generic helper compiled without the caller's target features. The
+/// full blocks' body is compiled with its mask known and the short last
+/// block read by a masked load, so no call sits among the loop's lane sums
+/// and they stay in registers (measurements: `docs/performance.md`).
 ///
 /// # Safety
 /// Expands to calls of `$V`'s [`Lanes`] methods: use it inside an `unsafe`

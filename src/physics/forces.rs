@@ -8,27 +8,18 @@
 //! at a time in the lanes of [`crate::simd`] (gathers of x, v, V, p, ρ and
 //! a per-particle tag holding the phase and a wall bit; the viscosity
 //! pair μ̃ is gathered from phase i's row). Wall neighbours are masked out
-//! of the lanes and added one by one ([`wall_pair`]), the curvature sums
-//! of interface particles run in a second lane loop over the same list
-//! ([`curvature_sums`]; it replaced a scalar loop: 10 % off the force pass
-//! of the 3D bench, the default case's kinetic energy within 7e-13).
-//! The list is the density pass's within-support list, so no entry of the
-//! Verlet skin is visited. A particle of the bulk, whose list holds only
-//! fluid of its own phase (marked at the rebuild,
-//! [`NeighborList::is_pure`]), takes a variant of the lane loop without
-//! the tag and μ̃ gathers and the sum towards other phases: the same bits
-//! (checked on the default case's history.csv), 12 % off the force pass
-//! of the 3D bench. Measured on the 3D bench (27 000 particles, one
-//! thread, all in the same minute): 1.3–1.5 µs per particle with AVX-512
-//! lanes, 2.1 µs with the portable lanes, 3.9 µs for the scalar loop over
-//! the whole Verlet list it replaced. Building the phase and wall masks
-//! from scalar loads instead of the gathered tag cost 15 % more; a call
-//! for wall neighbours inside the lane loop another 10–15 % (the lane sums
-//! then lived in stack memory), so walls are added after it.
+//! of the lanes and added one by one after them ([`wall_pair`]; a call
+//! inside the lane loop keeps its sums in memory), the curvature sums of
+//! interface particles run in a second lane loop over the same list
+//! ([`curvature_sums`]). The list is the density pass's within-support
+//! list. A particle of the bulk, whose list holds only fluid of its own
+//! phase ([`NeighborList::is_pure`]), takes a variant without the tag and
+//! μ̃ gathers and the sum towards other phases, with the same bits. What
+//! each of these bought: `docs/performance.md`.
 //!
 //! With the default `interface` viscosity mean, a particle next to
-//! another fluid adds the interface-normal viscous part one neighbour at
-//! a time ([`interface_normal_viscosity`], see `viscosity.rs`); the split
+//! another fluid adds the interface-normal viscous part
+//! ([`interface_normal_viscosity`], see `viscosity.rs`); the split
 //! pressure form reads the own-fluid Shepard pressures of
 //! [`pressure::own_pressure_pass`] in the lanes.
 
