@@ -382,7 +382,7 @@ pub(crate) struct Ctx<'a, const D: usize> {
     kernel: crate::kernel::Kernel,
     eta2: f64,
     form: pressure::PressureForm,
-    walls: &'a [crate::boundary::WallState],
+    walls: &'a [crate::boundary::walls::WallState],
     r0: f64,
     /// The resolution levels ([`super::levels`]) and each particle's
     /// smoothing-length factor.

@@ -58,7 +58,7 @@ pub struct Model {
     pub rigid: [bool; MAX_PHASES],
     /// The walls at the current time (index = particle kind − 1), see
     /// [`crate::boundary::walls`].
-    pub walls: Vec<crate::boundary::WallState>,
+    pub walls: Vec<crate::boundary::walls::WallState>,
     /// Cut-off distance r0 of the wall repulsion [m].
     pub wall_r0: f64,
     /// Strength s of the wall repulsion (D = s c²).
