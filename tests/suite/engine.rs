@@ -236,77 +236,84 @@ fn built_in_default_case_is_valid() {
 /// AVX-512) gives the same bits: density, the within-support list, the
 /// own-fluid pressures of the split form, and every particle's
 /// acceleration, on a three-fluid lens (periodic, contact
-/// lines) and on the default droplet channel (walls, inlet, outlet).
+/// lines), on the default droplet channel (walls, inlet, outlet) and on
+/// the 3D benchmark drop (16³ particles).
 #[test]
 fn lane_implementations_agree_bit_for_bit() {
-    use dropsph::particles::HaloFields;
-    use dropsph::physics::{density, forces, surface};
-    use dropsph::simd::Impl;
     let lens = dropsph::verify::contact::lens_text(2, 16.0, [1.0, 1.0, 1.0], 1.0, true);
     let default = include_str!("../../cases/default.toml");
     for (name, text) in [("lens", lens.as_str()), ("default", default)] {
-        let case = Case::parse(text, name, &[]).unwrap().resolve();
-        let mut sim = build::simulation::<2>(&case, name).unwrap();
-        for _ in 0..5 {
-            sim.step(None).unwrap();
+        lane_bits::<2>(name, text);
+    }
+    lane_bits::<3>("bench-3d", &dropsph::bench::case_text(16));
+}
+
+/// Five steps of a case, then each lane implementation's density, normal,
+/// own-pressure and force passes from the same state, compared bit for
+/// bit with the portable ones.
+fn lane_bits<const D: usize>(name: &str, text: &str) {
+    use dropsph::particles::HaloFields;
+    use dropsph::physics::{density, forces, surface};
+    use dropsph::simd::Impl;
+    let case = Case::parse(text, name, &[]).unwrap().resolve();
+    let mut sim = build::simulation::<D>(&case, name).unwrap();
+    for _ in 0..5 {
+        sim.step(None).unwrap();
+    }
+    let impls = Impl::all_available();
+    let mut out = Vec::new();
+    for &lanes in &impls {
+        let mut p = sim.p.clone();
+        let (list, mut near) = (&sim.search.list, sim.search.near.clone());
+        density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
+        dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
+        if !sim.model.walls.is_empty() {
+            dropsph::physics::wall_pass::wall_pass(&mut p, &near, &sim.model);
+            dropsph::parallel::refresh_halo(&mut p, HaloFields::Wall);
         }
-        let impls = Impl::all_available();
-        let mut out = Vec::new();
-        for &lanes in &impls {
-            let mut p = sim.p.clone();
-            let (list, mut near) = (&sim.search.list, sim.search.near.clone());
-            density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
-            dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
-            if !sim.model.walls.is_empty() {
-                dropsph::physics::wall_pass::wall_pass(&mut p, &near, &sim.model);
-                dropsph::parallel::refresh_halo(&mut p, HaloFields::Wall);
-            }
-            if sim.model.pressure_form == dropsph::physics::pressure::PressureForm::Split {
-                dropsph::physics::pressure::own_pressure_pass_with(
-                    &mut p, &near, &sim.model, lanes,
-                );
-            }
-            surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
-            dropsph::parallel::refresh_halo(&mut p, HaloFields::Normals);
-            forces::force_pass_with(&mut p, &near, &sim.model, lanes);
-            let n = p.n_owned;
-            let bits: Vec<u64> = p.rho[..n]
-                .iter()
-                .chain(p.a[..n].iter().flatten())
-                .chain(p.curv[..n].iter())
-                .chain(p.normal[..n * p.nphase].iter().flatten())
-                .chain(p.nmag[..n * p.nphase].iter())
-                .chain(p.cfrac[..n * p.nphase].iter())
-                .chain(p.p_own[..n].iter())
-                .map(|f| f.to_bits())
-                .collect();
-            out.push((bits, near.entries()));
+        if sim.model.pressure_form == dropsph::physics::pressure::PressureForm::Split {
+            dropsph::physics::pressure::own_pressure_pass_with(&mut p, &near, &sim.model, lanes);
         }
-        let (ref_bits, ref_near) = &out[0];
-        assert!(ref_bits.iter().all(|&b| f64::from_bits(b).is_finite()));
-        // a fresh pass reproduces the run's own neighbour counts
-        assert!(*ref_near > 0 && *ref_near < sim.search.list.entries());
-        for (k, (bits, near)) in out.iter().enumerate().skip(1) {
-            assert_eq!(
-                near,
-                ref_near,
-                "{name}: {} within-support entries",
-                impls[k].name()
-            );
-            let diff = bits.iter().zip(ref_bits).filter(|(a, b)| a != b).count();
-            assert_eq!(
-                diff,
-                0,
-                "{name}: {} values differ from the portable loops",
-                impls[k].name()
-            );
-        }
-        eprintln!(
-            "{name}: {} particles, lanes compared: {:?}",
-            sim.p.n_owned,
-            impls.iter().map(|i| i.name()).collect::<Vec<_>>()
+        surface::normal_pass_with(&mut p, &near, &sim.model, lanes);
+        dropsph::parallel::refresh_halo(&mut p, HaloFields::Normals);
+        forces::force_pass_with(&mut p, &near, &sim.model, lanes);
+        let n = p.n_owned;
+        let bits: Vec<u64> = p.rho[..n]
+            .iter()
+            .chain(p.a[..n].iter().flatten())
+            .chain(p.curv[..n].iter())
+            .chain(p.normal[..n * p.nphase].iter().flatten())
+            .chain(p.nmag[..n * p.nphase].iter())
+            .chain(p.cfrac[..n * p.nphase].iter())
+            .chain(p.p_own[..n].iter())
+            .map(|f| f.to_bits())
+            .collect();
+        out.push((bits, near.entries()));
+    }
+    let (ref_bits, ref_near) = &out[0];
+    assert!(ref_bits.iter().all(|&b| f64::from_bits(b).is_finite()));
+    // a fresh pass reproduces the run's own neighbour counts
+    assert!(*ref_near > 0 && *ref_near < sim.search.list.entries());
+    for (k, (bits, near)) in out.iter().enumerate().skip(1) {
+        assert_eq!(
+            near,
+            ref_near,
+            "{name}: {} within-support entries",
+            impls[k].name()
+        );
+        let diff = bits.iter().zip(ref_bits).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            diff,
+            0,
+            "{name}: {} values differ from the portable loops",
+            impls[k].name()
         );
     }
+    eprintln!(
+        "{name}: {} particles, lanes compared: {:?}",
+        sim.p.n_owned,
+        impls.iter().map(|i| i.name()).collect::<Vec<_>>()
+    );
 }
 
 #[test]
