@@ -591,6 +591,32 @@ impl Outputs {
     }
 }
 
+/// The newest checkpoint in the run folder that can be resumed (a corrupt
+/// or mismatched one is skipped with a warning), with its state; None,
+/// with a warning, where none can.
+fn newest_usable<const D: usize>(
+    case: &Case,
+    file: &str,
+    columns: &[String],
+    outs: (&Path, u64, usize, bool),
+) -> Option<(PathBuf, (Simulation<D>, Schedule, Outputs))> {
+    let out = outs.0;
+    for (_, path) in checkpoint::list(out) {
+        match resume_from::<D>(case, file, &path, columns, outs) {
+            Ok(s) => return Some((path, s)),
+            Err(e) => eprintln!(
+                "warning: checkpoint {} cannot be used ({e:#}); trying the one before",
+                path.display()
+            ),
+        }
+    }
+    eprintln!(
+        "warning: no usable checkpoint in {}; the run starts from the beginning",
+        checkpoint::folder(out).display()
+    );
+    None
+}
+
 /// Builds the simulation from the checkpoint at `path` and reopens the
 /// outputs where it left them.
 fn resume_from<const D: usize>(
@@ -737,44 +763,24 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let keep = case.case.checkpoints_kept.unwrap_or(3) as usize;
     let infinite_if_zero = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
 
-    let mut resumed_from = None;
-    let mut state = None;
-    if let Start::Resume { case_changed } = opts.start {
-        for (_, path) in checkpoint::list(out) {
-            match resume_from::<D>(
-                case,
-                file,
-                &path,
-                &columns,
-                (out, case_hash, keep, !case_changed),
-            ) {
-                Ok(s) => {
-                    resumed_from = Some(path);
-                    state = Some(s);
-                    break;
-                }
-                Err(e) => eprintln!(
-                    "warning: checkpoint {} cannot be used ({e:#}); trying the one before",
-                    path.display()
-                ),
+    let (resumed_from, state) = match opts.start {
+        Start::Resume { case_changed } => {
+            match newest_usable::<D>(case, file, &columns, (out, case_hash, keep, !case_changed)) {
+                Some((path, s)) => (Some(path), Some(s)),
+                None => (None, None),
             }
         }
-        if let Some((sim, _, _)) = &state
-            && sim.t >= t_end * (1.0 - 1e-12)
-        {
-            return Err(RunError::Folder(format!(
-                "the run in {0} has finished (t = {1:e} s = case.end_time); nothing to continue. To run it further: dropsph run --resume {0} --set case.end_time=<later>",
-                out.display(),
-                sim.t
-            ))
-            .into());
-        }
-        if state.is_none() {
-            eprintln!(
-                "warning: no usable checkpoint in {}; the run starts from the beginning",
-                checkpoint::folder(out).display()
-            );
-        }
+        _ => (None, None),
+    };
+    if let Some((sim, _, _)) = &state
+        && sim.t >= t_end * (1.0 - 1e-12)
+    {
+        return Err(RunError::Folder(format!(
+            "the run in {0} has finished (t = {1:e} s = case.end_time); nothing to continue. To run it further: dropsph run --resume {0} --set case.end_time=<later>",
+            out.display(),
+            sim.t
+        ))
+        .into());
     }
     let mut last_checkpoint = resumed_from.clone();
     let (mut sim, mut sched, mut o) = match state {
