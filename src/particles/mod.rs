@@ -43,13 +43,7 @@ pub const PHASE_TAG: i32 = 0xff;
 /// (a wall particle's phase is clamped below [`MAX_PHASES`]: it is
 /// gathered, then masked).
 pub fn particle_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
-    use rayon::prelude::*;
-    kind.par_iter()
-        .zip(phase.par_iter())
-        .map(|(&k, &ph)| {
-            (ph as i32).min(MAX_PHASES as i32 - 1) | if is_wall(k) { WALL_TAG } else { 0 }
-        })
-        .collect()
+    tags(kind, phase, is_wall)
 }
 
 /// Each particle's phase | [`WALL_TAG`] for every particle that is not
@@ -57,11 +51,16 @@ pub fn particle_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
 /// that sum over fluid neighbours only (the phase clamped as in
 /// [`particle_tags`]).
 pub fn fluid_tags(kind: &[u8], phase: &[u8]) -> Vec<i32> {
+    tags(kind, phase, |k| k != FLUID)
+}
+
+/// Phase (clamped below [`MAX_PHASES`]) | [`WALL_TAG`] where `marked(kind)`.
+fn tags(kind: &[u8], phase: &[u8], marked: fn(u8) -> bool) -> Vec<i32> {
     use rayon::prelude::*;
     kind.par_iter()
         .zip(phase.par_iter())
         .map(|(&k, &ph)| {
-            (ph as i32).min(MAX_PHASES as i32 - 1) | if k != FLUID { WALL_TAG } else { 0 }
+            (ph as i32).min(MAX_PHASES as i32 - 1) | if marked(k) { WALL_TAG } else { 0 }
         })
         .collect()
 }

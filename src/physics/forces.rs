@@ -305,27 +305,26 @@ unsafe fn interface_normal_viscosity<V: Lanes, const D: usize>(
             let mut m =
                 valid & !nonfluid & !V::idx_eq(phj, phi as i32) & (ex.lt(zero) | zero.lt(ex));
             if m != 0 {
-                let mut d = [zero; D];
+                let ic: [V::Idx; D] =
+                    std::array::from_fn(|c| V::idx_scale(idx, D as i32, c as i32));
                 let mut r2 = zero;
                 for c in 0..D {
-                    let ic = V::idx_scale(idx, D as i32, c as i32);
-                    d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
-                    r2 = r2.add(d[c].mul(d[c]));
+                    let d = V::splat(xi[c]).sub(V::gather_at(xb, ic[c]));
+                    r2 = r2.add(d.mul(d));
                 }
                 let q = r2.sqrt().mul(inv_h);
                 m &= r2.lt(support2) & q.lt(sf);
                 if m != 0 {
+                    // n_i of colour φ_j minus n_j of colour φ_i
+                    let nj = V::idx_scale(idx, np as i32, phi as i32);
                     let mut nv = [zero; D];
                     let (mut nn, mut dvn) = (zero, zero);
                     for c in 0..D {
-                        // n_i of colour φ_j minus n_j of colour φ_i
                         let nic = V::gather_at(nb, V::idx_scale(phj, D as i32, ni0 + c as i32));
-                        let nj = V::idx_scale(idx, np as i32, phi as i32);
                         let njc = V::gather_at(nb, V::idx_scale(nj, D as i32, c as i32));
                         nv[c] = nic.sub(njc);
                         nn = nn.add(nv[c].mul(nv[c]));
-                        let dv = V::splat(vi[c])
-                            .sub(V::gather_at(vb, V::idx_scale(idx, D as i32, c as i32)));
+                        let dv = V::splat(vi[c]).sub(V::gather_at(vb, ic[c]));
                         dvn = dvn.add(dv.mul(nv[c]));
                     }
                     m &= zero.lt(nn);
