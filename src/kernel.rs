@@ -104,8 +104,7 @@ impl Kernel {
     /// W(r); zero beyond the support.
     #[inline(always)]
     pub fn w(&self, r: f64) -> f64 {
-        // SAFETY: f64 arithmetic needs no CPU feature
-        unsafe { self.w_q(r * self.inv_h) }
+        self.w_q(r * self.inv_h)
     }
 
     /// W at `q = r/h`, zero beyond the support, for one value or eight
@@ -114,33 +113,28 @@ impl Kernel {
     /// 0)` ends the Wendland C2 support, as each bracket's positive part
     /// ends the quintic's. [`w_lanes`](Self::w_lanes) is the variant with
     /// fused multiply-adds of the density pass.
-    ///
-    /// # Safety
-    /// A lane type must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn w_q<T: Real>(&self, q: T) -> T {
-        unsafe {
-            let one = T::lit(1.0);
-            match self.kind {
-                KernelKind::Wendland => {
-                    let t = one.minus(T::lit(0.5).times(q)).max_zero();
-                    let t2 = t.times(t);
-                    T::lit(self.alpha)
-                        .times(t2)
-                        .times(t2)
-                        .times(T::lit(2.0).times(q).plus(one))
-                }
-                KernelKind::Quintic => {
-                    let p5 = |x: T| {
-                        let x = x.max_zero();
-                        let x2 = x.times(x);
-                        x2.times(x2).times(x)
-                    };
-                    let br = p5(T::lit(3.0).minus(q))
-                        .minus(T::lit(6.0).times(p5(T::lit(2.0).minus(q))))
-                        .plus(T::lit(15.0).times(p5(one.minus(q))));
-                    T::lit(self.alpha).times(br)
-                }
+    pub fn w_q<T: Real>(&self, q: T) -> T {
+        let one = q.lit(1.0);
+        match self.kind {
+            KernelKind::Wendland => {
+                let t = one.minus(q.lit(0.5).times(q)).max_zero();
+                let t2 = t.times(t);
+                q.lit(self.alpha)
+                    .times(t2)
+                    .times(t2)
+                    .times(q.lit(2.0).times(q).plus(one))
+            }
+            KernelKind::Quintic => {
+                let p5 = |x: T| {
+                    let x = x.max_zero();
+                    let x2 = x.times(x);
+                    x2.times(x2).times(x)
+                };
+                let br = p5(q.lit(3.0).minus(q))
+                    .minus(q.lit(6.0).times(p5(q.lit(2.0).minus(q))))
+                    .plus(q.lit(15.0).times(p5(one.minus(q))));
+                q.lit(self.alpha).times(br)
             }
         }
     }
@@ -154,8 +148,7 @@ impl Kernel {
     /// W from the squared distance (see [`w_q`](Self::w_q)).
     #[inline(always)]
     pub fn w_r2(&self, r2: f64) -> f64 {
-        // SAFETY: f64 arithmetic needs no CPU feature
-        unsafe { self.w_q(r2.sqrt() * self.inv_h) }
+        self.w_q(r2.sqrt() * self.inv_h)
     }
 
     /// F(r) such that ∇_i W(x_i - x_j) = F(r) (x_i - x_j); F ≤ 0, zero beyond
@@ -166,8 +159,7 @@ impl Kernel {
         if q >= self.kind.support_factor() {
             return 0.0;
         }
-        // SAFETY: f64 arithmetic needs no CPU feature
-        unsafe { self.f_q(q) }
+        self.f_q(q)
     }
 
     /// F at `q = r/h` inside the support, for one value or eight lanes
@@ -178,40 +170,35 @@ impl Kernel {
     /// [(3−q)⁴ − 6(2−q)⁴ + 15(1−q)⁴]` over `q h²`, and at `q → 0` its limit
     /// `−120 α/h²` (the bracket's second derivative at 0 is
     /// 20[3³ − 6·2³ + 15] = −120, so dW/dq ≈ −120 α q).
-    ///
-    /// # Safety
-    /// A lane type must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn f_q<T: Real>(&self, q: T) -> T {
-        unsafe {
-            let one = T::lit(1.0);
-            match self.kind {
-                KernelKind::Wendland => {
-                    let t = one.minus(T::lit(0.5).times(q)).max_zero();
-                    T::lit(-5.0 * self.alpha)
-                        .times(t)
-                        .times(t)
-                        .times(t)
-                        .times(T::lit(self.inv_h))
-                        .times(T::lit(self.inv_h))
-                }
-                KernelKind::Quintic => {
-                    let p4 = |x: T| {
-                        let x = x.max_zero();
-                        let x2 = x.times(x);
-                        x2.times(x2)
-                    };
-                    let br = p4(T::lit(3.0).minus(q))
-                        .minus(T::lit(6.0).times(p4(T::lit(2.0).minus(q))))
-                        .plus(T::lit(15.0).times(p4(one.minus(q))));
-                    let dwdq = T::lit(-5.0 * self.alpha).times(br);
-                    dwdq.over(q.times(T::lit(self.h)).times(T::lit(self.h)))
-                        .or_where_below(
-                            q,
-                            1e-12,
-                            T::lit(-120.0 * self.alpha * self.inv_h * self.inv_h),
-                        )
-                }
+    pub fn f_q<T: Real>(&self, q: T) -> T {
+        let one = q.lit(1.0);
+        match self.kind {
+            KernelKind::Wendland => {
+                let t = one.minus(q.lit(0.5).times(q)).max_zero();
+                q.lit(-5.0 * self.alpha)
+                    .times(t)
+                    .times(t)
+                    .times(t)
+                    .times(q.lit(self.inv_h))
+                    .times(q.lit(self.inv_h))
+            }
+            KernelKind::Quintic => {
+                let p4 = |x: T| {
+                    let x = x.max_zero();
+                    let x2 = x.times(x);
+                    x2.times(x2)
+                };
+                let br = p4(q.lit(3.0).minus(q))
+                    .minus(q.lit(6.0).times(p4(q.lit(2.0).minus(q))))
+                    .plus(q.lit(15.0).times(p4(one.minus(q))));
+                let dwdq = q.lit(-5.0 * self.alpha).times(br);
+                dwdq.over(q.times(q.lit(self.h)).times(q.lit(self.h)))
+                    .or_where_below(
+                        q,
+                        1e-12,
+                        q.lit(-120.0 * self.alpha * self.inv_h * self.inv_h),
+                    )
             }
         }
     }
@@ -222,8 +209,7 @@ impl Kernel {
     #[inline(always)]
     pub fn f_r2(&self, r2: f64) -> f64 {
         match self.kind {
-            // SAFETY: f64 arithmetic needs no CPU feature
-            KernelKind::Wendland => unsafe { self.f_q(r2.sqrt() * self.inv_h) },
+            KernelKind::Wendland => self.f_q(r2.sqrt() * self.inv_h),
             KernelKind::Quintic => self.f(r2.sqrt()),
         }
     }
@@ -236,73 +222,64 @@ impl Kernel {
     /// support's edge). Pairs outside the mask add exactly zero everywhere.
     /// The lane arithmetic is that of [`w`](Self::w) with fused
     /// multiply-adds in the polynomial (see [`crate::simd`]).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn w_lanes<V: Lanes>(&self, r2: V) -> (V, u8) {
-        unsafe {
-            let q = r2.sqrt().mul(V::splat(self.inv_h));
-            let within =
-                r2.lt(V::splat(self.support2)) | q.lt(V::splat(self.kind.support_factor()));
-            let one = V::splat(1.0);
-            let w = match self.kind {
-                KernelKind::Wendland => {
-                    let t = q.mul_add(V::splat(-0.5), one).max0();
-                    let t2 = t.mul(t);
-                    let p = t2.mul(t2).mul(q.mul_add(V::splat(2.0), one));
-                    V::splat(self.alpha).mul(p)
-                }
-                KernelKind::Quintic => {
-                    let p5 = |x: V| {
-                        let x = x.max0();
-                        let x2 = x.mul(x);
-                        x2.mul(x2).mul(x)
-                    };
-                    let a = p5(V::splat(3.0).sub(q));
-                    let b = p5(V::splat(2.0).sub(q));
-                    let c = p5(one.sub(q));
-                    let br = a.sub(V::splat(6.0).mul(b)).add(V::splat(15.0).mul(c));
-                    V::splat(self.alpha).mul(br)
-                }
-            };
-            (w, within)
-        }
+    pub fn w_lanes<V: Lanes>(&self, r2: V) -> (V, u8) {
+        let cpu = r2.cpu();
+        let q = r2.sqrt().mul(cpu.splat(self.inv_h));
+        let within = r2.lt(cpu.splat(self.support2)) | q.lt(cpu.splat(self.kind.support_factor()));
+        let one = cpu.splat(1.0);
+        let w = match self.kind {
+            KernelKind::Wendland => {
+                let t = q.mul_add(cpu.splat(-0.5), one).max0();
+                let t2 = t.mul(t);
+                let p = t2.mul(t2).mul(q.mul_add(cpu.splat(2.0), one));
+                cpu.splat(self.alpha).mul(p)
+            }
+            KernelKind::Quintic => {
+                let p5 = |x: V| {
+                    let x = x.max0();
+                    let x2 = x.mul(x);
+                    x2.mul(x2).mul(x)
+                };
+                let a = p5(cpu.splat(3.0).sub(q));
+                let b = p5(cpu.splat(2.0).sub(q));
+                let c = p5(one.sub(q));
+                let br = a.sub(cpu.splat(6.0).mul(b)).add(cpu.splat(15.0).mul(c));
+                cpu.splat(self.alpha).mul(br)
+            }
+        };
+        (w, within)
     }
 
     /// [`f_r2`](Self::f_r2) on eight lanes (see [`crate::simd`]; `1 − q/2`
     /// by a fused multiply-add).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn f_lanes<V: Lanes>(&self, r2: V) -> V {
-        unsafe {
-            let q = r2.sqrt().mul(V::splat(self.inv_h));
-            let one = V::splat(1.0);
-            match self.kind {
-                KernelKind::Wendland => {
-                    let t = q.mul_add(V::splat(-0.5), one).max0();
-                    let c = -5.0 * self.alpha * self.inv_h * self.inv_h;
-                    V::splat(c).mul(t.mul(t).mul(t))
-                }
-                KernelKind::Quintic => {
-                    let p4 = |x: V| {
-                        let x = x.max0();
-                        let x2 = x.mul(x);
-                        x2.mul(x2)
-                    };
-                    let a = p4(V::splat(3.0).sub(q));
-                    let b = p4(V::splat(2.0).sub(q));
-                    let c = p4(one.sub(q));
-                    let br = a.sub(V::splat(6.0).mul(b)).add(V::splat(15.0).mul(c));
-                    let dwdq = V::splat(-5.0 * self.alpha).mul(br);
-                    let f = dwdq.div(q.mul(V::splat(self.h * self.h)));
-                    // r → 0: the limit (see `f`)
-                    let small = q.lt(V::splat(1e-12));
-                    let limit = V::splat(-120.0 * self.alpha * self.inv_h * self.inv_h);
-                    f.keep(!small).add(limit.keep(small))
-                }
+    pub fn f_lanes<V: Lanes>(&self, r2: V) -> V {
+        let cpu = r2.cpu();
+        let q = r2.sqrt().mul(cpu.splat(self.inv_h));
+        let one = cpu.splat(1.0);
+        match self.kind {
+            KernelKind::Wendland => {
+                let t = q.mul_add(cpu.splat(-0.5), one).max0();
+                let c = -5.0 * self.alpha * self.inv_h * self.inv_h;
+                cpu.splat(c).mul(t.mul(t).mul(t))
+            }
+            KernelKind::Quintic => {
+                let p4 = |x: V| {
+                    let x = x.max0();
+                    let x2 = x.mul(x);
+                    x2.mul(x2)
+                };
+                let a = p4(cpu.splat(3.0).sub(q));
+                let b = p4(cpu.splat(2.0).sub(q));
+                let c = p4(one.sub(q));
+                let br = a.sub(cpu.splat(6.0).mul(b)).add(cpu.splat(15.0).mul(c));
+                let dwdq = cpu.splat(-5.0 * self.alpha).mul(br);
+                let f = dwdq.div(q.mul(cpu.splat(self.h * self.h)));
+                // r → 0: the limit (see `f`)
+                let small = q.lt(cpu.splat(1e-12));
+                let limit = cpu.splat(-120.0 * self.alpha * self.inv_h * self.inv_h);
+                f.keep(!small).add(limit.keep(small))
             }
         }
     }
@@ -310,34 +287,26 @@ impl Kernel {
     /// Wendland C2 W and the contributing lanes (`q < 2`) with each lane's
     /// own 1/h and α: the pair kernels of particles of different sizes
     /// ([`crate::physics::levels`]).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn w_lanes_each<V: Lanes>(r2: V, inv_h: V, alpha: V) -> (V, u8) {
-        unsafe {
-            let q = r2.sqrt().mul(inv_h);
-            let within = q.lt(V::splat(2.0));
-            let one = V::splat(1.0);
-            let t = q.mul_add(V::splat(-0.5), one).max0();
-            let t2 = t.mul(t);
-            let p = t2.mul(t2).mul(q.mul_add(V::splat(2.0), one));
-            (alpha.mul(p), within)
-        }
+    pub fn w_lanes_each<V: Lanes>(r2: V, inv_h: V, alpha: V) -> (V, u8) {
+        let cpu = r2.cpu();
+        let q = r2.sqrt().mul(inv_h);
+        let within = q.lt(cpu.splat(2.0));
+        let one = cpu.splat(1.0);
+        let t = q.mul_add(cpu.splat(-0.5), one).max0();
+        let t2 = t.mul(t);
+        let p = t2.mul(t2).mul(q.mul_add(cpu.splat(2.0), one));
+        (alpha.mul(p), within)
     }
 
     /// Wendland C2 F (as [`f_lanes`](Self::f_lanes)) with each lane's own
     /// 1/h and gradient factor [`fcoef`](Self::fcoef).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU (see [`crate::simd::Lanes`]).
     #[inline(always)]
-    pub unsafe fn f_lanes_each<V: Lanes>(r2: V, inv_h: V, fcoef: V) -> V {
-        unsafe {
-            let q = r2.sqrt().mul(inv_h);
-            let t = q.mul_add(V::splat(-0.5), V::splat(1.0)).max0();
-            fcoef.mul(t.mul(t).mul(t))
-        }
+    pub fn f_lanes_each<V: Lanes>(r2: V, inv_h: V, fcoef: V) -> V {
+        let cpu = r2.cpu();
+        let q = r2.sqrt().mul(inv_h);
+        let t = q.mul_add(cpu.splat(-0.5), cpu.splat(1.0)).max0();
+        fcoef.mul(t.mul(t).mul(t))
     }
 
     /// dW/dr (≤ 0).

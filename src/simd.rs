@@ -17,65 +17,137 @@
 //! loops run compiled for AVX2 + FMA where the CPU has them
 //! ([`Impl::Fma`]), since without FMA a fused multiply-add is a libm call.
 //!
+//! Safe to call: a lane value (and its index type) can only be made through
+//! a [`Cpu`] token, which exists only where the CPU runs that type's
+//! instructions, so a value proves its CPU and its arithmetic is safe. The
+//! one `unsafe` left to the physics is memory: a gather reads
+//! `base[idx[l]]` without bounds checks. Inside the x86 implementations
+//! each `unsafe` block calls the type's intrinsics under that proof.
+//!
 //! Measurements behind each choice (the scalar gathers, FMA, the index
 //! lanes of [`Avx2`]): `docs/performance.md`.
+
+use std::marker::PhantomData;
 
 /// Lanes per vector.
 pub const W: usize = 8;
 
-/// Eight f64 lanes.
-///
-/// # Safety
-/// Every method is `unsafe`: an implementation may use instructions the
-/// CPU lacks. Call them only for a type whose [`Impl::available`] is true; [`Portable`] is always allowed. `gather` also reads
-/// `base[idx[l]]` without bounds checks.
-// the trait's `# Safety` section above covers every method
-#[allow(clippy::missing_safety_doc)]
+/// Proof that this CPU runs the instructions of the lane type `V`: made
+/// by [`Cpu::detect`] (which checks), by [`Cpu::new_unchecked`] (the
+/// caller vouches, as [`lane_dispatch!`] does for its chosen [`Impl`]) or
+/// by [`Lanes::cpu`] from a value (whose existence proves it). Zero-sized.
+pub struct Cpu<V>(PhantomData<fn() -> V>);
+
+impl<V> Clone for Cpu<V> {
+    #[inline(always)]
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<V> Copy for Cpu<V> {}
+impl<V> std::fmt::Debug for Cpu<V> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Cpu")
+    }
+}
+
+impl<V: Lanes> Cpu<V> {
+    /// The token, where this CPU runs `V`.
+    pub fn detect() -> Option<Self> {
+        V::available().then_some(Cpu(PhantomData))
+    }
+    /// The token without a check.
+    ///
+    /// # Safety
+    /// This CPU must run `V`'s instructions ([`Lanes::available`]).
+    #[inline(always)]
+    pub unsafe fn new_unchecked() -> Self {
+        Cpu(PhantomData)
+    }
+    /// `v` in every lane.
+    #[inline(always)]
+    pub fn splat(self, v: f64) -> V {
+        V::splat(self, v)
+    }
+    #[inline(always)]
+    pub fn from_array(self, a: [f64; W]) -> V {
+        V::from_array(self, a)
+    }
+    /// Eight list entries from memory.
+    #[inline(always)]
+    pub fn load_idx(self, p: &[u32; W]) -> V::Idx {
+        V::load_idx(self, p)
+    }
+    /// The entries of `p` (fewer than [`W`]) in the first lanes, `fill` in
+    /// the others.
+    #[inline(always)]
+    pub fn load_idx_tail(self, p: &[u32], fill: u32) -> V::Idx {
+        V::load_idx_tail(self, p, fill)
+    }
+}
+
+/// Eight f64 lanes. Constructors take a [`Cpu`] token; everything else is
+/// a method of a value (or of an index value), which proves the CPU. Only
+/// the gathers are `unsafe`: they read `base[idx[l]]` without bounds
+/// checks.
 pub trait Lanes: Copy {
     /// Eight 32-bit indices.
     type Idx: Copy;
-    /// Eight list entries from memory.
-    unsafe fn load_idx(p: &[u32; W]) -> Self::Idx;
-    /// The entries of `p` (fewer than [`W`]) in the first lanes, `fill` in
-    /// the others.
-    unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx;
+    /// Whether this CPU runs the type's instructions.
+    fn available() -> bool;
+    /// The token this value proves.
+    #[inline(always)]
+    fn cpu(self) -> Cpu<Self> {
+        Cpu(PhantomData)
+    }
+    fn load_idx(cpu: Cpu<Self>, p: &[u32; W]) -> Self::Idx;
+    fn load_idx_tail(cpu: Cpu<Self>, p: &[u32], fill: u32) -> Self::Idx;
     /// `idx[l] * m + c` (the index of component c of a `[f64; m]`).
-    unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx;
+    fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx;
     /// `base[idx[l]]` for every lane.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` must be a readable f64.
     unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self;
     /// `base[idx[l]]` of an i32 array.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` must be a readable i32.
     unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx;
     /// `idx[l] & m`.
-    unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx;
+    fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx;
     /// Bit l set where `idx[l] == v`.
-    unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8;
+    fn idx_eq(idx: Self::Idx, v: i32) -> u8;
     /// `a[l]` where bit l of `m` is set, else `b[l]`.
-    unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx;
+    fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx;
     /// Writes the lanes of `idx` whose bit is set in `m`, in lane order,
     /// to the front of `out`; returns how many.
-    unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize;
-    unsafe fn splat(v: f64) -> Self;
-    unsafe fn from_array(a: [f64; W]) -> Self;
-    unsafe fn to_array(self) -> [f64; W];
+    fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize;
+    fn splat(cpu: Cpu<Self>, v: f64) -> Self;
+    fn from_array(cpu: Cpu<Self>, a: [f64; W]) -> Self;
+    fn to_array(self) -> [f64; W];
     /// `base[idx[l]]` for every lane.
-    unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self;
-    unsafe fn add(self, o: Self) -> Self;
-    unsafe fn sub(self, o: Self) -> Self;
-    unsafe fn mul(self, o: Self) -> Self;
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` must be a readable f64.
+    unsafe fn gather(cpu: Cpu<Self>, base: *const f64, idx: &[i32; W]) -> Self;
+    fn add(self, o: Self) -> Self;
+    fn sub(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
     /// `self * b + c`, rounded once (fused multiply-add).
-    unsafe fn mul_add(self, b: Self, c: Self) -> Self;
-    unsafe fn div(self, o: Self) -> Self;
-    unsafe fn sqrt(self) -> Self;
+    fn mul_add(self, b: Self, c: Self) -> Self;
+    fn div(self, o: Self) -> Self;
+    fn sqrt(self) -> Self;
     /// `x` where `x > 0`, else `+0` (also for NaN).
-    unsafe fn max0(self) -> Self;
+    fn max0(self) -> Self;
     /// Bit l set where `self[l] < o[l]`.
-    unsafe fn lt(self, o: Self) -> u8;
+    fn lt(self, o: Self) -> u8;
     /// Lanes where bit l of `m` is set, `+0` elsewhere.
-    unsafe fn keep(self, m: u8) -> Self;
+    fn keep(self, m: u8) -> Self;
     /// The lanes summed in a fixed order (a balanced tree).
     #[inline(always)]
-    unsafe fn sum(self) -> f64 {
-        let a = unsafe { self.to_array() };
+    fn sum(self) -> f64 {
+        let a = self.to_array();
         ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
     }
 }
@@ -85,93 +157,81 @@ pub trait Lanes: Copy {
 /// so the f64 and the lane evaluation of one formula give the same bits
 /// value for value. Implemented by `f64` and by every [`Lanes`] type (the
 /// names differ from the [`Lanes`] methods so that both traits can be in
-/// scope).
-///
-/// # Safety
-/// As [`Lanes`]: a lane type's methods need its CPU features; `f64`'s are
-/// always safe to call.
-#[allow(clippy::missing_safety_doc)]
+/// scope). A constant is made from a value of the type (`q.lit(2.0)`),
+/// which proves the CPU.
 pub trait Real: Copy {
-    unsafe fn lit(v: f64) -> Self;
-    unsafe fn plus(self, o: Self) -> Self;
-    unsafe fn minus(self, o: Self) -> Self;
-    unsafe fn times(self, o: Self) -> Self;
-    unsafe fn over(self, o: Self) -> Self;
+    /// `v` as this type.
+    fn lit(self, v: f64) -> Self;
+    fn plus(self, o: Self) -> Self;
+    fn minus(self, o: Self) -> Self;
+    fn times(self, o: Self) -> Self;
+    fn over(self, o: Self) -> Self;
     /// `x` where `x > 0`, else `+0` (also for NaN).
-    unsafe fn max_zero(self) -> Self;
+    fn max_zero(self) -> Self;
     /// `self`, or `other` where `q < bound`.
-    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self;
+    fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self;
 }
 
 impl Real for f64 {
     #[inline(always)]
-    unsafe fn lit(v: f64) -> Self {
+    fn lit(self, v: f64) -> Self {
         v
     }
     #[inline(always)]
-    unsafe fn plus(self, o: Self) -> Self {
+    fn plus(self, o: Self) -> Self {
         self + o
     }
     #[inline(always)]
-    unsafe fn minus(self, o: Self) -> Self {
+    fn minus(self, o: Self) -> Self {
         self - o
     }
     #[inline(always)]
-    unsafe fn times(self, o: Self) -> Self {
+    fn times(self, o: Self) -> Self {
         self * o
     }
     #[inline(always)]
-    unsafe fn over(self, o: Self) -> Self {
+    fn over(self, o: Self) -> Self {
         self / o
     }
     #[inline(always)]
-    unsafe fn max_zero(self) -> Self {
+    fn max_zero(self) -> Self {
         if self > 0.0 { self } else { 0.0 }
     }
     #[inline(always)]
-    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
+    fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
         if q < bound { other } else { self }
     }
 }
 
 impl<V: Lanes> Real for V {
     #[inline(always)]
-    unsafe fn lit(v: f64) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { V::splat(v) }
+    fn lit(self, v: f64) -> Self {
+        self.cpu().splat(v)
     }
     #[inline(always)]
-    unsafe fn plus(self, o: Self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { self.add(o) }
+    fn plus(self, o: Self) -> Self {
+        self.add(o)
     }
     #[inline(always)]
-    unsafe fn minus(self, o: Self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { self.sub(o) }
+    fn minus(self, o: Self) -> Self {
+        self.sub(o)
     }
     #[inline(always)]
-    unsafe fn times(self, o: Self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { self.mul(o) }
+    fn times(self, o: Self) -> Self {
+        self.mul(o)
     }
     #[inline(always)]
-    unsafe fn over(self, o: Self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { self.div(o) }
+    fn over(self, o: Self) -> Self {
+        self.div(o)
     }
     #[inline(always)]
-    unsafe fn max_zero(self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe { self.max0() }
+    fn max_zero(self) -> Self {
+        self.max0()
     }
     #[inline(always)]
-    unsafe fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
-        // SAFETY: passed on from the caller
-        unsafe {
-            let m = q.lt(V::splat(bound));
-            self.keep(!m).add(other.keep(m))
-        }
+    fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
+        let m = q.lt(q.lit(bound));
+        self.keep(!m).add(other.keep(m))
     }
 }
 
@@ -182,21 +242,25 @@ pub struct Portable([f64; W]);
 impl Lanes for Portable {
     type Idx = [i32; W];
     #[inline(always)]
-    unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
+    fn available() -> bool {
+        true
+    }
+    #[inline(always)]
+    fn load_idx(_: Cpu<Self>, p: &[u32; W]) -> Self::Idx {
         std::array::from_fn(|l| p[l] as i32)
     }
     #[inline(always)]
-    unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx {
+    fn load_idx_tail(_: Cpu<Self>, p: &[u32], fill: u32) -> Self::Idx {
         std::array::from_fn(|l| p.get(l).copied().unwrap_or(fill) as i32)
     }
     #[inline(always)]
-    unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
+    fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
         std::array::from_fn(|l| idx[l] * m + c)
     }
     #[inline(always)]
     unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
-        // SAFETY: the caller guarantees every index is in bounds
-        unsafe { Self::gather(base, &idx) }
+        // SAFETY: passed on from the caller
+        unsafe { Self::gather(Cpu(PhantomData), base, &idx) }
     }
     #[inline(always)]
     unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
@@ -204,11 +268,11 @@ impl Lanes for Portable {
         std::array::from_fn(|l| unsafe { *base.add(idx[l] as usize) })
     }
     #[inline(always)]
-    unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
+    fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
         std::array::from_fn(|l| idx[l] & m)
     }
     #[inline(always)]
-    unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
+    fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
         let mut m = 0u8;
         for l in 0..W {
             m |= ((idx[l] == v) as u8) << l;
@@ -216,11 +280,11 @@ impl Lanes for Portable {
         m
     }
     #[inline(always)]
-    unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
+    fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
         std::array::from_fn(|l| if m >> l & 1 == 1 { a[l] } else { b[l] })
     }
     #[inline(always)]
-    unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
+    fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
         let mut k = 0;
         for l in 0..W {
             out[k] = idx[l] as u32;
@@ -229,57 +293,57 @@ impl Lanes for Portable {
         k
     }
     #[inline(always)]
-    unsafe fn splat(v: f64) -> Self {
+    fn splat(_: Cpu<Self>, v: f64) -> Self {
         Portable([v; W])
     }
     #[inline(always)]
-    unsafe fn from_array(a: [f64; W]) -> Self {
+    fn from_array(_: Cpu<Self>, a: [f64; W]) -> Self {
         Portable(a)
     }
     #[inline(always)]
-    unsafe fn to_array(self) -> [f64; W] {
+    fn to_array(self) -> [f64; W] {
         self.0
     }
     #[inline(always)]
-    unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
+    unsafe fn gather(_: Cpu<Self>, base: *const f64, idx: &[i32; W]) -> Self {
         // SAFETY: the caller guarantees every index is in bounds
         Portable(std::array::from_fn(|l| unsafe {
             *base.add(idx[l] as usize)
         }))
     }
     #[inline(always)]
-    unsafe fn add(self, o: Self) -> Self {
+    fn add(self, o: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l] + o.0[l]))
     }
     #[inline(always)]
-    unsafe fn sub(self, o: Self) -> Self {
+    fn sub(self, o: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l] - o.0[l]))
     }
     #[inline(always)]
-    unsafe fn mul(self, o: Self) -> Self {
+    fn mul(self, o: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l] * o.0[l]))
     }
     #[inline(always)]
-    unsafe fn mul_add(self, b: Self, c: Self) -> Self {
+    fn mul_add(self, b: Self, c: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l].mul_add(b.0[l], c.0[l])))
     }
     #[inline(always)]
-    unsafe fn div(self, o: Self) -> Self {
+    fn div(self, o: Self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l] / o.0[l]))
     }
     #[inline(always)]
-    unsafe fn sqrt(self) -> Self {
+    fn sqrt(self) -> Self {
         Portable(std::array::from_fn(|l| self.0[l].sqrt()))
     }
     #[inline(always)]
-    unsafe fn max0(self) -> Self {
+    fn max0(self) -> Self {
         Portable(std::array::from_fn(|l| {
             let x = self.0[l];
             if x > 0.0 { x } else { 0.0 }
         }))
     }
     #[inline(always)]
-    unsafe fn lt(self, o: Self) -> u8 {
+    fn lt(self, o: Self) -> u8 {
         let mut m = 0u8;
         for l in 0..W {
             m |= ((self.0[l] < o.0[l]) as u8) << l;
@@ -287,7 +351,7 @@ impl Lanes for Portable {
         m
     }
     #[inline(always)]
-    unsafe fn keep(self, m: u8) -> Self {
+    fn keep(self, m: u8) -> Self {
         Portable(std::array::from_fn(|l| {
             if m >> l & 1 == 1 { self.0[l] } else { 0.0 }
         }))
@@ -295,95 +359,117 @@ impl Lanes for Portable {
 }
 
 #[cfg(target_arch = "x86_64")]
-pub use x86::Avx512;
+pub use x86::{Avx512, IdxZ};
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{Lanes, W};
+    use super::{Cpu, Lanes, W};
     use std::arch::x86_64::*;
 
     /// One AVX-512 register (needs AVX-512F, AVX-512VL and AVX2); gathers
-    /// from scalar loads, as [`Avx2`].
+    /// from scalar loads, as [`super::Avx2`].
     #[derive(Clone, Copy, Debug)]
     pub struct Avx512(__m512d);
 
+    /// The indices of [`Avx512`]: eight i32 in one 256-bit register (a
+    /// type of its own, so that only [`Avx512`]'s code makes one).
+    #[derive(Clone, Copy, Debug)]
+    pub struct IdxZ(__m256i);
+
     impl Lanes for Avx512 {
-        type Idx = __m256i;
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
-            // SAFETY: an unaligned load of eight u32
-            unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) }
+        type Idx = IdxZ;
+        fn available() -> bool {
+            super::Impl::Avx512.available()
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx {
+        #[inline(always)]
+        fn load_idx(_: Cpu<Self>, p: &[u32; W]) -> Self::Idx {
+            // SAFETY: an unaligned load of eight u32 from `p`
+            IdxZ(unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) })
+        }
+        #[inline(always)]
+        fn load_idx_tail(_: Cpu<Self>, p: &[u32], fill: u32) -> Self::Idx {
             let m = ((1u32 << p.len().min(W)) - 1) as u8;
             // SAFETY: a masked load reads only the lanes of the mask, all
             // within `p`
-            unsafe {
+            IdxZ(unsafe {
                 _mm256_mask_loadu_epi32(_mm256_set1_epi32(fill as i32), m, p.as_ptr() as *const i32)
-            }
+            })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
-            _mm256_add_epi32(
-                _mm256_mullo_epi32(idx, _mm256_set1_epi32(m)),
-                _mm256_set1_epi32(c),
-            )
+        #[inline(always)]
+        fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
+            // SAFETY: the index value proves the CPU
+            IdxZ(unsafe {
+                _mm256_add_epi32(
+                    _mm256_mullo_epi32(idx.0, _mm256_set1_epi32(m)),
+                    _mm256_set1_epi32(c),
+                )
+            })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
+        #[inline(always)]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
-            // SAFETY: the caller guarantees every index is in bounds
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // index value proves the CPU
             unsafe {
                 let mut a = [0i32; W];
-                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
+                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx.0);
                 let g = |l: usize| *base.add(a[l] as usize);
                 let lo = _mm256_setr_pd(g(0), g(1), g(2), g(3));
                 let hi = _mm256_setr_pd(g(4), g(5), g(6), g(7));
                 Avx512(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(lo), hi))
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
+        #[inline(always)]
         unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
-            // SAFETY: the caller guarantees every index is in bounds
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // index value proves the CPU
             unsafe {
                 let mut a = [0i32; W];
-                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx);
+                _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, idx.0);
                 let g = |l: usize| *base.add(a[l] as usize);
-                _mm256_setr_epi32(g(0), g(1), g(2), g(3), g(4), g(5), g(6), g(7))
+                IdxZ(_mm256_setr_epi32(
+                    g(0),
+                    g(1),
+                    g(2),
+                    g(3),
+                    g(4),
+                    g(5),
+                    g(6),
+                    g(7),
+                ))
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
-            _mm256_and_si256(idx, _mm256_set1_epi32(m))
+        #[inline(always)]
+        fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
+            // SAFETY: the index value proves the CPU
+            IdxZ(unsafe { _mm256_and_si256(idx.0, _mm256_set1_epi32(m)) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
-            let e = _mm256_cmpeq_epi32(idx, _mm256_set1_epi32(v));
-            _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
+        #[inline(always)]
+        fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
+            // SAFETY: the index value proves the CPU
+            unsafe {
+                let e = _mm256_cmpeq_epi32(idx.0, _mm256_set1_epi32(v));
+                _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
+            }
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
-            let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-            let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
-            _mm256_blendv_epi8(b, a, on)
+        #[inline(always)]
+        fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
+            // SAFETY: the index values prove the CPU
+            IdxZ(unsafe {
+                let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+                let on =
+                    _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
+                _mm256_blendv_epi8(b.0, a.0, on)
+            })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
+        #[inline(always)]
+        fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
             // the kept lanes to the front of a 512-bit register (the upper
             // half of the 16 i32 lanes is unused), then one store
-            let wide = _mm512_castsi256_si512(idx);
-            let packed = _mm512_maskz_compress_epi32(m as u16, wide);
-            // SAFETY: `out` has room for eight u32
+            // SAFETY: the index value proves the CPU; `out` has room for
+            // eight u32
             unsafe {
+                let wide = _mm512_castsi256_si512(idx.0);
+                let packed = _mm512_maskz_compress_epi32(m as u16, wide);
                 _mm256_storeu_si256(
                     out.as_mut_ptr() as *mut __m256i,
                     _mm512_castsi512_si256(packed),
@@ -391,90 +477,92 @@ mod x86 {
             };
             m.count_ones() as usize
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn splat(v: f64) -> Self {
-            Avx512(_mm512_set1_pd(v))
+        #[inline(always)]
+        fn splat(_: Cpu<Self>, v: f64) -> Self {
+            // SAFETY: the token proves the CPU
+            Avx512(unsafe { _mm512_set1_pd(v) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn from_array(a: [f64; W]) -> Self {
-            // SAFETY: an unaligned load of eight f64
+        #[inline(always)]
+        fn from_array(_: Cpu<Self>, a: [f64; W]) -> Self {
+            // SAFETY: the token proves the CPU; an unaligned load of eight
+            // f64 from `a`
             Avx512(unsafe { _mm512_loadu_pd(a.as_ptr()) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn to_array(self) -> [f64; W] {
+        #[inline(always)]
+        fn to_array(self) -> [f64; W] {
             let mut a = [0.0; W];
-            // SAFETY: an unaligned store of eight f64
+            // SAFETY: the value proves the CPU; an unaligned store of eight
+            // f64 to `a`
             unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
             a
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
-            // SAFETY: the caller guarantees every index is in bounds
+        #[inline(always)]
+        unsafe fn gather(_: Cpu<Self>, base: *const f64, idx: &[i32; W]) -> Self {
+            // SAFETY: the token proves the CPU; the caller guarantees every
+            // index is in bounds
             unsafe {
-                let vi = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+                let vi = IdxZ(_mm256_loadu_si256(idx.as_ptr() as *const __m256i));
                 Self::gather_at(base, vi)
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn add(self, o: Self) -> Self {
-            Avx512(_mm512_add_pd(self.0, o.0))
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_add_pd(self.0, o.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn sub(self, o: Self) -> Self {
-            Avx512(_mm512_sub_pd(self.0, o.0))
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_sub_pd(self.0, o.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn mul(self, o: Self) -> Self {
-            Avx512(_mm512_mul_pd(self.0, o.0))
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_mul_pd(self.0, o.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn mul_add(self, b: Self, c: Self) -> Self {
-            Avx512(_mm512_fmadd_pd(self.0, b.0, c.0))
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_fmadd_pd(self.0, b.0, c.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn div(self, o: Self) -> Self {
-            Avx512(_mm512_div_pd(self.0, o.0))
+        #[inline(always)]
+        fn div(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_div_pd(self.0, o.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn sqrt(self) -> Self {
-            Avx512(_mm512_sqrt_pd(self.0))
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_sqrt_pd(self.0) })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn max0(self) -> Self {
+        #[inline(always)]
+        fn max0(self) -> Self {
             // x > 0 (ordered: false for NaN) keeps x, else +0
-            let m = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, _mm512_setzero_pd());
-            Avx512(_mm512_maskz_mov_pd(m, self.0))
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe {
+                let m = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, _mm512_setzero_pd());
+                _mm512_maskz_mov_pd(m, self.0)
+            })
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn lt(self, o: Self) -> u8 {
-            _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)
+        #[inline(always)]
+        fn lt(self, o: Self) -> u8 {
+            // SAFETY: the value proves the CPU
+            unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0) }
         }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
-        unsafe fn keep(self, m: u8) -> Self {
-            Avx512(_mm512_maskz_mov_pd(m, self.0))
+        #[inline(always)]
+        fn keep(self, m: u8) -> Self {
+            // SAFETY: the value proves the CPU
+            Avx512(unsafe { _mm512_maskz_mov_pd(m, self.0) })
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
-pub use x86avx2::Avx2;
+pub use x86avx2::{Avx2, Idx2};
 
 #[cfg(target_arch = "x86_64")]
 mod x86avx2 {
-    use super::{Lanes, W};
+    use super::{Cpu, Lanes, W};
     use std::arch::x86_64::*;
 
     /// Two AVX2 registers of four f64 (needs AVX2 and FMA): lanes 0–3 and
@@ -485,16 +573,21 @@ mod x86avx2 {
 
     /// The bits of a lane mask `m` as all-ones 64-bit lanes: lanes 0–3
     /// (`hi` false) or 4–7.
-    #[inline]
-    #[target_feature(enable = "avx2,fma")]
-    fn mask_pd(m: u8, hi: bool) -> __m256d {
-        let bits = if hi {
-            _mm256_setr_epi64x(16, 32, 64, 128)
-        } else {
-            _mm256_setr_epi64x(1, 2, 4, 8)
-        };
-        let on = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(m as i64), bits), bits);
-        _mm256_castsi256_pd(on)
+    ///
+    /// # Safety
+    /// The CPU must run AVX2.
+    #[inline(always)]
+    unsafe fn mask_pd(m: u8, hi: bool) -> __m256d {
+        // SAFETY: passed on from the caller
+        unsafe {
+            let bits = if hi {
+                _mm256_setr_epi64x(16, 32, 64, 128)
+            } else {
+                _mm256_setr_epi64x(1, 2, 4, 8)
+            };
+            let on = _mm256_cmpeq_epi64(_mm256_and_si256(_mm256_set1_epi64x(m as i64), bits), bits);
+            _mm256_castsi256_pd(on)
+        }
     }
 
     /// For each lane mask, the positions of its set lanes in order, four
@@ -532,49 +625,57 @@ mod x86avx2 {
 
     impl Lanes for Avx2 {
         type Idx = Idx2;
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn load_idx(p: &[u32; W]) -> Self::Idx {
-            // SAFETY: an unaligned load of eight u32
+        fn available() -> bool {
+            super::Impl::Avx2.available()
+        }
+        #[inline(always)]
+        fn load_idx(_: Cpu<Self>, p: &[u32; W]) -> Self::Idx {
+            // SAFETY: the token proves the CPU; an unaligned load of eight
+            // u32 from `p`
             let v = unsafe { _mm256_loadu_si256(p.as_ptr() as *const __m256i) };
             Idx2 {
                 v,
                 a: std::array::from_fn(|l| p[l] as usize),
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn load_idx_tail(p: &[u32], fill: u32) -> Self::Idx {
+        #[inline(always)]
+        fn load_idx_tail(_: Cpu<Self>, p: &[u32], fill: u32) -> Self::Idx {
             let n = p.len().min(W) as i32;
-            let on = _mm256_cmpgt_epi32(
-                _mm256_set1_epi32(n),
-                _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
-            );
-            // SAFETY: a masked load reads only the lanes of the mask, all
-            // within `p`
-            let v = unsafe { _mm256_maskload_epi32(p.as_ptr() as *const i32, on) };
+            // SAFETY: the token proves the CPU; a masked load reads only the
+            // lanes of the mask, all within `p`
+            let v = unsafe {
+                let on = _mm256_cmpgt_epi32(
+                    _mm256_set1_epi32(n),
+                    _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                );
+                let v = _mm256_maskload_epi32(p.as_ptr() as *const i32, on);
+                _mm256_blendv_epi8(_mm256_set1_epi32(fill as i32), v, on)
+            };
             Idx2 {
-                v: _mm256_blendv_epi8(_mm256_set1_epi32(fill as i32), v, on),
+                v,
                 a: std::array::from_fn(|l| p.get(l).copied().unwrap_or(fill) as usize),
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
-            Idx2 {
-                v: _mm256_add_epi32(
+        #[inline(always)]
+        fn idx_scale(idx: Self::Idx, m: i32, c: i32) -> Self::Idx {
+            // SAFETY: the index value proves the CPU
+            let v = unsafe {
+                _mm256_add_epi32(
                     _mm256_mullo_epi32(idx.v, _mm256_set1_epi32(m)),
                     _mm256_set1_epi32(c),
-                ),
+                )
+            };
+            Idx2 {
+                v,
                 a: idx
                     .a
                     .map(|j| j.wrapping_mul(m as usize).wrapping_add(c as usize)),
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
+        #[inline(always)]
         unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self {
-            // SAFETY: the caller guarantees every index is in bounds
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // index value proves the CPU
             unsafe {
                 let g = |l: usize| *base.add(idx.a[l]);
                 Avx2(
@@ -583,11 +684,11 @@ mod x86avx2 {
                 )
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
+        #[inline(always)]
         unsafe fn gather_i32(base: *const i32, idx: Self::Idx) -> Self::Idx {
             // eight scalar loads (see `gather_at`)
-            // SAFETY: the caller guarantees every index is in bounds
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // index value proves the CPU
             unsafe {
                 let g: [i32; W] = std::array::from_fn(|l| *base.add(idx.a[l]));
                 Idx2 {
@@ -596,54 +697,62 @@ mod x86avx2 {
                 }
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
+        #[inline(always)]
+        fn idx_and(idx: Self::Idx, m: i32) -> Self::Idx {
             Idx2 {
-                v: _mm256_and_si256(idx.v, _mm256_set1_epi32(m)),
+                // SAFETY: the index value proves the CPU
+                v: unsafe { _mm256_and_si256(idx.v, _mm256_set1_epi32(m)) },
                 a: idx.a.map(|j| j & m as u32 as usize),
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
-            let e = _mm256_cmpeq_epi32(idx.v, _mm256_set1_epi32(v));
-            _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
+        #[inline(always)]
+        fn idx_eq(idx: Self::Idx, v: i32) -> u8 {
+            // SAFETY: the index value proves the CPU
+            unsafe {
+                let e = _mm256_cmpeq_epi32(idx.v, _mm256_set1_epi32(v));
+                _mm256_movemask_ps(_mm256_castsi256_ps(e)) as u8
+            }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
-            let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-            let on = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
+        #[inline(always)]
+        fn idx_select(m: u8, a: Self::Idx, b: Self::Idx) -> Self::Idx {
+            // SAFETY: the index values prove the CPU
+            let v = unsafe {
+                let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+                let on =
+                    _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(m as i32), bits), bits);
+                _mm256_blendv_epi8(b.v, a.v, on)
+            };
             Idx2 {
-                v: _mm256_blendv_epi8(b.v, a.v, on),
+                v,
                 a: std::array::from_fn(|l| if m >> l & 1 == 1 { a.a[l] } else { b.a[l] }),
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
+        #[inline(always)]
+        fn compress(idx: Self::Idx, m: u8, out: &mut [u32; W]) -> usize {
             // the kept lanes' positions, four bits each, from a table; one
             // permute moves them to the front, one store writes them
-            let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
-            let perm = _mm256_and_si256(
-                _mm256_srlv_epi32(_mm256_set1_epi32(COMPRESS[m as usize] as i32), shifts),
-                _mm256_set1_epi32(0xf),
-            );
-            let packed = _mm256_permutevar8x32_epi32(idx.v, perm);
-            // SAFETY: `out` has room for eight u32
-            unsafe { _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, packed) };
+            // SAFETY: the index value proves the CPU; `out` has room for
+            // eight u32
+            unsafe {
+                let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
+                let perm = _mm256_and_si256(
+                    _mm256_srlv_epi32(_mm256_set1_epi32(COMPRESS[m as usize] as i32), shifts),
+                    _mm256_set1_epi32(0xf),
+                );
+                let packed = _mm256_permutevar8x32_epi32(idx.v, perm);
+                _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, packed)
+            };
             m.count_ones() as usize
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn splat(v: f64) -> Self {
-            Avx2(_mm256_set1_pd(v), _mm256_set1_pd(v))
+        #[inline(always)]
+        fn splat(_: Cpu<Self>, v: f64) -> Self {
+            // SAFETY: the token proves the CPU
+            unsafe { Avx2(_mm256_set1_pd(v), _mm256_set1_pd(v)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn from_array(a: [f64; W]) -> Self {
-            // SAFETY: two unaligned loads of four f64 within `a`
+        #[inline(always)]
+        fn from_array(_: Cpu<Self>, a: [f64; W]) -> Self {
+            // SAFETY: the token proves the CPU; two unaligned loads of four
+            // f64 within `a`
             unsafe {
                 Avx2(
                     _mm256_loadu_pd(a.as_ptr()),
@@ -651,21 +760,21 @@ mod x86avx2 {
                 )
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn to_array(self) -> [f64; W] {
+        #[inline(always)]
+        fn to_array(self) -> [f64; W] {
             let mut a = [0.0; W];
-            // SAFETY: two unaligned stores of four f64 within `a`
+            // SAFETY: the value proves the CPU; two unaligned stores of four
+            // f64 within `a`
             unsafe {
                 _mm256_storeu_pd(a.as_mut_ptr(), self.0);
                 _mm256_storeu_pd(a.as_mut_ptr().add(4), self.1);
             }
             a
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn gather(base: *const f64, idx: &[i32; W]) -> Self {
-            // SAFETY: the caller guarantees every index is in bounds
+        #[inline(always)]
+        unsafe fn gather(_: Cpu<Self>, base: *const f64, idx: &[i32; W]) -> Self {
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // token proves the CPU
             unsafe {
                 let g = |l: usize| *base.add(idx[l] as usize);
                 Avx2(
@@ -674,63 +783,71 @@ mod x86avx2 {
                 )
             }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn add(self, o: Self) -> Self {
-            Avx2(_mm256_add_pd(self.0, o.0), _mm256_add_pd(self.1, o.1))
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe { Avx2(_mm256_add_pd(self.0, o.0), _mm256_add_pd(self.1, o.1)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn sub(self, o: Self) -> Self {
-            Avx2(_mm256_sub_pd(self.0, o.0), _mm256_sub_pd(self.1, o.1))
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe { Avx2(_mm256_sub_pd(self.0, o.0), _mm256_sub_pd(self.1, o.1)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn mul(self, o: Self) -> Self {
-            Avx2(_mm256_mul_pd(self.0, o.0), _mm256_mul_pd(self.1, o.1))
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe { Avx2(_mm256_mul_pd(self.0, o.0), _mm256_mul_pd(self.1, o.1)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn mul_add(self, b: Self, c: Self) -> Self {
-            Avx2(
-                _mm256_fmadd_pd(self.0, b.0, c.0),
-                _mm256_fmadd_pd(self.1, b.1, c.1),
-            )
+        #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe {
+                Avx2(
+                    _mm256_fmadd_pd(self.0, b.0, c.0),
+                    _mm256_fmadd_pd(self.1, b.1, c.1),
+                )
+            }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn div(self, o: Self) -> Self {
-            Avx2(_mm256_div_pd(self.0, o.0), _mm256_div_pd(self.1, o.1))
+        #[inline(always)]
+        fn div(self, o: Self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe { Avx2(_mm256_div_pd(self.0, o.0), _mm256_div_pd(self.1, o.1)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn sqrt(self) -> Self {
-            Avx2(_mm256_sqrt_pd(self.0), _mm256_sqrt_pd(self.1))
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe { Avx2(_mm256_sqrt_pd(self.0), _mm256_sqrt_pd(self.1)) }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn max0(self) -> Self {
+        #[inline(always)]
+        fn max0(self) -> Self {
             // x > 0 (ordered: false for NaN) keeps x, else +0
-            let z = _mm256_setzero_pd();
-            Avx2(
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, z), self.0),
-                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(self.1, z), self.1),
-            )
+            // SAFETY: the value proves the CPU
+            unsafe {
+                let z = _mm256_setzero_pd();
+                Avx2(
+                    _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, z), self.0),
+                    _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(self.1, z), self.1),
+                )
+            }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn lt(self, o: Self) -> u8 {
-            let lo = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0));
-            let hi = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(self.1, o.1));
-            (lo | hi << 4) as u8
+        #[inline(always)]
+        fn lt(self, o: Self) -> u8 {
+            // SAFETY: the value proves the CPU
+            unsafe {
+                let lo = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0));
+                let hi = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(self.1, o.1));
+                (lo | hi << 4) as u8
+            }
         }
-        #[inline]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn keep(self, m: u8) -> Self {
-            Avx2(
-                _mm256_and_pd(mask_pd(m, false), self.0),
-                _mm256_and_pd(mask_pd(m, true), self.1),
-            )
+        #[inline(always)]
+        fn keep(self, m: u8) -> Self {
+            // SAFETY: the value proves the CPU
+            unsafe {
+                Avx2(
+                    _mm256_and_pd(mask_pd(m, false), self.0),
+                    _mm256_and_pd(mask_pd(m, true), self.1),
+                )
+            }
         }
     }
 }
@@ -855,11 +972,12 @@ impl Impl {
     }
 }
 
-/// Defines `$name(lanes, args…)`, which runs the lane-generic `$inner::<V,
-/// …>(args…)` with the [`Lanes`] type of `lanes`, each compiled for its
-/// CPU features (a generic function is compiled for the caller's
-/// features, so each implementation needs its own `#[target_feature]`
-/// entry point; this macro writes them once for every kernel):
+/// Defines `$name(lanes, args…)`, which runs the lane-generic
+/// `$inner::<V, …>(cpu, args…)` with the [`Lanes`] type of `lanes` and its
+/// [`Cpu`] token, each compiled for its CPU features (a generic function
+/// is compiled for the caller's features, so each implementation needs its
+/// own `#[target_feature]` entry point; this macro writes them once for
+/// every kernel):
 ///
 /// ```ignore
 /// lane_dispatch!(unsafe fn kernel_sum_with[const D: usize](k: &Kernel, …) -> f64
@@ -868,7 +986,8 @@ impl Impl {
 ///
 /// # Safety
 /// The generated function is `unsafe` with the contract of `$inner`, and
-/// `lanes` must be [`Impl::available`].
+/// `lanes` must be [`Impl::available`] (this is where the token is vouched
+/// for).
 #[macro_export]
 macro_rules! lane_dispatch {
     ($vis:vis unsafe fn $name:ident [$($gen:tt)*] ($($arg:ident : $ty:ty),* $(,)?) -> $ret:ty
@@ -878,20 +997,30 @@ macro_rules! lane_dispatch {
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
             unsafe fn avx512<$($gen)*>($($arg: $ty),*) -> $ret {
-                // SAFETY: passed on from the caller
-                unsafe { $inner::<$crate::simd::Avx512, $($garg)*>($($arg),*) }
+                // SAFETY: passed on from the caller (the CPU runs AVX-512)
+                unsafe {
+                    let cpu = $crate::simd::Cpu::<$crate::simd::Avx512>::new_unchecked();
+                    $inner::<$crate::simd::Avx512, $($garg)*>(cpu, $($arg),*)
+                }
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
             unsafe fn avx2<$($gen)*>($($arg: $ty),*) -> $ret {
-                // SAFETY: passed on from the caller
-                unsafe { $inner::<$crate::simd::Avx2, $($garg)*>($($arg),*) }
+                // SAFETY: passed on from the caller (the CPU runs AVX2)
+                unsafe {
+                    let cpu = $crate::simd::Cpu::<$crate::simd::Avx2>::new_unchecked();
+                    $inner::<$crate::simd::Avx2, $($garg)*>(cpu, $($arg),*)
+                }
             }
             #[cfg(target_arch = "x86_64")]
             #[target_feature(enable = "avx2,fma")]
             unsafe fn fma<$($gen)*>($($arg: $ty),*) -> $ret {
-                // SAFETY: passed on from the caller
-                unsafe { $inner::<$crate::simd::Portable, $($garg)*>($($arg),*) }
+                // SAFETY: portable lanes run everywhere; the rest is passed
+                // on from the caller
+                unsafe {
+                    let cpu = $crate::simd::Cpu::<$crate::simd::Portable>::new_unchecked();
+                    $inner::<$crate::simd::Portable, $($garg)*>(cpu, $($arg),*)
+                }
             }
             // SAFETY: the caller's CPU runs `lanes` and the contract of
             // `$inner` holds
@@ -903,43 +1032,42 @@ macro_rules! lane_dispatch {
                     $crate::simd::Impl::Avx2 => avx2::<$($garg)*>($($arg),*),
                     #[cfg(target_arch = "x86_64")]
                     $crate::simd::Impl::Fma => fma::<$($garg)*>($($arg),*),
-                    _ => $inner::<$crate::simd::Portable, $($garg)*>($($arg),*),
+                    _ => {
+                        let cpu = $crate::simd::Cpu::<$crate::simd::Portable>::new_unchecked();
+                        $inner::<$crate::simd::Portable, $($garg)*>(cpu, $($arg),*)
+                    }
                 }
             }
         }
     };
 }
 
-/// Runs `$body` with `$idx` (the entries as a `$V::Idx`) and `$valid: u8`
-/// bound for every block of [`W`] entries of `$list`, in list order: every
-/// full block read in place with `valid = 0xff`, then the short last block
-/// (if any) by [`Lanes::load_idx_tail`], `$fill` in the lanes past the
-/// end, with the mask of its real lanes.
+/// Runs `$body` with `$idx` (the entries as a `V::Idx` of the token
+/// `$cpu: Cpu<V>`) and `$valid: u8` bound for every block of [`W`]
+/// entries of `$list`, in list order: every full block read in place with
+/// `valid = 0xff`, then the short last block (if any) by
+/// [`Cpu::load_idx_tail`], `$fill` in the lanes past the end, with the
+/// mask of its real lanes.
 ///
 /// A macro, not a function taking a closure: a closure is not inlined into
 /// a generic helper compiled without the caller's target features. The
 /// full blocks' body is compiled with its mask known and the short last
 /// block read by a masked load, so no call sits among the loop's lane sums
 /// and they stay in registers (measurements: `docs/performance.md`).
-///
-/// # Safety
-/// Expands to calls of `$V`'s [`Lanes`] methods: use it inside an `unsafe`
-/// block where `$V` is usable on this CPU.
 #[macro_export]
 macro_rules! for_blocks {
-    ($V:ty, $list:expr, $fill:expr, |$idx:ident, $valid:ident| $body:block) => {{
+    ($cpu:expr, $list:expr, $fill:expr, |$idx:ident, $valid:ident| $body:block) => {{
+        let cpu = $cpu;
         let list: &[u32] = $list;
         let full = list.len() - list.len() % $crate::simd::W;
         let (head, tail) = list.split_at(full);
         for blk in head.chunks_exact($crate::simd::W) {
-            let $idx = <$V as $crate::simd::Lanes>::load_idx(
-                blk.try_into().expect("a block of W entries"),
-            );
+            let $idx = cpu.load_idx(blk.try_into().expect("a block of W entries"));
             let $valid: u8 = 0xff;
             $body
         }
         if !tail.is_empty() {
-            let $idx = <$V as $crate::simd::Lanes>::load_idx_tail(tail, $fill);
+            let $idx = cpu.load_idx_tail(tail, $fill);
             let $valid: u8 = (1u8 << tail.len()) - 1;
             $body
         }
@@ -958,13 +1086,14 @@ mod tests {
         for lanes in Impl::all_available() {
             for n in 0..=list.len() {
                 let l = &list[..n];
+                // SAFETY: `lanes` is available
                 let got = unsafe {
                     match lanes {
                         #[cfg(target_arch = "x86_64")]
                         Impl::Avx512 => blocks_avx512(l),
                         #[cfg(target_arch = "x86_64")]
                         Impl::Avx2 => blocks_avx2(l),
-                        _ => blocks::<Portable>(l),
+                        _ => blocks::<Portable>(Cpu::detect().unwrap(), l),
                     }
                 };
                 let mut want = Vec::new();
@@ -979,20 +1108,17 @@ mod tests {
         }
     }
 
-    unsafe fn blocks<V: Lanes>(l: &[u32]) -> Vec<(usize, u32, bool)> {
+    fn blocks<V: Lanes>(cpu: Cpu<V>, l: &[u32]) -> Vec<(usize, u32, bool)> {
         let mut out = Vec::new();
         let mut b = 0;
-        // SAFETY: the caller's CPU runs V
-        unsafe {
-            crate::for_blocks!(V, l, 99, |idx, valid| {
-                let mut o = [0u32; W];
-                V::compress(idx, 0xff, &mut o);
-                for (k, &e) in o.iter().enumerate() {
-                    out.push((b, e, valid >> k & 1 == 1));
-                }
-                b += 1;
-            });
-        }
+        crate::for_blocks!(cpu, l, 99, |idx, valid| {
+            let mut o = [0u32; W];
+            V::compress(idx, 0xff, &mut o);
+            for (k, &e) in o.iter().enumerate() {
+                out.push((b, e, valid >> k & 1 == 1));
+            }
+            b += 1;
+        });
         assert_eq!(b, l.len().div_ceil(W));
         out
     }
@@ -1000,13 +1126,13 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx2,popcnt")]
     unsafe fn blocks_avx512(l: &[u32]) -> Vec<(usize, u32, bool)> {
-        unsafe { blocks::<Avx512>(l) }
+        blocks::<Avx512>(Cpu::detect().unwrap(), l)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn blocks_avx2(l: &[u32]) -> Vec<(usize, u32, bool)> {
-        unsafe { blocks::<Avx2>(l) }
+        blocks::<Avx2>(Cpu::detect().unwrap(), l)
     }
 
     /// Every operation, on awkward values, lane by lane: the AVX-512 and AVX2 types
@@ -1018,38 +1144,39 @@ mod tests {
         let base: Vec<f64> = (0..40).map(|k| (k as f64).sqrt() - 2.0).collect();
         let idx = [3, 0, 39, 7, 7, 12, 1, 20];
         let run = |f: &dyn Fn() -> Vec<u64>| f();
-        let portable = run(&|| unsafe { ops::<Portable>(a, b, &base, &idx) });
+        let cpu = Cpu::<Portable>::detect().unwrap();
+        let portable = run(&|| ops(cpu, a, b, &base, &idx));
         assert_eq!(portable.len(), 8 * 14 + 3 + 3 + 12 + 1 + 8);
         // a few values by hand
-        let p = unsafe { Portable::from_array(a) };
-        assert_eq!(
-            unsafe { p.max0().to_array() }[3].to_bits(),
-            0.0f64.to_bits()
-        );
-        assert_eq!(
-            unsafe { p.max0().to_array() }[6].to_bits(),
-            0.0f64.to_bits()
-        );
-        assert_eq!(
-            unsafe { Portable::gather(base.as_ptr(), &idx).to_array() }[2],
-            base[39]
-        );
+        let p = cpu.from_array(a);
+        assert_eq!(p.max0().to_array()[3].to_bits(), 0.0f64.to_bits());
+        assert_eq!(p.max0().to_array()[6].to_bits(), 0.0f64.to_bits());
+        // SAFETY: the indices are within `base`
+        let g = unsafe { Portable::gather(cpu, base.as_ptr(), &idx) };
+        assert_eq!(g.to_array()[2], base[39]);
         #[cfg(target_arch = "x86_64")]
-        if Impl::Avx512.available() {
-            let simd = run(&|| unsafe { ops::<Avx512>(a, b, &base, &idx) });
+        if let Some(cpu) = Cpu::<Avx512>::detect() {
+            let simd = run(&|| ops(cpu, a, b, &base, &idx));
             assert_eq!(portable, simd);
         }
         #[cfg(target_arch = "x86_64")]
-        if Impl::Avx2.available() {
-            let simd = run(&|| unsafe { ops::<Avx2>(a, b, &base, &idx) });
+        if let Some(cpu) = Cpu::<Avx2>::detect() {
+            let simd = run(&|| ops(cpu, a, b, &base, &idx));
             assert_eq!(portable, simd, "avx2");
         }
+        assert!(Cpu::<Portable>::detect().is_some());
     }
 
-    unsafe fn ops<V: Lanes>(a: [f64; W], b: [f64; W], base: &[f64], idx: &[i32; W]) -> Vec<u64> {
+    fn ops<V: Lanes>(
+        cpu: Cpu<V>,
+        a: [f64; W],
+        b: [f64; W],
+        base: &[f64],
+        idx: &[i32; W],
+    ) -> Vec<u64> {
         let uidx: [u32; W] = std::array::from_fn(|l| idx[l] as u32 / 2);
-        unsafe {
-            let (x, y) = (V::from_array(a), V::from_array(b));
+        {
+            let (x, y) = (cpu.from_array(a), cpu.from_array(b));
             let mut out = Vec::new();
             for v in [
                 x.add(y),
@@ -1059,12 +1186,14 @@ mod tests {
                 x.sqrt(),
                 x.max0(),
                 x.keep(0b1010_0110),
-                V::splat(-0.0),
-                V::gather(base.as_ptr(), idx),
-                V::gather_at(base.as_ptr(), V::idx_scale(V::load_idx(&uidx), 2, 1)),
+                cpu.splat(-0.0),
+                // SAFETY: the indices are within `base`
+                unsafe { V::gather(cpu, base.as_ptr(), idx) },
+                // SAFETY: as above (2 (idx / 2) + 1 < 40)
+                unsafe { V::gather_at(base.as_ptr(), V::idx_scale(cpu.load_idx(&uidx), 2, 1)) },
                 x.mul(y).add(x).sqrt().max0(),
                 y.div(x).sub(y),
-                x.mul_add(y, V::splat(1e-17)),
+                x.mul_add(y, cpu.splat(1e-17)),
                 y.mul_add(y, x),
             ] {
                 // a NaN's sign and payload are not specified (the compiler
@@ -1076,9 +1205,10 @@ mod tests {
                 );
             }
             out.push(x.lt(y) as u64);
-            let iv = V::load_idx(&uidx);
+            let iv = cpu.load_idx(&uidx);
             let tags: Vec<i32> = (0..40).map(|k| k * 7 % 5).collect();
-            let g = V::gather_i32(tags.as_ptr(), iv);
+            // SAFETY: the indices are within `tags`
+            let g = unsafe { V::gather_i32(tags.as_ptr(), iv) };
             for m in [0u8, 0xff, 0b1011_0010] {
                 let mut o = [0u32; W];
                 let k = V::compress(g, m, &mut o);

@@ -20,7 +20,7 @@
 pub mod skin;
 
 use crate::particles::{HaloFields, Particles};
-use crate::simd::{Lanes, W};
+use crate::simd::{Cpu, Lanes, W};
 use crate::vector::norm2;
 use rayon::prelude::*;
 use skin::{Decision, SkinControl};
@@ -770,11 +770,8 @@ impl<const D: usize> CellScan<'_, D> {
     /// within the radius (itself excluded), cell by cell of the 5^D block
     /// in a fixed order, and within a cell in storage order, eight
     /// candidates at a time (see [`crate::simd`]).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU.
     #[inline(always)]
-    unsafe fn chunk<V: Lanes>(&self, i0: usize, i1: usize, chunk: &mut ListChunk) {
+    fn chunk<V: Lanes>(&self, cpu: Cpu<V>, i0: usize, i1: usize, chunk: &mut ListChunk) {
         let grid = self.grid;
         let (offsets, idx) = (&mut chunk.offsets, &mut chunk.idx);
         offsets.clear();
@@ -831,14 +828,12 @@ impl<const D: usize> CellScan<'_, D> {
                     } else {
                         (0, [0; W])
                     };
-                    // SAFETY: the indices first..first+8 lie inside xs and
-                    // items (nx ≥ 8 here, or the pad is used)
-                    unsafe {
+                    {
                         let (pos, ids) = if first == s {
                             let ids: &[u32; W] = self.items[s..s + W].try_into().expect("8");
                             (
-                                V::idx_scale(V::load_idx(&IOTA), 1, s as i32),
-                                V::load_idx(ids),
+                                V::idx_scale(cpu.load_idx(&IOTA), 1, s as i32),
+                                cpu.load_idx(ids),
                             )
                         } else {
                             let mut at = [0u32; W];
@@ -846,21 +841,26 @@ impl<const D: usize> CellScan<'_, D> {
                                 at[l] = (s + l) as u32;
                                 pad[l] = self.items[s + l];
                             }
-                            (V::load_idx(&at), V::load_idx(&pad))
+                            (cpu.load_idx(&at), cpu.load_idx(&pad))
                         };
-                        let mut d2 = V::splat(0.0);
+                        let mut d2 = cpu.splat(0.0);
                         for c in 0..D {
                             let ic = V::idx_scale(pos, D as i32, c as i32);
-                            let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
+                            // SAFETY: the indices first..first+8 lie inside xs (nx ≥ 8
+                            // here, or the pad is used)
+                            let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
                             d2 = d2.add(d.mul(d));
                         }
-                        let mut keep = d2.lt(V::splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
+                        let mut keep =
+                            d2.lt(cpu.splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
                         if let Some(pr) = &self.pairs {
                             // r = base (s_i + max(0, (s_j − s_i)/2)) + pad
-                            let si = V::splat(pr.hs[i]);
-                            let sj = V::gather_at(pr.hss.as_ptr(), V::idx_scale(pos, 1, 0));
-                            let ds = sj.sub(si).mul(V::splat(0.5)).max0();
-                            let r = si.add(ds).mul(V::splat(pr.base)).add(V::splat(pr.pad));
+                            let si = cpu.splat(pr.hs[i]);
+                            // SAFETY: as above (hss is as long as xs)
+                            let sj =
+                                unsafe { V::gather_at(pr.hss.as_ptr(), V::idx_scale(pos, 1, 0)) };
+                            let ds = sj.sub(si).mul(cpu.splat(0.5)).max0();
+                            let r = si.add(ds).mul(cpu.splat(pr.base)).add(cpu.splat(pr.pad));
                             keep &= d2.lt(r.mul(r));
                         }
                         let room: &mut [u32; W] = (&mut idx[len..len + W]).try_into().expect("8");
@@ -876,18 +876,15 @@ impl<const D: usize> CellScan<'_, D> {
 }
 
 /// [`CellScan::chunk`] as a function, for [`crate::lane_dispatch`].
-///
-/// # Safety
-/// As [`CellScan::chunk`].
 #[inline(always)]
-unsafe fn scan_chunk<V: Lanes, const D: usize>(
+fn scan_chunk<V: Lanes, const D: usize>(
+    cpu: Cpu<V>,
     scan: &CellScan<'_, D>,
     i0: usize,
     i1: usize,
     chunk: &mut ListChunk,
 ) {
-    // SAFETY: passed on from the caller
-    unsafe { scan.chunk::<V>(i0, i1, chunk) }
+    scan.chunk::<V>(cpu, i0, i1, chunk)
 }
 
 crate::lane_dispatch!(unsafe fn scan_chunk_with[const D: usize](

@@ -122,9 +122,11 @@ pub fn density_pass_with<const D: usize>(
 /// writing the entries within the support to `dst`.
 ///
 /// # Safety
-/// `V` must be usable on this CPU and every entry of `list` must index `x`.
+/// Every entry of `list` must index `x`: the gathers read it without
+/// bounds checks.
 #[inline(always)]
 unsafe fn kernel_sum<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     k: &Kernel,
     xi: &[f64; D],
     x: &[[f64; D]],
@@ -133,26 +135,26 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
 ) -> f64 {
     let base = x.as_ptr() as *const f64;
     dst.begin(list.len());
-    unsafe {
-        let mut acc = V::splat(0.0);
-        // a short last block reads entry 0 in the lanes past the end
-        // (masked out)
-        let fill = list.first().copied().unwrap_or(0);
-        crate::for_blocks!(V, list, fill, |idx, valid| {
-            let mut r2 = V::splat(0.0);
-            for c in 0..D {
-                let ic = V::idx_scale(idx, D as i32, c as i32);
-                let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
-                r2 = r2.add(d.mul(d));
-            }
-            let (w, within) = k.w_lanes(r2);
-            acc = acc.add(w.keep(valid));
-            let k = V::compress(idx, within & valid, dst.room());
-            dst.advance(k);
-        });
-        dst.end();
-        acc.sum()
-    }
+    let mut acc = cpu.splat(0.0);
+    // a short last block reads entry 0 in the lanes past the end
+    // (masked out)
+    let fill = list.first().copied().unwrap_or(0);
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, fill, |idx, valid| {
+        let mut r2 = cpu.splat(0.0);
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
+            r2 = r2.add(d.mul(d));
+        }
+        let (w, within) = k.w_lanes(r2);
+        acc = acc.add(w.keep(valid));
+        let k = V::compress(idx, within & valid, dst.room());
+        dst.advance(k);
+    });
+    dst.end();
+    acc.sum()
 }
 
 crate::lane_dispatch!(unsafe fn kernel_sum_with[const D: usize](
@@ -172,6 +174,7 @@ crate::lane_dispatch!(unsafe fn kernel_sum_with[const D: usize](
 /// factor.
 #[inline(always)]
 unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     ctx: &LevelCtx<'_>,
     (li, si): (u8, f64),
     xi: &[f64; D],
@@ -182,33 +185,34 @@ unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
     let base = x.as_ptr() as *const f64;
     let (lv, lev, hs) = (ctx.lv, ctx.lev, ctx.hs);
     let ratio = lv.ratio[li as usize].as_ptr();
-    let own = unsafe { lv.lanes::<V, D>(V::splat(si)) };
+    let own = lv.lanes::<V, D>(cpu.splat(si));
     dst.begin(list.len());
-    unsafe {
-        let mut acc = V::splat(0.0);
-        let fill = list.first().copied().unwrap_or(0);
-        crate::for_blocks!(V, list, fill, |idx, valid| {
-            let mut r2 = V::splat(0.0);
-            for c in 0..D {
-                let ic = V::idx_scale(idx, D as i32, c as i32);
-                let d = V::splat(xi[c]).sub(V::gather_at(base, ic));
-                r2 = r2.add(d.mul(d));
-            }
-            let lj = V::gather_i32(lev.as_ptr(), idx);
-            let s = V::splat(si)
-                .add(V::gather_at(hs.as_ptr(), idx))
-                .mul(V::splat(0.5));
-            // the pair's support decides the list; W is the particle's own
-            let (inv_h, _, _) = lv.lanes::<V, D>(s);
-            let within = r2.sqrt().mul(inv_h).lt(V::splat(2.0));
-            let (w, _) = Kernel::w_lanes_each(r2, own.0, own.1);
-            acc = acc.add(w.mul(V::gather_at(ratio, lj)).keep(valid));
-            let k = V::compress(idx, within & valid, dst.room());
-            dst.advance(k);
-        });
-        dst.end();
-        acc.sum()
-    }
+    let mut acc = cpu.splat(0.0);
+    let fill = list.first().copied().unwrap_or(0);
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, fill, |idx, valid| {
+        let mut r2 = cpu.splat(0.0);
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
+            r2 = r2.add(d.mul(d));
+        }
+        let lj = unsafe { V::gather_i32(lev.as_ptr(), idx) };
+        let s = cpu
+            .splat(si)
+            .add(unsafe { V::gather_at(hs.as_ptr(), idx) })
+            .mul(cpu.splat(0.5));
+        // the pair's support decides the list; W is the particle's own
+        let (inv_h, _, _) = lv.lanes::<V, D>(s);
+        let within = r2.sqrt().mul(inv_h).lt(cpu.splat(2.0));
+        let (w, _) = Kernel::w_lanes_each(r2, own.0, own.1);
+        acc = acc.add(w.mul(unsafe { V::gather_at(ratio, lj) }).keep(valid));
+        let k = V::compress(idx, within & valid, dst.room());
+        dst.advance(k);
+    });
+    dst.end();
+    acc.sum()
 }
 
 /// What the sums across levels read of all particles: the levels, each

@@ -275,6 +275,7 @@ pub fn force_pass_with<const D: usize>(
 /// As [`pair_sums`]; `normal` holds `np` entries per particle of `ctx`.
 #[inline(always)]
 unsafe fn interface_normal_viscosity<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     nc: &NormalViscCtx<'_, D>,
@@ -291,60 +292,59 @@ unsafe fn interface_normal_viscosity<V: Lanes, const D: usize>(
     let (volb, tagb) = (ctx.vol.as_ptr(), ftag.as_ptr());
     // i's normals start at entry i·np·D of the flat array
     let ni0 = (i * np * D) as i32;
-    unsafe {
-        let zero = V::splat(0.0);
-        let (voli, eta2) = (V::splat(pc.voli), V::splat(ctx.eta2));
-        let (inv_h, support2) = (V::splat(k.inv_h()), V::splat(k.support2));
-        let sf = V::splat(k.kind.support_factor());
-        crate::for_blocks!(V, list, i as u32, |idx, valid| {
-            let tag = V::gather_i32(tagb, idx);
-            // fluid neighbours of another phase with Δμ ≠ 0
-            let nonfluid = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-            let phj = V::idx_and(tag, PHASE_TAG);
-            let ex = V::gather_at(excess.as_ptr(), phj);
-            let mut m =
-                valid & !nonfluid & !V::idx_eq(phj, phi as i32) & (ex.lt(zero) | zero.lt(ex));
+    let zero = cpu.splat(0.0);
+    let (voli, eta2) = (cpu.splat(pc.voli), cpu.splat(ctx.eta2));
+    let (inv_h, support2) = (cpu.splat(k.inv_h()), cpu.splat(k.support2));
+    let sf = cpu.splat(k.kind.support_factor());
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let tag = unsafe { V::gather_i32(tagb, idx) };
+        // fluid neighbours of another phase with Δμ ≠ 0
+        let nonfluid = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+        let phj = V::idx_and(tag, PHASE_TAG);
+        let ex = unsafe { V::gather_at(excess.as_ptr(), phj) };
+        let mut m = valid & !nonfluid & !V::idx_eq(phj, phi as i32) & (ex.lt(zero) | zero.lt(ex));
+        if m != 0 {
+            let ic: [V::Idx; D] = std::array::from_fn(|c| V::idx_scale(idx, D as i32, c as i32));
+            let mut r2 = zero;
+            for c in 0..D {
+                let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic[c]) });
+                r2 = r2.add(d.mul(d));
+            }
+            let q = r2.sqrt().mul(inv_h);
+            m &= r2.lt(support2) & q.lt(sf);
             if m != 0 {
-                let ic: [V::Idx; D] =
-                    std::array::from_fn(|c| V::idx_scale(idx, D as i32, c as i32));
-                let mut r2 = zero;
+                // n_i of colour φ_j minus n_j of colour φ_i
+                let nj = V::idx_scale(idx, np as i32, phi as i32);
+                let mut nv = [zero; D];
+                let (mut nn, mut dvn) = (zero, zero);
                 for c in 0..D {
-                    let d = V::splat(xi[c]).sub(V::gather_at(xb, ic[c]));
-                    r2 = r2.add(d.mul(d));
+                    let nic =
+                        unsafe { V::gather_at(nb, V::idx_scale(phj, D as i32, ni0 + c as i32)) };
+                    let njc = unsafe { V::gather_at(nb, V::idx_scale(nj, D as i32, c as i32)) };
+                    nv[c] = nic.sub(njc);
+                    nn = nn.add(nv[c].mul(nv[c]));
+                    let dv = cpu.splat(vi[c]).sub(unsafe { V::gather_at(vb, ic[c]) });
+                    dvn = dvn.add(dv.mul(nv[c]));
                 }
-                let q = r2.sqrt().mul(inv_h);
-                m &= r2.lt(support2) & q.lt(sf);
-                if m != 0 {
-                    // n_i of colour φ_j minus n_j of colour φ_i
-                    let nj = V::idx_scale(idx, np as i32, phi as i32);
-                    let mut nv = [zero; D];
-                    let (mut nn, mut dvn) = (zero, zero);
+                m &= zero.lt(nn);
+                let volj = unsafe { V::gather_at(volb, idx) };
+                let s = viscosity::pair_coefficient_of(voli, volj, ex, k.f_q(q), r2, eta2)
+                    .mul(dvn)
+                    .div(nn);
+                // added one by one in list order, as the scalar loop did
+                let terms: [[f64; W]; D] = std::array::from_fn(|c| s.mul(nv[c]).to_array());
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
                     for c in 0..D {
-                        let nic = V::gather_at(nb, V::idx_scale(phj, D as i32, ni0 + c as i32));
-                        let njc = V::gather_at(nb, V::idx_scale(nj, D as i32, c as i32));
-                        nv[c] = nic.sub(njc);
-                        nn = nn.add(nv[c].mul(nv[c]));
-                        let dv = V::splat(vi[c]).sub(V::gather_at(vb, ic[c]));
-                        dvn = dvn.add(dv.mul(nv[c]));
+                        f[c] += terms[c][l];
                     }
-                    m &= zero.lt(nn);
-                    let volj = V::gather_at(volb, idx);
-                    let s = viscosity::pair_coefficient_of(voli, volj, ex, k.f_q(q), r2, eta2)
-                        .mul(dvn)
-                        .div(nn);
-                    // added one by one in list order, as the scalar loop did
-                    let terms: [[f64; W]; D] = std::array::from_fn(|c| s.mul(nv[c]).to_array());
-                    while m != 0 {
-                        let l = m.trailing_zeros() as usize;
-                        for c in 0..D {
-                            f[c] += terms[c][l];
-                        }
-                        m &= m - 1;
-                    }
+                    m &= m - 1;
                 }
             }
-        });
-    }
+        }
+    });
 }
 
 crate::lane_dispatch!(unsafe fn interface_normal_viscosity_with[const D: usize](
@@ -454,10 +454,11 @@ struct PairSums<const D: usize> {
 /// away from walls) one by one into separate sums.
 ///
 /// # Safety
-/// `V` must be usable on this CPU and every entry of `list` must index the
-/// arrays of `ctx` (all of one length).
+/// Every entry of `list` must index the arrays of `ctx` (all of one
+/// length): the gathers read them without bounds checks.
 #[inline(always)]
 unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bool>(
+    cpu: crate::simd::Cpu<V>,
     ctx: &Ctx<'_, D>,
     pc: &PairCtx<'_>,
     list: &[u32],
@@ -472,113 +473,111 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
     // wall neighbours, one by one
     let mut fw = [0.0; D];
     let mut a_wall = [0.0; D];
-    unsafe {
-        let zero = V::splat(0.0);
-        let mut f = [zero; D];
-        let mut gc = [zero; D];
-        let mut cg = [zero; D];
-        let (voli, pi, rhoi) = (V::splat(pc.voli), V::splat(pc.pi), V::splat(pc.rhoi));
-        let eta2 = V::splat(ctx.eta2);
-        let lv = ctx.levels;
-        let si = V::splat(pc.hs);
-        let half = V::splat(0.5);
-        let mut any_wall = 0u8;
-        // a short last block reads particle i itself in the lanes past the
-        // end (masked out)
-        crate::for_blocks!(V, list, i as u32, |idx, valid| {
-            // μ̃ of each lane's pair of phases; a pure particle's
-            // neighbours are all fluid of its own phase
-            let (wall, fluid, other, mu) = if PURE {
-                (0u8, valid, 0u8, V::splat(pc.mu_row[pc.phi]))
-            } else {
-                let tag = V::gather_i32(tagb, idx);
-                let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-                let phj = V::idx_and(tag, PHASE_TAG);
-                let other = !V::idx_eq(phj, pc.phi as i32);
-                (
-                    wall,
-                    valid & !wall,
-                    other,
-                    V::gather_at(pc.mu_row.as_ptr(), phj),
-                )
-            };
-            let mut d = [zero; D];
-            let mut dv = [zero; D];
-            let mut r2 = zero;
-            for c in 0..D {
-                let ic = V::idx_scale(idx, D as i32, c as i32);
-                d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
-                dv[c] = V::splat(vi[c]).sub(V::gather_at(vb, ic));
-                r2 = d[c].mul_add(d[c], r2);
+    let zero = cpu.splat(0.0);
+    let mut f = [zero; D];
+    let mut gc = [zero; D];
+    let mut cg = [zero; D];
+    let (voli, pi, rhoi) = (cpu.splat(pc.voli), cpu.splat(pc.pi), cpu.splat(pc.rhoi));
+    let eta2 = cpu.splat(ctx.eta2);
+    let lv = ctx.levels;
+    let si = cpu.splat(pc.hs);
+    let half = cpu.splat(0.5);
+    let mut any_wall = 0u8;
+    // a short last block reads particle i itself in the lanes past the
+    // end (masked out)
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        // μ̃ of each lane's pair of phases; a pure particle's
+        // neighbours are all fluid of its own phase
+        let (wall, fluid, other, mu) = if PURE {
+            (0u8, valid, 0u8, cpu.splat(pc.mu_row[pc.phi]))
+        } else {
+            let tag = unsafe { V::gather_i32(tagb, idx) };
+            let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+            let phj = V::idx_and(tag, PHASE_TAG);
+            let other = !V::idx_eq(phj, pc.phi as i32);
+            (wall, valid & !wall, other, unsafe {
+                V::gather_at(pc.mu_row.as_ptr(), phj)
+            })
+        };
+        let mut d = [zero; D];
+        let mut dv = [zero; D];
+        let mut r2 = zero;
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
+            dv[c] = cpu.splat(vi[c]).sub(unsafe { V::gather_at(vb, ic) });
+            r2 = d[c].mul_add(d[c], r2);
+        }
+        let (fk, eta2) = if LEVELS {
+            // the pair kernel of the mean h (see levels.rs)
+            let s = si
+                .add(unsafe { V::gather_at(ctx.hs.as_ptr(), idx) })
+                .mul(half);
+            let (inv_h, _, fcoef) = lv.lanes::<V, D>(s);
+            let fk = crate::kernel::Kernel::f_lanes_each(r2, inv_h, fcoef);
+            (fk, eta2.mul(s.mul(s)))
+        } else {
+            (ctx.kernel.f_lanes(r2), eta2)
+        };
+        let fk = fk.keep(valid);
+        let volj = unsafe { V::gather_at(volb, idx) };
+        let prj = unsafe { V::gather_at(prb, idx) };
+        // gc counts every neighbour, walls too
+        let g = volj.mul(fk);
+        let fo = fk.keep(other & fluid);
+        // −(pressure coefficient), see pressure.rs
+        let sp = match ctx.form {
+            pressure::PressureForm::Colagrossi => voli.mul(volj).mul(pi.add(prj)).mul(fk),
+            pressure::PressureForm::DensityWeighted => {
+                let rhoj = unsafe { V::gather_at(rhob, idx) };
+                let pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
             }
-            let (fk, eta2) = if LEVELS {
-                // the pair kernel of the mean h (see levels.rs)
-                let s = si.add(V::gather_at(ctx.hs.as_ptr(), idx)).mul(half);
-                let (inv_h, _, fcoef) = lv.lanes::<V, D>(s);
-                let fk = crate::kernel::Kernel::f_lanes_each(r2, inv_h, fcoef);
-                (fk, eta2.mul(s.mul(s)))
-            } else {
-                (ctx.kernel.f_lanes(r2), eta2)
-            };
-            let fk = fk.keep(valid);
-            let volj = V::gather_at(volb, idx);
-            let prj = V::gather_at(prb, idx);
-            // gc counts every neighbour, walls too
-            let g = volj.mul(fk);
-            let fo = fk.keep(other & fluid);
-            // −(pressure coefficient), see pressure.rs
-            let sp = match ctx.form {
-                pressure::PressureForm::Colagrossi => voli.mul(volj).mul(pi.add(prj)).mul(fk),
-                pressure::PressureForm::DensityWeighted => {
-                    let rhoj = V::gather_at(rhob, idx);
-                    let pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
-                    volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
+            pressure::PressureForm::Split => {
+                let rhoj = unsafe { V::gather_at(rhob, idx) };
+                let mut pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                let cross = other & fluid;
+                if !PURE && cross != 0 && !ctx.p_own.is_empty() {
+                    // density-weighted smooth parts, shared fluctuations
+                    let (oi, oj) = (cpu.splat(ctx.p_own[i]), unsafe {
+                        V::gather_at(ctx.p_own.as_ptr(), idx)
+                    });
+                    let half = cpu.splat(0.5);
+                    let smooth = rhoj.mul_add(oi, rhoi.mul(oj)).div(rhoi.add(rhoj));
+                    let fluct = half.mul(pi.sub(oi).add(prj.sub(oj)));
+                    pt = pt.keep(!cross).add(smooth.add(fluct).keep(cross));
                 }
-                pressure::PressureForm::Split => {
-                    let rhoj = V::gather_at(rhob, idx);
-                    let mut pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
-                    let cross = other & fluid;
-                    if !PURE && cross != 0 && !ctx.p_own.is_empty() {
-                        // density-weighted smooth parts, shared fluctuations
-                        let (oi, oj) = (
-                            V::splat(ctx.p_own[i]),
-                            V::gather_at(ctx.p_own.as_ptr(), idx),
-                        );
-                        let half = V::splat(0.5);
-                        let smooth = rhoj.mul_add(oi, rhoi.mul(oj)).div(rhoi.add(rhoj));
-                        let fluct = half.mul(pi.sub(oi).add(prj.sub(oj)));
-                        pt = pt.keep(!cross).add(smooth.add(fluct).keep(cross));
-                    }
-                    volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
-                }
-            }
-            .keep(fluid);
-            // viscosity coefficient, see viscosity.rs
-            let sv = viscosity::pair_coefficient_of(voli, volj, mu, fk, r2, eta2).keep(fluid);
-            for c in 0..D {
-                gc[c] = g.mul_add(d[c], gc[c]);
-                if !PURE {
-                    cg[c] = fo.mul_add(d[c], cg[c]);
-                }
-                f[c] = sv.mul_add(dv[c], zero.sub(sp).mul_add(d[c], f[c]));
-            }
-            any_wall |= wall;
-        });
-        // wall neighbours after the lanes (a call inside the lane loop
-        // would make the compiler keep the lane sums in memory)
-        if any_wall != 0 {
-            for &j in list {
-                if is_wall(ctx.kind[j as usize]) {
-                    wall_pair(ctx, pc, j as usize, &mut fw, &mut a_wall);
-                }
+                volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
             }
         }
-        PairSums {
-            f: std::array::from_fn(|c| f[c].sum() + fw[c]),
-            gc: std::array::from_fn(|c| gc[c].sum()),
-            cg: std::array::from_fn(|c| cg[c].sum()),
-            a_wall,
+        .keep(fluid);
+        // viscosity coefficient, see viscosity.rs
+        let sv = viscosity::pair_coefficient_of(voli, volj, mu, fk, r2, eta2).keep(fluid);
+        for c in 0..D {
+            gc[c] = g.mul_add(d[c], gc[c]);
+            if !PURE {
+                cg[c] = fo.mul_add(d[c], cg[c]);
+            }
+            f[c] = sv.mul_add(dv[c], zero.sub(sp).mul_add(d[c], f[c]));
         }
+        any_wall |= wall;
+    });
+    // wall neighbours after the lanes (a call inside the lane loop
+    // would make the compiler keep the lane sums in memory)
+    if any_wall != 0 {
+        for &j in list {
+            if is_wall(ctx.kind[j as usize]) {
+                wall_pair(ctx, pc, j as usize, &mut fw, &mut a_wall);
+            }
+        }
+    }
+    PairSums {
+        f: std::array::from_fn(|c| f[c].sum() + fw[c]),
+        gc: std::array::from_fn(|c| gc[c].sum()),
+        cg: std::array::from_fn(|c| cg[c].sum()),
+        a_wall,
     }
 }
 
@@ -603,6 +602,7 @@ struct CurvCtx<'a, const D: usize> {
 /// `ctx`.
 #[inline(always)]
 unsafe fn curvature_sums<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     ctx: &Ctx<'_, D>,
     cc: &CurvCtx<'_, D>,
     pc: &PairCtx<'_>,
@@ -615,64 +615,64 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
     let magb = cc.nmag.as_ptr();
     let (volb, tagb) = (ctx.vol.as_ptr(), ctx.tag.as_ptr());
     let active: [bool; MAX_PHASES] = std::array::from_fn(|q| q < np && cc.nmag[i * np + q] != 0.0);
-    unsafe {
-        let zero = V::splat(0.0);
-        let one = V::splat(1.0);
-        let mut num = [zero; MAX_PHASES];
-        let mut den = [zero; MAX_PHASES];
-        crate::for_blocks!(V, list, i as u32, |idx, valid| {
-            let tag = V::gather_i32(tagb, idx);
-            let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-            let phj = V::idx_and(tag, PHASE_TAG);
-            let fluid = valid & !wall;
-            let mut d = [zero; D];
-            let mut r2 = zero;
+    let zero = cpu.splat(0.0);
+    let one = cpu.splat(1.0);
+    let mut num = [zero; MAX_PHASES];
+    let mut den = [zero; MAX_PHASES];
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let tag = unsafe { V::gather_i32(tagb, idx) };
+        let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+        let phj = V::idx_and(tag, PHASE_TAG);
+        let fluid = valid & !wall;
+        let mut d = [zero; D];
+        let mut r2 = zero;
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
+            r2 = d[c].mul_add(d[c], r2);
+        }
+        let fk = ctx.kernel.f_lanes(r2);
+        let volj = unsafe { V::gather_at(volb, idx) };
+        let fv = fk.mul(volj);
+        let afv = fk.max0().add(zero.sub(fk).max0()).mul(volj);
+        let same = V::idx_eq(phj, phi as i32);
+        for q in 0..np {
+            if !active[q] {
+                continue;
+            }
+            // lanes reading n_j of colour q (a) or of colour phi (b)
+            let a = fluid & if cc.per_fluid { 0xff } else { same };
+            let b = fluid & !a & V::idx_eq(phj, q as i32);
+            let nidx = V::idx_select(
+                a,
+                V::idx_scale(idx, np as i32, q as i32),
+                V::idx_scale(idx, np as i32, phi as i32),
+            );
+            let magj = unsafe { V::gather_at(magb, nidx) };
+            let m = (a | b) & zero.lt(magj);
+            if m == 0 {
+                continue;
+            }
+            let sign = one.keep(a).sub(one.keep(b));
+            let ni = &cc.normal[i * np + q];
+            let mut dn = zero;
+            let mut rn = zero;
             for c in 0..D {
-                let ic = V::idx_scale(idx, D as i32, c as i32);
-                d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
-                r2 = d[c].mul_add(d[c], r2);
+                let nj = unsafe { V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32)) };
+                let diff = cpu.splat(ni[c]).sub(sign.mul(nj));
+                dn = diff.mul_add(d[c], dn);
+                rn = d[c].mul_add(cpu.splat(ni[c]), rn);
             }
-            let fk = ctx.kernel.f_lanes(r2);
-            let volj = V::gather_at(volb, idx);
-            let fv = fk.mul(volj);
-            let afv = fk.max0().add(zero.sub(fk).max0()).mul(volj);
-            let same = V::idx_eq(phj, phi as i32);
-            for q in 0..np {
-                if !active[q] {
-                    continue;
-                }
-                // lanes reading n_j of colour q (a) or of colour phi (b)
-                let a = fluid & if cc.per_fluid { 0xff } else { same };
-                let b = fluid & !a & V::idx_eq(phj, q as i32);
-                let nidx = V::idx_select(
-                    a,
-                    V::idx_scale(idx, np as i32, q as i32),
-                    V::idx_scale(idx, np as i32, phi as i32),
-                );
-                let magj = V::gather_at(magb, nidx);
-                let m = (a | b) & zero.lt(magj);
-                if m == 0 {
-                    continue;
-                }
-                let sign = one.keep(a).sub(one.keep(b));
-                let ni = &cc.normal[i * np + q];
-                let mut dn = zero;
-                let mut rn = zero;
-                for c in 0..D {
-                    let nj = V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32));
-                    let diff = V::splat(ni[c]).sub(sign.mul(nj));
-                    dn = diff.mul_add(d[c], dn);
-                    rn = d[c].mul_add(V::splat(ni[c]), rn);
-                }
-                num[q] = num[q].add(dn.mul(fv).keep(m));
-                den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
-            }
-        });
-        (
-            std::array::from_fn(|q| num[q].sum()),
-            std::array::from_fn(|q| den[q].sum()),
-        )
-    }
+            num[q] = num[q].add(dn.mul(fv).keep(m));
+            den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
+        }
+    });
+    (
+        std::array::from_fn(|q| num[q].sum()),
+        std::array::from_fn(|q| den[q].sum()),
+    )
 }
 
 /// The terms of a wall neighbour j on fluid particle i: the pressure and

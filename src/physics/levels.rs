@@ -177,18 +177,14 @@ impl Levels {
     /// `s = (s_i + s_j)/2`: (1/h, α, −5α/h²) of the Wendland C2 kernel of
     /// smoothing length `h s` (see [`Kernel::w_lanes_each`] and
     /// [`Kernel::f_lanes_each`]).
-    ///
-    /// # Safety
-    /// `V` must be usable on this CPU.
     #[inline(always)]
-    pub unsafe fn lanes<V: Lanes, const D: usize>(&self, s: V) -> (V, V, V) {
-        unsafe {
-            let inv_h = V::splat(1.0).div(s.mul(V::splat(self.base.h)));
-            let ih2 = inv_h.mul(inv_h);
-            let ihd = if D == 3 { ih2.mul(inv_h) } else { ih2 };
-            let alpha = V::splat(self.norm).mul(ihd);
-            (inv_h, alpha, V::splat(-5.0).mul(alpha).mul(ih2))
-        }
+    pub fn lanes<V: Lanes, const D: usize>(&self, s: V) -> (V, V, V) {
+        let cpu = s.cpu();
+        let inv_h = cpu.splat(1.0).div(s.mul(cpu.splat(self.base.h)));
+        let ih2 = inv_h.mul(inv_h);
+        let ihd = if D == 3 { ih2.mul(inv_h) } else { ih2 };
+        let alpha = cpu.splat(self.norm).mul(ihd);
+        (inv_h, alpha, cpu.splat(-5.0).mul(alpha).mul(ih2))
     }
 }
 
@@ -238,10 +234,10 @@ mod tests {
                 .sum();
             assert!((m - 1.0).abs() < 1e-4, "∫W = {m} at h·{s}");
             // the lanes' constants agree with the scalar kernel's
-            let (ih, a, fc) =
-                unsafe { l.lanes::<crate::simd::Portable, 3>(crate::simd::Portable::splat(s)) };
-            let ih = unsafe { ih.to_array()[0] };
-            let (a, fc) = unsafe { (a.to_array()[0], fc.to_array()[0]) };
+            let cpu = crate::simd::Cpu::<crate::simd::Portable>::detect().unwrap();
+            let (ih, a, fc) = l.lanes::<crate::simd::Portable, 3>(cpu.splat(s));
+            let ih = ih.to_array()[0];
+            let (a, fc) = (a.to_array()[0], fc.to_array()[0]);
             assert!((ih * kk.h - 1.0).abs() < 1e-14);
             assert!((a / kk.alpha() - 1.0).abs() < 1e-13);
             assert!((fc / kk.fcoef() - 1.0).abs() < 1e-13);

@@ -138,10 +138,11 @@ struct OwnArrays<'a, const D: usize> {
 /// the kernel in the lanes, the sums term by term in list order.
 ///
 /// # Safety
-/// `V` must be usable on this CPU and every entry of `list` must index the
-/// arrays of `a` (all of one length).
+/// Every entry of `list` must index the arrays of `a` (all of one
+/// length): the gathers read them without bounds checks.
 #[inline(always)]
 unsafe fn own_sums<V: crate::simd::Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     k: &crate::kernel::Kernel,
     a: &OwnArrays<'_, D>,
     i: usize,
@@ -157,38 +158,38 @@ unsafe fn own_sums<V: crate::simd::Lanes, const D: usize>(
         a.pr.as_ptr(),
         a.tag.as_ptr(),
     );
-    unsafe {
-        let zero = V::splat(0.0);
-        let inv_h = V::splat(k.inv_h());
-        let (mut s, mut c) = (s0, c0);
-        crate::for_blocks!(V, list, i as u32, |idx, valid| {
-            let same = V::idx_eq(V::gather_i32(tagb, idx), ti) & valid;
-            if same != 0 {
-                let mut r2 = zero;
-                for q in 0..D {
-                    let ic = V::idx_scale(idx, D as i32, q as i32);
-                    let d = V::splat(xi[q]).sub(V::gather_at(xb, ic));
-                    r2 = r2.add(d.mul(d));
-                }
-                let inside = same & r2.lt(V::splat(k.support2));
-                if inside != 0 {
-                    let w = V::gather_at(volb, idx).mul(k.w_q(r2.sqrt().mul(inv_h)));
-                    let wp = w.mul(V::gather_at(prb, idx));
-                    // summed one by one in list order, as the scalar loop
-                    // did (the same bits)
-                    let (wa, pa) = (w.to_array(), wp.to_array());
-                    let mut m = inside;
-                    while m != 0 {
-                        let l = m.trailing_zeros() as usize;
-                        s += pa[l];
-                        c += wa[l];
-                        m &= m - 1;
-                    }
+    let zero = cpu.splat(0.0);
+    let inv_h = cpu.splat(k.inv_h());
+    let (mut s, mut c) = (s0, c0);
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let same = V::idx_eq(unsafe { V::gather_i32(tagb, idx) }, ti) & valid;
+        if same != 0 {
+            let mut r2 = zero;
+            for q in 0..D {
+                let ic = V::idx_scale(idx, D as i32, q as i32);
+                let d = cpu.splat(xi[q]).sub(unsafe { V::gather_at(xb, ic) });
+                r2 = r2.add(d.mul(d));
+            }
+            let inside = same & r2.lt(cpu.splat(k.support2));
+            if inside != 0 {
+                let w = unsafe { V::gather_at(volb, idx) }.mul(k.w_q(r2.sqrt().mul(inv_h)));
+                let wp = w.mul(unsafe { V::gather_at(prb, idx) });
+                // summed one by one in list order, as the scalar loop
+                // did (the same bits)
+                let (wa, pa) = (w.to_array(), wp.to_array());
+                let mut m = inside;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    s += pa[l];
+                    c += wa[l];
+                    m &= m - 1;
                 }
             }
-        });
-        (s, c)
-    }
+        }
+    });
+    (s, c)
 }
 
 crate::lane_dispatch!(unsafe fn own_sums_with[const D: usize](

@@ -337,10 +337,11 @@ struct ColourSums<const D: usize> {
 /// nearest wall).
 ///
 /// # Safety
-/// `V` must be usable on this CPU and every entry of `list` must index the
-/// arrays of `ctx` (all of one length).
+/// Every entry of `list` must index the arrays of `ctx` (all of one
+/// length): the gathers read them without bounds checks.
 #[inline(always)]
 unsafe fn colour_sums<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
     ctx: &ColourCtx<'_, D>,
     i: usize,
     list: &[u32],
@@ -354,71 +355,71 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
     let mut count = [0u32; MAX_PHASES];
     let mut differing = 0usize;
     let mut any_wall = 0u8;
-    unsafe {
-        let zero = V::splat(0.0);
-        let mut acc = [[zero; D]; MAX_PHASES];
-        let mut col = [zero; MAX_PHASES];
-        let vi = V::splat(ctx.vol[i]);
-        let vi2 = vi.mul(vi);
-        let ri = V::splat(ctx.rho[i]);
-        let support2 = V::splat(k.support2);
-        crate::for_blocks!(V, list, i as u32, |idx, valid| {
-            let tag = V::gather_i32(tagb, idx);
-            let differ = !V::idx_eq(tag, own_tag) & valid;
-            if differ != 0 {
-                differing += differ.count_ones() as usize;
-                let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-                any_wall |= wall & differ;
-                let mut d = [zero; D];
-                let mut r2 = zero;
-                for c in 0..D {
-                    let ic = V::idx_scale(idx, D as i32, c as i32);
-                    d[c] = V::splat(xi[c]).sub(V::gather_at(xb, ic));
-                    r2 = d[c].mul_add(d[c], r2);
-                }
-                let f = k.f_lanes(r2);
-                // within the support and F ≠ 0 (F ≤ 0 everywhere)
-                let fluid = differ & !wall & r2.lt(support2) & f.lt(zero);
-                if fluid != 0 {
-                    let (w, _) = k.w_lanes(r2);
-                    let volj = V::gather_at(volb, idx);
-                    let rhoj = V::gather_at(rhob, idx);
-                    let c = volj.mul_add(volj, vi2).mul(ri).div(ri.add(rhoj)).mul(f);
-                    let vw = volj.mul(w);
-                    let phj = V::idx_and(tag, PHASE_TAG);
-                    for q in 0..np {
-                        let m = fluid & V::idx_eq(phj, q as i32);
-                        if m == 0 {
-                            continue;
-                        }
-                        let cq = c.keep(m);
-                        for a in 0..D {
-                            acc[q][a] = cq.mul_add(d[a], acc[q][a]);
-                        }
-                        col[q] = col[q].add(vw.keep(m));
-                        count[q] += m.count_ones();
+    let zero = cpu.splat(0.0);
+    let mut acc = [[zero; D]; MAX_PHASES];
+    let mut col = [zero; MAX_PHASES];
+    let vi = cpu.splat(ctx.vol[i]);
+    let vi2 = vi.mul(vi);
+    let ri = cpu.splat(ctx.rho[i]);
+    let support2 = cpu.splat(k.support2);
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let tag = unsafe { V::gather_i32(tagb, idx) };
+        let differ = !V::idx_eq(tag, own_tag) & valid;
+        if differ != 0 {
+            differing += differ.count_ones() as usize;
+            let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+            any_wall |= wall & differ;
+            let mut d = [zero; D];
+            let mut r2 = zero;
+            for c in 0..D {
+                let ic = V::idx_scale(idx, D as i32, c as i32);
+                d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
+                r2 = d[c].mul_add(d[c], r2);
+            }
+            let f = k.f_lanes(r2);
+            // within the support and F ≠ 0 (F ≤ 0 everywhere)
+            let fluid = differ & !wall & r2.lt(support2) & f.lt(zero);
+            if fluid != 0 {
+                let (w, _) = k.w_lanes(r2);
+                let volj = unsafe { V::gather_at(volb, idx) };
+                let rhoj = unsafe { V::gather_at(rhob, idx) };
+                let c = volj.mul_add(volj, vi2).mul(ri).div(ri.add(rhoj)).mul(f);
+                let vw = volj.mul(w);
+                let phj = V::idx_and(tag, PHASE_TAG);
+                for q in 0..np {
+                    let m = fluid & V::idx_eq(phj, q as i32);
+                    if m == 0 {
+                        continue;
                     }
+                    let cq = c.keep(m);
+                    for a in 0..D {
+                        acc[q][a] = cq.mul_add(d[a], acc[q][a]);
+                    }
+                    col[q] = col[q].add(vw.keep(m));
+                    count[q] += m.count_ones();
                 }
             }
-        });
-        let mut any = false;
-        let mut out_acc = [[0.0; D]; MAX_PHASES];
-        let mut out_col = [0.0; MAX_PHASES];
-        for q in 0..np {
-            if count[q] > 0 {
-                any = true;
-                out_acc[q] = std::array::from_fn(|a| acc[q][a].sum());
-                out_col[q] = col[q].sum();
-            }
         }
-        ColourSums {
-            acc: out_acc,
-            col: out_col,
-            count,
-            differing,
-            any,
-            any_wall: any_wall != 0,
+    });
+    let mut any = false;
+    let mut out_acc = [[0.0; D]; MAX_PHASES];
+    let mut out_col = [0.0; MAX_PHASES];
+    for q in 0..np {
+        if count[q] > 0 {
+            any = true;
+            out_acc[q] = std::array::from_fn(|a| acc[q][a].sum());
+            out_col[q] = col[q].sum();
         }
+    }
+    ColourSums {
+        acc: out_acc,
+        col: out_col,
+        count,
+        differing,
+        any,
+        any_wall: any_wall != 0,
     }
 }
 

@@ -93,24 +93,18 @@ impl ViscosityMean {
 /// F(r) (∇W = F r), `r2` = |r_ij|², `mu` the combined viscosity μ̃_ij.
 #[inline(always)]
 pub fn pair_coefficient(vi: f64, vj: f64, mu: f64, f: f64, r2: f64, eta2: f64) -> f64 {
-    // SAFETY: f64 arithmetic needs no CPU feature
-    unsafe { pair_coefficient_of(vi, vj, mu, f, r2, eta2) }
+    pair_coefficient_of(vi, vj, mu, f, r2, eta2)
 }
 
 /// [`pair_coefficient`] for one value or eight lanes alike (the same bits
 /// value for value): `V_i V_j μ̃ F r² / (r² + η²)`, the one place eq. (6)
 /// is written; the wall pairs and the lane loops of
 /// [`super::forces`] call it.
-///
-/// # Safety
-/// A lane type must be usable on this CPU (see [`crate::simd::Lanes`]).
 #[inline(always)]
-pub unsafe fn pair_coefficient_of<T: Real>(vi: T, vj: T, mu: T, f: T, r2: T, eta2: T) -> T {
-    unsafe {
-        vi.times(vj)
-            .times(mu)
-            .times(f)
-            .times(r2)
-            .over(r2.plus(eta2))
-    }
+pub fn pair_coefficient_of<T: Real>(vi: T, vj: T, mu: T, f: T, r2: T, eta2: T) -> T {
+    vi.times(vj)
+        .times(mu)
+        .times(f)
+        .times(r2)
+        .over(r2.plus(eta2))
 }
