@@ -166,6 +166,8 @@ pub trait Real: Copy {
     fn minus(self, o: Self) -> Self;
     fn times(self, o: Self) -> Self;
     fn over(self, o: Self) -> Self;
+    /// `self * b + c`, rounded once (a fused multiply-add).
+    fn times_plus(self, b: Self, c: Self) -> Self;
     /// `x` where `x > 0`, else `+0` (also for NaN).
     fn max_zero(self) -> Self;
     /// `self`, or `other` where `q < bound`.
@@ -194,12 +196,59 @@ impl Real for f64 {
         self / o
     }
     #[inline(always)]
+    fn times_plus(self, b: Self, c: Self) -> Self {
+        self.mul_add(b, c)
+    }
+    #[inline(always)]
     fn max_zero(self) -> Self {
         if self > 0.0 { self } else { 0.0 }
     }
     #[inline(always)]
     fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
         if q < bound { other } else { self }
+    }
+}
+
+/// An f64 whose [`Real::times_plus`] rounds twice (`a * b`, then `+ c`):
+/// the arithmetic the wall pairs of [`crate::physics::pressure`] have
+/// always used. Not bit-equal to the lanes where a formula fuses; kept so
+/// that wall cases keep their bits (fusing the wall pairs moves the
+/// default case's history by up to 8e-11 of a column's range by 0.3 t*).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unfused(pub f64);
+
+impl Real for Unfused {
+    #[inline(always)]
+    fn lit(self, v: f64) -> Self {
+        Unfused(v)
+    }
+    #[inline(always)]
+    fn plus(self, o: Self) -> Self {
+        Unfused(self.0 + o.0)
+    }
+    #[inline(always)]
+    fn minus(self, o: Self) -> Self {
+        Unfused(self.0 - o.0)
+    }
+    #[inline(always)]
+    fn times(self, o: Self) -> Self {
+        Unfused(self.0 * o.0)
+    }
+    #[inline(always)]
+    fn over(self, o: Self) -> Self {
+        Unfused(self.0 / o.0)
+    }
+    #[inline(always)]
+    fn times_plus(self, b: Self, c: Self) -> Self {
+        Unfused(self.0 * b.0 + c.0)
+    }
+    #[inline(always)]
+    fn max_zero(self) -> Self {
+        Unfused(self.0.max_zero())
+    }
+    #[inline(always)]
+    fn or_where_below(self, q: Self, bound: f64, other: Self) -> Self {
+        if q.0 < bound { other } else { self }
     }
 }
 
@@ -223,6 +272,10 @@ impl<V: Lanes> Real for V {
     #[inline(always)]
     fn over(self, o: Self) -> Self {
         self.div(o)
+    }
+    #[inline(always)]
+    fn times_plus(self, b: Self, c: Self) -> Self {
+        self.mul_add(b, c)
     }
     #[inline(always)]
     fn max_zero(self) -> Self {

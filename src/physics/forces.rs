@@ -527,29 +527,27 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
         // gc counts every neighbour, walls too
         let g = volj.mul(fk);
         let fo = fk.keep(other & fluid);
-        // −(pressure coefficient), see pressure.rs
+        // −(pressure coefficient), eq. (5) and its variants in pressure.rs
         let sp = match ctx.form {
-            pressure::PressureForm::Colagrossi => voli.mul(volj).mul(pi.add(prj)).mul(fk),
+            pressure::PressureForm::Colagrossi => pressure::colagrossi_of(voli, volj, pi, prj, fk),
             pressure::PressureForm::DensityWeighted => {
                 let rhoj = unsafe { V::gather_at(rhob, idx) };
-                let pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
-                volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
+                let pt = pressure::weighted_pressure_of(pi, prj, rhoi, rhoj);
+                pressure::weighted_of(voli, volj, pt, fk)
             }
             pressure::PressureForm::Split => {
                 let rhoj = unsafe { V::gather_at(rhob, idx) };
-                let mut pt = rhoj.mul_add(pi, rhoi.mul(prj)).div(rhoi.add(rhoj));
+                let mut pt = pressure::weighted_pressure_of(pi, prj, rhoi, rhoj);
                 let cross = other & fluid;
                 if !PURE && cross != 0 && !ctx.p_own.is_empty() {
                     // density-weighted smooth parts, shared fluctuations
                     let (oi, oj) = (cpu.splat(ctx.p_own[i]), unsafe {
                         V::gather_at(ctx.p_own.as_ptr(), idx)
                     });
-                    let half = cpu.splat(0.5);
-                    let smooth = rhoj.mul_add(oi, rhoi.mul(oj)).div(rhoi.add(rhoj));
-                    let fluct = half.mul(pi.sub(oi).add(prj.sub(oj)));
-                    pt = pt.keep(!cross).add(smooth.add(fluct).keep(cross));
+                    let split = pressure::split_pressure_of(pi, prj, oi, oj, rhoi, rhoj);
+                    pt = pt.keep(!cross).add(split.keep(cross));
                 }
-                volj.mul_add(volj, voli.mul(voli)).mul(pt).mul(fk)
+                pressure::weighted_of(voli, volj, pt, fk)
             }
         }
         .keep(fluid);

@@ -29,6 +29,7 @@
 //!   (arithmetic viscosity mean), ×5.1e10 (harmonic); with this form ×0.023
 //!   and ×0.10. Measurements: docs/verification.md.
 
+use crate::simd::{Real, Unfused};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,7 +41,11 @@ pub enum PressureForm {
 }
 
 /// Scalar coefficient s with `F_ij = s · (x_i − x_j)`, given the kernel's
-/// `F(r)` (∇W = F r).
+/// `F(r)` (∇W = F r): `−`[`colagrossi_of`] or `−`[`weighted_of`] of
+/// [`weighted_pressure_of`], for the wall pairs (the lane loop of
+/// [`super::forces`] calls the same functions on lanes). Evaluated
+/// [`Unfused`], as the wall pairs always were, so wall cases keep their
+/// bits.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn pair_coefficient(
@@ -53,13 +58,46 @@ pub fn pair_coefficient(
     rj: f64,
     f: f64,
 ) -> f64 {
-    match form {
-        PressureForm::Colagrossi => -(vi * vj) * (pi + pj) * f,
+    let u = Unfused;
+    let s = match form {
+        PressureForm::Colagrossi => colagrossi_of(u(vi), u(vj), u(pi), u(pj), u(f)),
         PressureForm::DensityWeighted | PressureForm::Split => {
-            let pt = (rj * pi + ri * pj) / (ri + rj);
-            -(vi * vi + vj * vj) * pt * f
+            let pt = weighted_pressure_of(u(pi), u(pj), u(ri), u(rj));
+            weighted_of(u(vi), u(vj), pt, u(f))
         }
-    }
+    };
+    -s.0
+}
+
+/// Eq. (5), Colagrossi & Landrini: `V_i V_j (p_i + p_j) F`, the pair
+/// force's coefficient with its sign reversed (`F_ij = −… x_ij`); one
+/// value or eight lanes alike.
+#[inline(always)]
+pub fn colagrossi_of<T: Real>(vi: T, vj: T, pi: T, pj: T, f: T) -> T {
+    vi.times(vj).times(pi.plus(pj)).times(f)
+}
+
+/// The density-weighted form, `(V_i² + V_j²) p̃_ij F`, the coefficient with
+/// its sign reversed, for an inter-particle pressure `pt`
+/// ([`weighted_pressure_of`] or [`split_pressure_of`]).
+#[inline(always)]
+pub fn weighted_of<T: Real>(vi: T, vj: T, pt: T, f: T) -> T {
+    vj.times_plus(vj, vi.times(vi)).times(pt).times(f)
+}
+
+/// `p̃_ij = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j)` (Hu & Adams 2006).
+#[inline(always)]
+pub fn weighted_pressure_of<T: Real>(pi: T, pj: T, ri: T, rj: T) -> T {
+    rj.times_plus(pi, ri.times(pj)).over(ri.plus(rj))
+}
+
+/// The split form's `p̃_ij` of a pair of two fluids: the smooth pressures
+/// `P_i`, `P_j` density-weighted, the fluctuations shared,
+/// `(ρ_j P_i + ρ_i P_j)/(ρ_i + ρ_j) + ((p_i − P_i) + (p_j − P_j))/2`.
+#[inline(always)]
+pub fn split_pressure_of<T: Real>(pi: T, pj: T, own_i: T, own_j: T, ri: T, rj: T) -> T {
+    let fluct = pi.lit(0.5).times(pi.minus(own_i).plus(pj.minus(own_j)));
+    weighted_pressure_of(own_i, own_j, ri, rj).plus(fluct)
 }
 
 /// The Shepard mean pressure of each fluid particle's own fluid in its
