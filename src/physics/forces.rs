@@ -11,7 +11,8 @@
 //! of the lanes and added one by one after them ([`wall_pair`]; a call
 //! inside the lane loop keeps its sums in memory), the curvature sums of
 //! interface particles run in a second lane loop over the same list
-//! ([`curvature_sums`]). The list is the density pass's within-support
+//! ([`surface::curvature_sums_with`], with the curvature and the CSF force
+//! of `surface.rs`). The list is the density pass's within-support
 //! list. A particle of the bulk, whose list holds only fluid of its own
 //! phase ([`NeighborList::is_pure`]), takes a variant without the tag and
 //! μ̃ gathers and the sum towards other phases, with the same bits. What
@@ -23,7 +24,7 @@
 //! pressure form reads the own-fluid Shepard pressures of
 //! [`pressure::own_pressure_pass`] in the lanes.
 
-use super::{Model, pressure, viscosity};
+use super::{Model, pressure, surface, viscosity};
 use crate::boundary::walls;
 use crate::neighbors::NeighborList;
 use crate::particles::{FLUID, MAX_PHASES, PHASE_TAG, Particles, WALL_TAG, is_wall, particle_tags};
@@ -199,13 +200,19 @@ pub fn force_pass_with<const D: usize>(
             }
             // curvature sums for each interface of i
             let (num, den) = if iface {
-                let cc = CurvCtx {
+                let cc = surface::CurvCtx {
+                    x,
+                    vol,
+                    tag: &tag,
                     normal,
                     nmag,
                     per_fluid,
+                    kernel: k,
+                    np,
                 };
-                // SAFETY: as for the pair sums above
-                unsafe { curvature_sums_with(lanes, &ctx, &cc, &pc, list) }
+                // SAFETY: as for the pair sums above; the normals hold np
+                // entries per particle (asserted above)
+                unsafe { surface::curvature_sums_with(lanes, &cc, i, phi, list) }
             } else {
                 ([0.0; MAX_PHASES], [0.0; MAX_PHASES])
             };
@@ -217,31 +224,21 @@ pub fn force_pass_with<const D: usize>(
                 if mag == 0.0 || den[q] == 0.0 {
                     continue;
                 }
-                let mut kappa = -(dim - 1.0) * num[q] / den[q];
-                if !model.plane_table.is_empty() {
-                    // curvature of the interface, not of the level set
-                    // through particle i (see surface.rs); the own colour's
-                    // normal points the other way (into phase phi)
-                    let (frac, side) = if q == phi {
-                        (
-                            (0..np)
-                                .filter(|&m| m != phi)
-                                .map(|m| cfrac[i * np + m])
-                                .sum(),
-                            -1.0,
-                        )
-                    } else {
-                        (cfrac[i * np + q], 1.0)
-                    };
-                    let dist =
-                        crate::kernel::distance_from_fraction(&model.plane_table, k.support, frac);
-                    kappa /= (1.0 + side * dist * kappa / (dim - 1.0)).max(0.25);
-                }
-                let sigma = match &model.phase_sigma {
-                    Some(ps) => ps[q],
-                    None => model.sigma[phi][q],
-                };
-                axpy(&mut f, -sigma * kappa * mag * voli, &normal[i * np + q]);
+                let kappa = surface::interface_curvature(
+                    model,
+                    dim,
+                    num[q],
+                    den[q],
+                    q,
+                    phi,
+                    cfrac.get(i * np..(i + 1) * np).unwrap_or_default(),
+                );
+                let sigma = surface::pair_sigma(model, phi, q);
+                axpy(
+                    &mut f,
+                    surface::csf_coefficient(sigma, kappa, mag, voli),
+                    &normal[i * np + q],
+                );
                 if mag > best {
                     best = mag;
                     *curv_i = kappa;
@@ -579,100 +576,6 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
     }
 }
 
-/// What the curvature sums read besides [`Ctx`]: the normals and their
-/// magnitudes of the normal pass, `np` per particle.
-struct CurvCtx<'a, const D: usize> {
-    normal: &'a [[f64; D]],
-    nmag: &'a [f64],
-    per_fluid: bool,
-}
-
-/// The curvature sums (10) of interface particle i, for each interface q
-/// of i (`nmag[i][q] > 0`): `num[q] = Σ_j (n_i − s n_j)·x_ij F_ij V_j` and
-/// `den[q] = Σ_j |F_ij| (r² − (x_ij·n_i)²) V_j` (the tangential part, see
-/// `surface.rs`), over the fluid neighbours with a normal of that
-/// interface: n_j of colour q (s = 1) where j is of i's phase or the
-/// per-fluid form is used, else n_j of colour phi_i (s = −1) where j is of
-/// phase q. Eight neighbours at a time; walls are masked out.
-///
-/// # Safety
-/// As [`pair_sums`]; `normal` and `nmag` hold `np` entries per particle of
-/// `ctx`.
-#[inline(always)]
-unsafe fn curvature_sums<V: Lanes, const D: usize>(
-    cpu: crate::simd::Cpu<V>,
-    ctx: &Ctx<'_, D>,
-    cc: &CurvCtx<'_, D>,
-    pc: &PairCtx<'_>,
-    list: &[u32],
-) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) {
-    let (i, phi, np) = (pc.i, pc.phi, ctx.np);
-    let xi = ctx.x[i];
-    let xb = ctx.x.as_ptr() as *const f64;
-    let nb = cc.normal.as_ptr() as *const f64;
-    let magb = cc.nmag.as_ptr();
-    let (volb, tagb) = (ctx.vol.as_ptr(), ctx.tag.as_ptr());
-    let active: [bool; MAX_PHASES] = std::array::from_fn(|q| q < np && cc.nmag[i * np + q] != 0.0);
-    let zero = cpu.splat(0.0);
-    let one = cpu.splat(1.0);
-    let mut num = [zero; MAX_PHASES];
-    let mut den = [zero; MAX_PHASES];
-    // SAFETY (each gather below): the entries of `list` index the
-    // arrays (this function's contract)
-    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
-        let tag = unsafe { V::gather_i32(tagb, idx) };
-        let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-        let phj = V::idx_and(tag, PHASE_TAG);
-        let fluid = valid & !wall;
-        let mut d = [zero; D];
-        let mut r2 = zero;
-        for c in 0..D {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
-            r2 = d[c].mul_add(d[c], r2);
-        }
-        let fk = ctx.kernel.f_lanes(r2);
-        let volj = unsafe { V::gather_at(volb, idx) };
-        let fv = fk.mul(volj);
-        let afv = fk.max0().add(zero.sub(fk).max0()).mul(volj);
-        let same = V::idx_eq(phj, phi as i32);
-        for q in 0..np {
-            if !active[q] {
-                continue;
-            }
-            // lanes reading n_j of colour q (a) or of colour phi (b)
-            let a = fluid & if cc.per_fluid { 0xff } else { same };
-            let b = fluid & !a & V::idx_eq(phj, q as i32);
-            let nidx = V::idx_select(
-                a,
-                V::idx_scale(idx, np as i32, q as i32),
-                V::idx_scale(idx, np as i32, phi as i32),
-            );
-            let magj = unsafe { V::gather_at(magb, nidx) };
-            let m = (a | b) & zero.lt(magj);
-            if m == 0 {
-                continue;
-            }
-            let sign = one.keep(a).sub(one.keep(b));
-            let ni = &cc.normal[i * np + q];
-            let mut dn = zero;
-            let mut rn = zero;
-            for c in 0..D {
-                let nj = unsafe { V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32)) };
-                let diff = cpu.splat(ni[c]).sub(sign.mul(nj));
-                dn = diff.mul_add(d[c], dn);
-                rn = d[c].mul_add(cpu.splat(ni[c]), rn);
-            }
-            num[q] = num[q].add(dn.mul(fv).keep(m));
-            den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
-        }
-    });
-    (
-        std::array::from_fn(|q| num[q].sum()),
-        std::array::from_fn(|q| den[q].sum()),
-    )
-}
-
 /// The terms of a wall neighbour j on fluid particle i: the pressure and
 /// viscous forces (its extrapolated pressure and velocity, the fluid's
 /// density; boundary::walls) and the repulsion's acceleration.
@@ -758,10 +661,3 @@ crate::lane_dispatch!(unsafe fn pair_sums_with[const D: usize, const PURE: bool,
     pc: &PairCtx<'_>,
     list: &[u32],
 ) -> PairSums<D> = pair_sums[D, PURE, LEVELS]);
-
-crate::lane_dispatch!(unsafe fn curvature_sums_with[const D: usize](
-    ctx: &Ctx<'_, D>,
-    cc: &CurvCtx<'_, D>,
-    pc: &PairCtx<'_>,
-    list: &[u32],
-) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) = curvature_sums[D]);

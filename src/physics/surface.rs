@@ -480,3 +480,163 @@ fn contact_line_correction<const D: usize>(
     }
     nrm[c] = std::array::from_fn(|m| cg * nt[m] + sg * u[m] / un);
 }
+
+/// What the curvature sums read: positions, volumes, the tags of
+/// [`crate::particles::particle_tags`] and the normals and their
+/// magnitudes of the normal pass (`np` per particle).
+pub(crate) struct CurvCtx<'a, const D: usize> {
+    pub x: &'a [[f64; D]],
+    pub vol: &'a [f64],
+    pub tag: &'a [i32],
+    pub normal: &'a [[f64; D]],
+    pub nmag: &'a [f64],
+    /// The per-fluid form (see the module docs).
+    pub per_fluid: bool,
+    pub kernel: crate::kernel::Kernel,
+    pub np: usize,
+}
+
+/// The curvature sums (10) of interface particle i, for each interface q
+/// of i (`nmag[i][q] > 0`): `num[q] = Σ_j (n_i − s n_j)·x_ij F_ij V_j` and
+/// `den[q] = Σ_j |F_ij| (r² − (x_ij·n_i)²) V_j` (the tangential part, see the
+/// module docs), over the fluid neighbours with a normal of that
+/// interface: n_j of colour q (s = 1) where j is of i's phase or the
+/// per-fluid form is used, else n_j of colour phi_i (s = −1) where j is of
+/// phase q. Eight neighbours at a time; walls are masked out.
+///
+/// # Safety
+/// Every entry of `list` must index `x`, `vol` and `tag` of `cc`, and
+/// `normal` and `nmag` hold `np` entries per particle: the gathers read
+/// them without bounds checks.
+#[inline(always)]
+unsafe fn curvature_sums<V: Lanes, const D: usize>(
+    cpu: crate::simd::Cpu<V>,
+    cc: &CurvCtx<'_, D>,
+    i: usize,
+    phi: usize,
+    list: &[u32],
+) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) {
+    let np = cc.np;
+    let xi = cc.x[i];
+    let xb = cc.x.as_ptr() as *const f64;
+    let nb = cc.normal.as_ptr() as *const f64;
+    let magb = cc.nmag.as_ptr();
+    let (volb, tagb) = (cc.vol.as_ptr(), cc.tag.as_ptr());
+    let active: [bool; MAX_PHASES] = std::array::from_fn(|q| q < np && cc.nmag[i * np + q] != 0.0);
+    let zero = cpu.splat(0.0);
+    let one = cpu.splat(1.0);
+    let mut num = [zero; MAX_PHASES];
+    let mut den = [zero; MAX_PHASES];
+    // SAFETY (each gather below): the entries of `list` index the
+    // arrays (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let tag = unsafe { V::gather_i32(tagb, idx) };
+        let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+        let phj = V::idx_and(tag, PHASE_TAG);
+        let fluid = valid & !wall;
+        let mut d = [zero; D];
+        let mut r2 = zero;
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
+            r2 = d[c].mul_add(d[c], r2);
+        }
+        let fk = cc.kernel.f_lanes(r2);
+        let volj = unsafe { V::gather_at(volb, idx) };
+        let fv = fk.mul(volj);
+        let afv = fk.max0().add(zero.sub(fk).max0()).mul(volj);
+        let same = V::idx_eq(phj, phi as i32);
+        for q in 0..np {
+            if !active[q] {
+                continue;
+            }
+            // lanes reading n_j of colour q (a) or of colour phi (b)
+            let a = fluid & if cc.per_fluid { 0xff } else { same };
+            let b = fluid & !a & V::idx_eq(phj, q as i32);
+            let nidx = V::idx_select(
+                a,
+                V::idx_scale(idx, np as i32, q as i32),
+                V::idx_scale(idx, np as i32, phi as i32),
+            );
+            let magj = unsafe { V::gather_at(magb, nidx) };
+            let m = (a | b) & zero.lt(magj);
+            if m == 0 {
+                continue;
+            }
+            let sign = one.keep(a).sub(one.keep(b));
+            let ni = &cc.normal[i * np + q];
+            let mut dn = zero;
+            let mut rn = zero;
+            for c in 0..D {
+                let nj = unsafe { V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32)) };
+                let diff = cpu.splat(ni[c]).sub(sign.mul(nj));
+                dn = diff.mul_add(d[c], dn);
+                rn = d[c].mul_add(cpu.splat(ni[c]), rn);
+            }
+            num[q] = num[q].add(dn.mul(fv).keep(m));
+            den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
+        }
+    });
+    (
+        std::array::from_fn(|q| num[q].sum()),
+        std::array::from_fn(|q| den[q].sum()),
+    )
+}
+
+crate::lane_dispatch!(pub(crate) unsafe fn curvature_sums_with[const D: usize](
+    cc: &CurvCtx<'_, D>,
+    i: usize,
+    phi: usize,
+    list: &[u32],
+) -> ([f64; MAX_PHASES], [f64; MAX_PHASES]) = curvature_sums[D]);
+
+/// The curvature of interface q of particle i (phase phi) from its sums,
+/// `κ = −(d−1) num/den`, then, where the model has the plane table, the
+/// distance correction `κ / (1 + side δ κ/(d−1))` (limited below by 1/4)
+/// with δ from the smoothed colour `cfrac` of the other side (the module
+/// docs: the curvature of the interface, not of the level set through
+/// x_i; the own colour's normal points the other way, into phi).
+pub(crate) fn interface_curvature(
+    model: &Model,
+    dim: f64,
+    num: f64,
+    den: f64,
+    q: usize,
+    phi: usize,
+    cfrac: &[f64],
+) -> f64 {
+    let mut kappa = -(dim - 1.0) * num / den;
+    if !model.plane_table.is_empty() {
+        let (frac, side) = if q == phi {
+            (
+                (0..cfrac.len())
+                    .filter(|&m| m != phi)
+                    .map(|m| cfrac[m])
+                    .sum(),
+                -1.0,
+            )
+        } else {
+            (cfrac[q], 1.0)
+        };
+        let dist =
+            crate::kernel::distance_from_fraction(&model.plane_table, model.kernel.support, frac);
+        kappa /= (1.0 + side * dist * kappa / (dim - 1.0)).max(0.25);
+    }
+    kappa
+}
+
+/// σ of interface q of a particle of phase phi: the per-fluid tension σ_q
+/// in the per-fluid form, else the pair's σ_{phi,q}.
+pub(crate) fn pair_sigma(model: &Model, phi: usize, q: usize) -> f64 {
+    match &model.phase_sigma {
+        Some(ps) => ps[q],
+        None => model.sigma[phi][q],
+    }
+}
+
+/// The CSF force (10) of one interface, `F_i = −σ κ |n| n̂ V_i`, as the
+/// coefficient of the unit normal n̂.
+#[inline(always)]
+pub(crate) fn csf_coefficient(sigma: f64, kappa: f64, mag: f64, voli: f64) -> f64 {
+    -sigma * kappa * mag * voli
+}
