@@ -1080,6 +1080,20 @@ impl Case {
 
     /// Checks every value; the message names the key and what is allowed.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_case_table()?;
+        self.validate_time_step()?;
+        self.validate_boundaries()?;
+        self.validate_resolution()?;
+        self.validate_numerics()?;
+        self.validate_fluids()?;
+        self.validate_initial()?;
+        self.validate_regions()?;
+        self.validate_geometry()?;
+        Ok(())
+    }
+
+    /// The `[case]` table: dimension, end time, output and checkpoint intervals.
+    fn validate_case_table(&self) -> Result<(), String> {
         let d = self.case.dim;
         if d != 2 && d != 3 {
             return Err(format!("key `case.dim`: must be 2 or 3 (got {d})"));
@@ -1109,6 +1123,11 @@ impl Case {
         if self.case.checkpoints_kept == Some(0) {
             return Err("key `case.checkpoints_kept`: must be at least 1 (got 0)".into());
         }
+        Ok(())
+    }
+
+    /// The time-step keys of `[numerics]`: a fixed step, the density bound and the step floor.
+    fn validate_time_step(&self) -> Result<(), String> {
         if let Some(v) = self.numerics.fixed_dt {
             positive("numerics.fixed_dt", v)?;
             if v > self.case.end_time {
@@ -1132,6 +1151,12 @@ impl Case {
                 "key `numerics.dt_floor`: must lie in (0, 1) (a fraction of the first time step; got {f})"
             ));
         }
+        Ok(())
+    }
+
+    /// The `[domain]`, `[[wall]]`, `[[open]]` tables and symmetry planes: every non-periodic face closed, the wall repulsion in range.
+    fn validate_boundaries(&self) -> Result<(), String> {
+        let d = self.case.dim;
         vec_len("domain.lo", &self.domain.lo, d)?;
         vec_len("domain.hi", &self.domain.hi, d)?;
         for k in 0..d {
@@ -1252,6 +1277,12 @@ impl Case {
                 "key `numerics.wall_repulsion_strength`: allowed 0 … 100 (got {v})"
             ));
         }
+        Ok(())
+    }
+
+    /// The `[resolution]` table: `dx` or `particles_per_diameter`.
+    fn validate_resolution(&self) -> Result<(), String> {
+        let d = self.case.dim;
         match (self.resolution.dx, self.resolution.particles_per_diameter) {
             (Some(_), Some(_)) => {
                 return Err(
@@ -1294,6 +1325,12 @@ impl Case {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The `[numerics]` table's other keys.
+    fn validate_numerics(&self) -> Result<(), String> {
+        let d = self.case.dim;
         let nu = &self.numerics;
         if let Some(v) = nu.h_over_dx
             && !(0.8..=3.0).contains(&v)
@@ -1355,6 +1392,11 @@ impl Case {
         if let Some(g) = &nu.body_force {
             vec_len("numerics.body_force", g, d)?;
         }
+        Ok(())
+    }
+
+    /// The `[[fluid]]` tables and `[surface_tension]`.
+    fn validate_fluids(&self) -> Result<(), String> {
         if self.fluid.is_empty() {
             return Err("table `[[fluid]]`: at least one fluid is needed".into());
         }
@@ -1416,6 +1458,12 @@ impl Case {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The `[initial]` table: background fluid, velocity, load.
+    fn validate_initial(&self) -> Result<(), String> {
+        let d = self.case.dim;
         if self.fluid_index(&self.initial.fluid).is_none() {
             return Err(format!(
                 "key `initial.fluid`: unknown fluid {:?} (fluids: {})",
@@ -1459,6 +1507,12 @@ impl Case {
                 );
             }
         }
+        Ok(())
+    }
+
+    /// The `[[region]]` tables and `[refinement]`.
+    fn validate_regions(&self) -> Result<(), String> {
+        let d = self.case.dim;
         for (i, r) in self.region.iter().enumerate() {
             if self.fluid_index(&r.fluid).is_none() {
                 return Err(format!(
@@ -1472,7 +1526,12 @@ impl Case {
         if let Some(r) = &self.refinement {
             r.validate(self)?;
         }
-        // resolution against geometry
+        Ok(())
+    }
+
+    /// The resolution against the geometry: particles across the smallest sphere and along each axis, two kernel supports per axis.
+    fn validate_geometry(&self) -> Result<(), String> {
+        let d = self.case.dim;
         let dx = self.dx();
         if let Some(dmin) = self.smallest_diameter()
             && dmin / dx < 8.0
