@@ -453,6 +453,37 @@ struct Schedule {
 }
 
 impl Schedule {
+    /// After a step: writes the history row and the frame that are due
+    /// (advancing their next times past `sim.t`) and says whether a
+    /// checkpoint is due by simulated time (advancing its next time too).
+    fn write_due<const D: usize>(
+        &mut self,
+        o: &mut Outputs,
+        sim: &Simulation<D>,
+        iv: &Intervals,
+    ) -> Result<bool> {
+        let close = |a: f64, b: f64| b.is_finite() && (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
+        if sim.t >= self.next_hist || close(sim.t, self.next_hist) || close(sim.t, iv.t_end) {
+            o.row(sim, &mut self.meter)?;
+            while self.next_hist <= sim.t * (1.0 + 1e-9) {
+                self.next_hist += iv.hist;
+            }
+        }
+        if sim.t >= self.next_frame || close(sim.t, self.next_frame) {
+            o.frame(sim, &mut self.frames)?;
+            while self.next_frame <= sim.t * (1.0 + 1e-9) {
+                self.next_frame += iv.frame;
+            }
+        }
+        let by_time = sim.t >= self.next_checkpoint;
+        if by_time {
+            while self.next_checkpoint <= sim.t {
+                self.next_checkpoint += iv.ckpt;
+            }
+        }
+        Ok(by_time)
+    }
+
     fn save(&self, e: &mut Encoder, hist_bytes: u64, pvd: &[(f64, String)]) {
         e.tag("driver");
         e.f64(self.next_hist);
@@ -509,6 +540,55 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// The end of a run: the final frame, and the final checkpoint unless
+    /// the last step's is written (`saved_at`); a finished droplet run also
+    /// writes summary.json and report.md. An interrupted run writes its
+    /// checkpoint before the frame, which it does not list (a resumed run
+    /// then writes the frames the uninterrupted one would). Returns the
+    /// checkpoint written, if any.
+    fn close<const D: usize>(
+        &mut self,
+        sim: &Simulation<D>,
+        sched: &mut Schedule,
+        ending: Ending,
+        saved_at: u64,
+    ) -> Result<Option<PathBuf>> {
+        let mut saved = None;
+        if ending == Ending::Interrupted {
+            // the checkpoint first (it does not list the frame below, so a
+            // resumed run writes the frames the uninterrupted one would)
+            if saved_at != sim.step {
+                saved = Some(self.checkpoint(sim, sched)?);
+            }
+            let mut n = sched.frames;
+            if self.last_frame < sim.t {
+                self.frame(sim, &mut n)?;
+            }
+        } else {
+            // the final state is always a frame and a checkpoint (so that
+            // `--resume --set case.end_time=<later>` goes on from exactly here)
+            if self.last_frame < sim.t {
+                self.frame(sim, &mut sched.frames)?;
+            }
+            if saved_at != sim.step {
+                saved = Some(self.checkpoint(sim, sched)?);
+            }
+            if let Some(m) = self
+                .monitor
+                .as_ref()
+                .filter(|_| crate::parallel::world().is_root())
+            {
+                let json = serde_json::to_string_pretty(&m.summary())?;
+                crate::output::atomic::write_atomic(
+                    &self.out.join("summary.json"),
+                    json.as_bytes(),
+                )?;
+                crate::report::run_report(&self.out, None)?;
+            }
+        }
+        Ok(saved)
+    }
+
     fn row<const D: usize>(&mut self, sim: &Simulation<D>, meter: &mut FluxMeter) -> Result<()> {
         let mut r = vec![sim.t];
         if let Some(m) = self.monitor.as_mut() {
@@ -730,6 +810,156 @@ fn prepare_folder(out: &Path, start: Start) -> Result<std::fs::File> {
     Ok(lock)
 }
 
+/// The output and checkpoint intervals of a case (`case.*`, their
+/// defaults filled in), with the end time.
+struct Intervals {
+    t_end: f64,
+    hist: f64,
+    frame: f64,
+    ckpt: f64,
+    wall_ckpt: f64,
+    keep: usize,
+}
+
+impl Intervals {
+    fn of(case: &Case) -> Self {
+        let t_end = case.case.end_time;
+        Intervals {
+            t_end,
+            hist: case.case.history_interval.unwrap_or(t_end / 200.0),
+            frame: case.case.frame_interval.unwrap_or(t_end / 20.0),
+            ckpt: case.case.checkpoint_interval.unwrap_or(t_end / 10.0),
+            wall_ckpt: case.case.checkpoint_wall_interval.unwrap_or(600.0),
+            keep: case.case.checkpoints_kept.unwrap_or(3) as usize,
+        }
+    }
+}
+
+/// A new run: the simulation built from the case, history.csv created,
+/// the first row, frame and checkpoint written.
+fn start_fresh<const D: usize>(
+    case: &Case,
+    file: &str,
+    out: &Path,
+    columns: &[String],
+    iv: &Intervals,
+    case_hash: u64,
+) -> Result<(Simulation<D>, Schedule, Outputs, PathBuf)> {
+    let comm = crate::parallel::world();
+    let root = comm.is_root();
+    let infinite_if_zero = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+    let sim = build::simulation::<D>(case, file)?;
+    let mut sched = Schedule {
+        next_hist: iv.hist,
+        next_frame: infinite_if_zero(iv.frame),
+        next_checkpoint: infinite_if_zero(iv.ckpt),
+        frames: 0,
+        meter: FluxMeter::default(),
+    };
+    let hist = if root {
+        HistoryWriter::create(&out.join("history.csv"), columns)
+            .map(Some)
+            .map_err(anyhow::Error::from)
+    } else {
+        Ok(None)
+    };
+    let hist = agree(comm, hist)?;
+    let mut o = Outputs {
+        out: out.to_path_buf(),
+        hist,
+        pvd: root.then(|| PvdWriter::new(&out.join("frames.pvd"))),
+        last_frame: f64::NEG_INFINITY,
+        monitor: DropletMonitor::new(case),
+        case_hash,
+        keep: iv.keep,
+    };
+    o.row(&sim, &mut sched.meter)?;
+    o.frame(&sim, &mut sched.frames)?;
+    let first = o.checkpoint(&sim, &sched)?;
+    Ok((sim, sched, o, first))
+}
+
+/// The error of a run that diverged: the message of `e`, the fluids, the
+/// diagnostic frame written (per rank in a parallel run) and how to go on
+/// from the last good checkpoint.
+fn diverged<const D: usize>(
+    sim: &Simulation<D>,
+    case: &Case,
+    file: &str,
+    out: &Path,
+    e: impl std::fmt::Display,
+    last_checkpoint: &Option<PathBuf>,
+) -> anyhow::Error {
+    let comm = crate::parallel::world();
+    let diag = if comm.is_parallel() {
+        out.join(format!("diverged_r{:04}.vtu", comm.rank()))
+    } else {
+        out.join("diverged.vtu")
+    };
+    let frame = match write_frame(sim, &diag) {
+        Ok(()) => format!("the state as it diverged: {}", diag.display()),
+        Err(w) => format!("the diagnostic frame could not be written: {w}"),
+    };
+    let names: Vec<String> = case
+        .fluid
+        .iter()
+        .enumerate()
+        .map(|(i, f)| format!("{i} = {}", f.name))
+        .collect();
+    RunError::Unstable(format!(
+        "{file}: {e}\n  fluids: {}\n  {frame}\n  last good checkpoint: {}\n  to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",
+        names.join(", "),
+        last_checkpoint
+            .as_ref()
+            .map_or("none".into(), |p| p.display().to_string()),
+        out.display()
+    ))
+    .into()
+}
+
+/// The terminal's progress bar (rank 0, when asked for) with the step
+/// rate it shows.
+struct Bar {
+    bar: Option<indicatif::ProgressBar>,
+    last: (std::time::Instant, u64),
+    rate: f64,
+}
+
+impl Bar {
+    fn new(opts: &RunOptions, root: bool, step: u64) -> Self {
+        let bar = (opts.progress && root).then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Bar {
+            bar,
+            last: (std::time::Instant::now(), step),
+            rate: 0.0,
+        }
+    }
+
+    fn update(&mut self, t: f64, t_end: f64, step: u64) {
+        if let Some(b) = &self.bar {
+            let el = self.last.0.elapsed().as_secs_f64();
+            if el > 0.5 {
+                self.rate = (step - self.last.1) as f64 / el;
+                self.last = (std::time::Instant::now(), step);
+            }
+            b.set_position((1000.0 * t / t_end) as u64);
+            b.set_message(format!(
+                "{t:.4e} s of {t_end:.4e} s, step {step}, {:.0} steps/s",
+                self.rate
+            ));
+        }
+    }
+}
+
 fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
     let wall = std::time::Instant::now();
     let out = &opts.out;
@@ -755,13 +985,8 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
         .map(|m| m.columns())
         .unwrap_or_default();
     columns.extend(history_columns(case));
-    let t_end = case.case.end_time;
-    let dt_hist = case.case.history_interval.unwrap_or(t_end / 200.0);
-    let dt_frame = case.case.frame_interval.unwrap_or(t_end / 20.0);
-    let dt_ckpt = case.case.checkpoint_interval.unwrap_or(t_end / 10.0);
-    let wall_ckpt = case.case.checkpoint_wall_interval.unwrap_or(600.0);
-    let keep = case.case.checkpoints_kept.unwrap_or(3) as usize;
-    let infinite_if_zero = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
+    let iv = Intervals::of(case);
+    let (t_end, wall_ckpt, keep) = (iv.t_end, iv.wall_ckpt, iv.keep);
 
     let (resumed_from, state) = match opts.start {
         Start::Resume { case_changed } => {
@@ -786,108 +1011,28 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     let (mut sim, mut sched, mut o) = match state {
         Some(s) => s,
         None => {
-            let sim = build::simulation::<D>(case, file)?;
-            let mut sched = Schedule {
-                next_hist: dt_hist,
-                next_frame: infinite_if_zero(dt_frame),
-                next_checkpoint: infinite_if_zero(dt_ckpt),
-                frames: 0,
-                meter: FluxMeter::default(),
-            };
-            let hist = if root {
-                HistoryWriter::create(&out.join("history.csv"), &columns)
-                    .map(Some)
-                    .map_err(anyhow::Error::from)
-            } else {
-                Ok(None)
-            };
-            let hist = agree(comm, hist)?;
-            let mut o = Outputs {
-                out: out.clone(),
-                hist,
-                pvd: root.then(|| PvdWriter::new(&out.join("frames.pvd"))),
-                last_frame: f64::NEG_INFINITY,
-                monitor: DropletMonitor::new(case),
-                case_hash,
-                keep,
-            };
-            o.row(&sim, &mut sched.meter)?;
-            o.frame(&sim, &mut sched.frames)?;
-            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
+            let (sim, sched, o, first) = start_fresh(case, file, out, &columns, &iv, case_hash)?;
+            last_checkpoint = Some(first);
             (sim, sched, o)
         }
     };
     if root {
         let _ = std::fs::remove_file(out.join("diverged.vtu"));
     }
-    let bar = if opts.progress && root {
-        let b = indicatif::ProgressBar::new(1000);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {percent:>3}% t = {msg} [{elapsed_precise} < {eta_precise}]",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        Some(b)
-    } else {
-        None
-    };
+    let mut bar = Bar::new(opts, root, sim.step);
     let mut log = ProgressLog::new(&sim, opts.log_interval);
-    let mut last_steps = (std::time::Instant::now(), sim.step);
     let mut last_wall_ckpt = std::time::Instant::now();
-    let mut rate = 0.0;
     let mut ending = Ending::Finished;
     let mut saved_at = sim.step;
     while sim.t < t_end * (1.0 - 1e-12) {
         let target = sched.next_hist.min(sched.next_frame).min(t_end);
         if let Err(e) = sim.step(Some(target)) {
-            if let Some(b) = &bar {
+            if let Some(b) = &bar.bar {
                 b.abandon();
             }
-            let diag = if comm.is_parallel() {
-                out.join(format!("diverged_r{:04}.vtu", comm.rank()))
-            } else {
-                out.join("diverged.vtu")
-            };
-            let frame = match write_frame(&sim, &diag) {
-                Ok(()) => format!("the state as it diverged: {}", diag.display()),
-                Err(w) => format!("the diagnostic frame could not be written: {w}"),
-            };
-            let names: Vec<String> = case
-                .fluid
-                .iter()
-                .enumerate()
-                .map(|(i, f)| format!("{i} = {}", f.name))
-                .collect();
-            return Err(RunError::Unstable(format!(
-                "{file}: {e}\n  fluids: {}\n  {frame}\n  last good checkpoint: {}\n  to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",
-                names.join(", "),
-                last_checkpoint
-                    .as_ref()
-                    .map_or("none".into(), |p| p.display().to_string()),
-                out.display()
-            ))
-            .into());
+            return Err(diverged(&sim, case, file, out, e, &last_checkpoint));
         }
-        let close = |a: f64, b: f64| b.is_finite() && (a - b).abs() <= 1e-9 * b.abs().max(1e-300);
-        if sim.t >= sched.next_hist || close(sim.t, sched.next_hist) || close(sim.t, t_end) {
-            o.row(&sim, &mut sched.meter)?;
-            while sched.next_hist <= sim.t * (1.0 + 1e-9) {
-                sched.next_hist += dt_hist;
-            }
-        }
-        if sim.t >= sched.next_frame || close(sim.t, sched.next_frame) {
-            o.frame(&sim, &mut sched.frames)?;
-            while sched.next_frame <= sim.t * (1.0 + 1e-9) {
-                sched.next_frame += dt_frame;
-            }
-        }
-        let by_time = sim.t >= sched.next_checkpoint;
-        if by_time {
-            while sched.next_checkpoint <= sim.t {
-                sched.next_checkpoint += dt_ckpt;
-            }
-        }
+        let by_time = sched.write_due(&mut o, &sim, &iv)?;
         // every rank decides with rank 0's clock
         let by_wall = comm
             .any(root && wall_ckpt > 0.0 && last_wall_ckpt.elapsed().as_secs_f64() >= wall_ckpt);
@@ -896,18 +1041,7 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
             last_wall_ckpt = std::time::Instant::now();
             saved_at = sim.step;
         }
-        if let Some(b) = &bar {
-            let el = last_steps.0.elapsed().as_secs_f64();
-            if el > 0.5 {
-                rate = (sim.step - last_steps.1) as f64 / el;
-                last_steps = (std::time::Instant::now(), sim.step);
-            }
-            b.set_position((1000.0 * sim.t / t_end) as u64);
-            b.set_message(format!(
-                "{:.4e} s of {:.4e} s, step {}, {:.0} steps/s",
-                sim.t, t_end, sim.step, rate
-            ));
-        }
+        bar.update(sim.t, t_end, sim.step);
         log.maybe_print(&sim, t_end);
         if comm.any(opts.stop.load(Ordering::SeqCst)) {
             if root {
@@ -919,32 +1053,10 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
             break;
         }
     }
-    if ending == Ending::Interrupted {
-        // the checkpoint first (it does not list the frame below, so a
-        // resumed run writes the frames the uninterrupted one would)
-        if saved_at != sim.step {
-            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
-        }
-        let mut n = sched.frames;
-        if o.last_frame < sim.t {
-            o.frame(&sim, &mut n)?;
-        }
-    } else {
-        // the final state is always a frame and a checkpoint (so that
-        // `--resume --set case.end_time=<later>` goes on from exactly here)
-        if o.last_frame < sim.t {
-            o.frame(&sim, &mut sched.frames)?;
-        }
-        if saved_at != sim.step {
-            last_checkpoint = Some(o.checkpoint(&sim, &sched)?);
-        }
-        if let Some(m) = o.monitor.as_ref().filter(|_| root) {
-            let json = serde_json::to_string_pretty(&m.summary())?;
-            crate::output::atomic::write_atomic(&out.join("summary.json"), json.as_bytes())?;
-            crate::report::run_report(out, None)?;
-        }
+    if let Some(p) = o.close(&sim, &mut sched, ending, saved_at)? {
+        last_checkpoint = Some(p);
     }
-    if let Some(b) = bar {
+    if let Some(b) = bar.bar {
         b.finish();
     }
     let mut counts = [

@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""Issue 18 item 4 from droplet histories: for each run the early drag (as
+../3d-fuel-we10-ablation/early_drag.py), d_cross and d_str every 0.1 t* after
+the load, the first maximum of d_cross (above 1.02) and the first minimum of
+d_str (below 0.98): the running extreme, taken once the curve has turned back
+by more than 0.02 d0 (smaller wiggles are the capillary oscillation),
+the first detached liquid particle; then, for successive runs, the change of
+d_cross at every 0.1 t* (item 4: the changes should shrink with resolution).
+
+Usage: convergence.py [--rho-l 825] LABEL=FOLDER/history.csv ...
+(runs in order of resolution; --rho-l 1000 for the water drop)."""
+import csv, math, sys
+
+RHO_G = 9.95
+args = sys.argv[1:]
+rho_l = 825.0
+if args[:1] == ["--rho-l"]:
+    rho_l, args = float(args[1]), args[2:]
+
+
+def rows(path):
+    out = []
+    for r in csv.DictReader(open(path)):
+        out.append({k: float(v) for k, v in r.items() if v != ""})
+    return [r for r in out if "u_c_over_u0" in r]
+
+
+def cd(r, a, b):
+    pts = [(x["t_over_tstar"], x["u_c_over_u0"]) for x in r if a <= x["t_over_tstar"] <= b]
+    if len(pts) < 3:
+        return float("nan")
+    mx = sum(p[0] for p in pts) / len(pts)
+    my = sum(p[1] for p in pts) / len(pts)
+    slope = sum((p[0] - mx) * (p[1] - my) for p in pts) / sum((p[0] - mx) ** 2 for p in pts)
+    return 4 / 3 * math.sqrt(rho_l / RHO_G) * slope / (1 - my) ** 2
+
+
+def at(r, t, key):
+    x = min(r, key=lambda x: abs(x["t_over_tstar"] - t))
+    return x[key] if abs(x["t_over_tstar"] - t) < 0.02 else float("nan")
+
+
+def first_extreme(r, key, sign):
+    """First maximum (sign 1) above 1.02 or minimum (sign -1) below 0.98 after
+    the load: the running extreme once the value has turned back by 0.02."""
+    best, tb = None, None
+    for x in r:
+        if x["t_over_tstar"] <= 0 or sign * (x[key] - 1) < 0.02:
+            continue
+        v = sign * x[key]
+        if best is None or v > best:
+            best, tb = v, x["t_over_tstar"]
+        elif v < best - 0.02:
+            return sign * best, tb
+    return None, None
+
+
+times = [round(0.1 * k, 1) for k in range(1, 17)]
+runs = []
+for a in args:
+    label, path = a.split("=", 1)
+    r = rows(path)
+    runs.append((label, r))
+    det = [x["t_over_tstar"] for x in r if x.get("detached_liquid_particles", 0) > 0 and x["t_over_tstar"] > 0]
+    cmax, tcmax = first_extreme(r, "d_cross_y_over_d0", 1)
+    smin, tsmin = first_extreme(r, "d_str_over_d0", -1)
+    end = r[-1]["t_over_tstar"]
+    print(f"{label}: to {end:.2f} t*; Cd 0.1-0.5 {cd(r, .1, .5):.2f}, 0.1-0.3 {cd(r, .1, .3):.2f}, "
+          f"0.3-0.5 {cd(r, .3, .5):.2f}; first detached {f'{det[0]:.3f} t*' if det else 'none'}; "
+          + (f"first d_cross max {cmax:.3f} at {tcmax:.2f} t*" if cmax else "d_cross still rising")
+          + "; " + (f"first d_str min {smin:.3f} at {tsmin:.2f} t*" if smin else "d_str still falling"))
+print("t/t*   " + "  ".join(f"{l:>14}" for l, _ in runs) + "   changes of d_cross")
+for t in times:
+    v = [at(r, t, "d_cross_y_over_d0") for _, r in runs]
+    s = [at(r, t, "d_str_over_d0") for _, r in runs]
+    if all(math.isnan(x) for x in v):
+        continue
+    ch = [v[k + 1] - v[k] for k in range(len(v) - 1)]
+    print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   "
+          + "  ".join(f"{c:+.3f}" for c in ch))
