@@ -905,6 +905,52 @@ mod x86avx2 {
     }
 }
 
+/// The separations `x_i − x_j` of the eight neighbours `idx` from `xi` (`x`
+/// a `[f64; D]` array at `base`) and their squared lengths, summed with
+/// fused multiply-adds (the colour and curvature sums).
+///
+/// # Safety
+/// Every `base + idx[l] D + c` must be a readable f64.
+#[inline(always)]
+pub unsafe fn separations<V: Lanes, const D: usize>(
+    cpu: Cpu<V>,
+    xi: &[f64; D],
+    base: *const f64,
+    idx: V::Idx,
+) -> ([V; D], V) {
+    let mut d = [cpu.splat(0.0); D];
+    let mut r2 = cpu.splat(0.0);
+    for c in 0..D {
+        let ic = V::idx_scale(idx, D as i32, c as i32);
+        // SAFETY: passed on from the caller
+        d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
+        r2 = d[c].mul_add(d[c], r2);
+    }
+    (d, r2)
+}
+
+/// The squared distances of the eight neighbours `idx` from `xi`, with
+/// separate products and sums (the density loops).
+///
+/// # Safety
+/// As [`separations`].
+#[inline(always)]
+pub unsafe fn distances2<V: Lanes, const D: usize>(
+    cpu: Cpu<V>,
+    xi: &[f64; D],
+    base: *const f64,
+    idx: V::Idx,
+) -> V {
+    let mut r2 = cpu.splat(0.0);
+    for c in 0..D {
+        let ic = V::idx_scale(idx, D as i32, c as i32);
+        // SAFETY: passed on from the caller
+        let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
+        r2 = r2.add(d.mul(d));
+    }
+    r2
+}
+
 /// Which [`Lanes`] type the loops use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Impl {

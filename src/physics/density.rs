@@ -142,12 +142,7 @@ unsafe fn kernel_sum<V: Lanes, const D: usize>(
     // SAFETY (each gather below): the entries of `list` index the
     // arrays (this function's contract)
     crate::for_blocks!(cpu, list, fill, |idx, valid| {
-        let mut r2 = cpu.splat(0.0);
-        for c in 0..D {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
-            r2 = r2.add(d.mul(d));
-        }
+        let r2 = unsafe { crate::simd::distances2(cpu, xi, base, idx) };
         let (w, within) = k.w_lanes(r2);
         acc = acc.add(w.keep(valid));
         let k = V::compress(idx, within & valid, dst.room());
@@ -192,12 +187,7 @@ unsafe fn kernel_sum_levels<V: Lanes, const D: usize>(
     // SAFETY (each gather below): the entries of `list` index the
     // arrays (this function's contract)
     crate::for_blocks!(cpu, list, fill, |idx, valid| {
-        let mut r2 = cpu.splat(0.0);
-        for c in 0..D {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
-            r2 = r2.add(d.mul(d));
-        }
+        let r2 = unsafe { crate::simd::distances2(cpu, xi, base, idx) };
         let lj = unsafe { V::gather_i32(lev.as_ptr(), idx) };
         let s = cpu
             .splat(si)

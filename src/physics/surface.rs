@@ -371,13 +371,7 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
             differing += differ.count_ones() as usize;
             let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
             any_wall |= wall & differ;
-            let mut d = [zero; D];
-            let mut r2 = zero;
-            for c in 0..D {
-                let ic = V::idx_scale(idx, D as i32, c as i32);
-                d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
-                r2 = d[c].mul_add(d[c], r2);
-            }
+            let (d, r2) = unsafe { crate::simd::separations(cpu, &xi, xb, idx) };
             let f = k.f_lanes(r2);
             // within the support and F ≠ 0 (F ≤ 0 everywhere)
             let fluid = differ & !wall & r2.lt(support2) & f.lt(zero);
@@ -534,13 +528,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
         let wall = V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
         let phj = V::idx_and(tag, PHASE_TAG);
         let fluid = valid & !wall;
-        let mut d = [zero; D];
-        let mut r2 = zero;
-        for c in 0..D {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
-            r2 = d[c].mul_add(d[c], r2);
-        }
+        let (d, r2) = unsafe { crate::simd::separations(cpu, &xi, xb, idx) };
         let fk = cc.kernel.f_lanes(r2);
         let volj = unsafe { V::gather_at(volb, idx) };
         let fv = fk.mul(volj);
