@@ -16,19 +16,21 @@ def rows(path):
     return [r for r in out if "u_c_over_u0" in r]
 
 
-def cd(r, a, b):
+def cd(r, a, b, rho_l=RHO_L):
     pts = [(x["t_over_tstar"], x["u_c_over_u0"]) for x in r if a <= x["t_over_tstar"] <= b]
+    if len(pts) < 3:
+        return float("nan")
     mx = sum(p[0] for p in pts) / len(pts)
     my = sum(p[1] for p in pts) / len(pts)
     slope = sum((p[0] - mx) * (p[1] - my) for p in pts) / sum((p[0] - mx) ** 2 for p in pts)
-    return 4 / 3 * math.sqrt(RHO_L / RHO_G) * slope / (1 - my) ** 2
+    return 4 / 3 * math.sqrt(rho_l / RHO_G) * slope / (1 - my) ** 2
 
 
 def at(r, t, key):
     return min(r, key=lambda x: abs(x["t_over_tstar"] - t))[key]
 
 
-for path in sys.argv[1:]:
+for path in sys.argv[1:] if __name__ == "__main__" else []:
     r = rows(path)
     det = [x["t_over_tstar"] for x in r if x.get("detached_liquid_particles", 0) > 0 and x["t_over_tstar"] > 0]
     print(

@@ -9,30 +9,20 @@ d_cross at every 0.1 t* (item 4: the changes should shrink with resolution).
 
 Usage: convergence.py [--rho-l 825] LABEL=FOLDER/history.csv ...
 (runs in order of resolution; --rho-l 1000 for the water drop)."""
-import csv, math, sys
+import math, os, sys
 
-RHO_G = 9.95
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "3d-fuel-we10-ablation"))
+import early_drag  # noqa: E402  (rows and the drag fit)
+from early_drag import rows  # noqa: E402
+
 args = sys.argv[1:]
 rho_l = 825.0
 if args[:1] == ["--rho-l"]:
     rho_l, args = float(args[1]), args[2:]
 
 
-def rows(path):
-    out = []
-    for r in csv.DictReader(open(path)):
-        out.append({k: float(v) for k, v in r.items() if v != ""})
-    return [r for r in out if "u_c_over_u0" in r]
-
-
 def cd(r, a, b):
-    pts = [(x["t_over_tstar"], x["u_c_over_u0"]) for x in r if a <= x["t_over_tstar"] <= b]
-    if len(pts) < 3:
-        return float("nan")
-    mx = sum(p[0] for p in pts) / len(pts)
-    my = sum(p[1] for p in pts) / len(pts)
-    slope = sum((p[0] - mx) * (p[1] - my) for p in pts) / sum((p[0] - mx) ** 2 for p in pts)
-    return 4 / 3 * math.sqrt(rho_l / RHO_G) * slope / (1 - my) ** 2
+    return early_drag.cd(r, a, b, rho_l)
 
 
 def at(r, t, key):
