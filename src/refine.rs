@@ -65,6 +65,10 @@ pub struct Refiner<const D: usize> {
     /// Whether particles change level where they cross an edge (false:
     /// the levels are fixed at the start).
     pub adapt: bool,
+    /// The phase that may take any level (the case's `initial.fluid`, the
+    /// gas); every other fluid stays [`Self::fine_margin`] inside a box of
+    /// level 0.
+    pub gas_phase: u8,
 }
 
 /// What one [`Refiner::apply`] did.
@@ -134,6 +138,35 @@ impl<const D: usize> Refiner<D> {
             return if depth >= 0.0 { s } else { 2.0 * s };
         }
         s * (1.0 + (1.0 - depth / band).clamp(0.0, 1.0))
+    }
+
+    /// How far inside a box of level 0 a particle of any fluid but the gas
+    /// must stay: the h ramp and two kernel supports (2 × 2h), so that
+    /// every particle within a support of an interface, and each of its
+    /// neighbours, has the finest spacing and h. The normal, curvature
+    /// and interface-viscosity passes are then those of a uniform run.
+    pub fn fine_margin(&self) -> f64 {
+        (self.transition + 4.0) * self.h
+    }
+
+    /// The first owned particle of a fluid other than the gas that lies
+    /// less than [`Self::fine_margin`] inside every box of level 0, with
+    /// its depth in the deepest one (negative outside); None if there is
+    /// none.
+    pub fn outside_fine(&self, p: &Particles<D>) -> Option<(usize, f64)> {
+        let margin = self.fine_margin();
+        (0..p.n_owned)
+            .filter(|&i| p.kind[i] == FLUID && p.phase[i] != self.gas_phase)
+            .map(|i| {
+                let depth = self
+                    .boxes
+                    .iter()
+                    .filter(|b| b.level == 0)
+                    .map(|b| self.depth(b, &p.x[i]))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                (i, depth)
+            })
+            .find(|&(_, depth)| depth < margin)
     }
 
     /// Splits and merges the owned fluid particles that crossed an edge
@@ -344,6 +377,37 @@ mod tests {
         assert!((f(0.499) - 1.9975).abs() < 1e-9);
         // a wall particle behind the lower face: level 0, far from the edge
         assert_eq!(f(-0.05), 1.0);
+    }
+
+    /// A particle of any fluid but the gas must lie the h ramp and two
+    /// supports inside a box of level 0; faces on the domain's boundary
+    /// do not count.
+    #[test]
+    fn other_fluids_stay_inside_the_finest_level() {
+        use crate::particles::Particles;
+        let text = CHANNEL.replace("levels = 2", "levels = 2\ntransition = 4.0");
+        let c = Case::parse(&text, "c.toml", &[]).unwrap();
+        let mut r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
+        // h = 0.1: margin (4 + 4) h = 0.8; the box of level 0 is y < 0.5,
+        // its lower face on the domain's boundary
+        assert!((r.fine_margin() - 0.8).abs() < 1e-12);
+        // no ramp: margin 4 h = 0.4; y = 0.05 lies 0.45 deep, y = 0.3 0.2
+        r.transition = 0.0;
+        let mut p = Particles::<2>::new(
+            2,
+            vec![[0.6, 0.05], [0.6, 0.3]],
+            vec![[0.0; 2]; 2],
+            vec![0.01; 2],
+            vec![1.0; 2],
+            vec![1, 0],
+        );
+        assert_eq!(r.gas_phase, 0);
+        assert_eq!(r.outside_fine(&p), None);
+        // a gas particle anywhere is fine; the other fluid 0.2 deep is not
+        p.phase = vec![0, 1];
+        let (i, depth) = r.outside_fine(&p).unwrap();
+        assert_eq!(i, 1);
+        assert!((depth - 0.2).abs() < 1e-12);
     }
 
     /// A split and the merge of its children conserve mass, momentum and

@@ -44,6 +44,18 @@ pub enum SimError {
         pos: Vec<f64>,
         accel: f64,
     },
+    #[error(
+        "particle {id} (fluid {phase}) at {pos:?} came within {depth:e} m of the edge of the finest resolution level at t = {t:e} (step {step}); every fluid but the gas must stay {margin:e} m (the h ramp and two supports) inside a box of level 0: enlarge `refinement.region`"
+    )]
+    LeftFineLevel {
+        t: f64,
+        step: u64,
+        id: u32,
+        phase: u8,
+        pos: Vec<f64>,
+        depth: f64,
+        margin: f64,
+    },
 }
 
 /// Whole-system diagnostics, one sample.
@@ -222,6 +234,17 @@ impl<const D: usize> Simulation<D> {
                 let c = r.apply(&mut self.p, &mut self.open.next_id);
                 self.refined.split += c.split;
                 self.refined.merged += c.merged;
+                if let Some((i, depth)) = r.outside_fine(&self.p) {
+                    return Err(SimError::LeftFineLevel {
+                        t: self.t + dt,
+                        step: self.step,
+                        id: self.p.id[i],
+                        phase: self.p.phase[i],
+                        pos: self.p.x[i].to_vec(),
+                        depth,
+                        margin: r.fine_margin(),
+                    });
+                }
             }
             self.rebuild_search()?;
         } else {

@@ -764,7 +764,16 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
                     .into(),
             ));
         }
-        sim.refiner = Some(r.refiner::<D>(c));
+        let refiner = r.refiner::<D>(c);
+        if let Some((i, depth)) = refiner.outside_fine(&sim.p) {
+            let name = &c.fluid[sim.p.phase[i] as usize].name;
+            return Err(err(format!(
+                "table `refinement`: fluid \"{name}\" has a particle at {:?}, {depth:e} m inside the finest level's boxes; every fluid but `initial.fluid` must lie {:e} m (the h ramp and two kernel supports) inside a box of `refinement.region` with level = 0",
+                sim.p.x[i],
+                refiner.fine_margin()
+            )));
+        }
+        sim.refiner = Some(refiner);
     }
     sim.density_bound = c.numerics.density_bound.unwrap_or(defaults::DENSITY_BOUND);
     sim.dt_floor = sim.dt * c.numerics.dt_floor.unwrap_or(defaults::DT_FLOOR);

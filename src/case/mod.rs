@@ -1810,8 +1810,12 @@ impl Case {
                     .get_or_insert(defaults::DENSITY_DIFFUSION);
             }
         }
-        // particles of different volumes need the V_i V_j form (levels.rs)
-        n.pressure_form.get_or_insert(if levels {
+        // one fluid with levels: (5), as measured there
+        // (docs/multi-resolution.md); with more, the split form in its
+        // levels variant (pressure::weighted_levels_of)
+        let one_fluid = c.fluid.len() == 1;
+        let n = &mut c.numerics;
+        n.pressure_form.get_or_insert(if levels && one_fluid {
             crate::physics::PressureForm::Colagrossi
         } else {
             defaults::PRESSURE_FORM

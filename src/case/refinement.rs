@@ -16,7 +16,11 @@
 //! so that the levels' lattices tile the domain without gaps.
 //! Particles change level where they cross a region's edge
 //! ([`crate::refine`]; `adapt = false` keeps them at their first level).
-//! Only one fluid, on one MPI rank, may use levels yet. An obstacle should
+//! Every fluid but `initial.fluid` (the gas) must lie inside a box of
+//! level 0, by the h ramp and two supports ([`crate::refine::Refiner::fine_margin`]),
+//! at the start and throughout the run (checked at every rebuild): the
+//! surface-tension passes then see the finest level only. One MPI rank
+//! only, yet; not yet with `[droplet]`. An obstacle should
 //! lie inside one level's box (its wall particles take the lattice of the
 //! level where they are); an inlet or outlet face lies in the coarsest
 //! level, two of its kernel supports from every finer box.
@@ -87,6 +91,7 @@ impl Refinement {
             dom_lo: std::array::from_fn(|k| c.domain.lo[k]),
             dom_hi: std::array::from_fn(|k| c.domain.hi[k]),
             adapt: self.adapt.unwrap_or(true),
+            gas_phase: c.fluid_index(&c.initial.fluid).unwrap_or(0) as u8,
         }
     }
 
@@ -103,22 +108,8 @@ impl Refinement {
                 "table `refinement`: {what} cannot use resolution levels yet (issue 20)"
             ))
         };
-        if c.fluid.len() > 1 {
-            return not_yet("a case with more than one fluid");
-        }
         if c.droplet.is_some() {
             return not_yet("the droplet experiment");
-        }
-        if let Some(f) = c.numerics.pressure_form
-            && f != crate::physics::PressureForm::Colagrossi
-        {
-            return Err(format!(
-                "key `numerics.pressure_form`: resolution levels need \"colagrossi\" (the V_i V_j (p_i + p_j) form; the density-weighted forms assume equal volumes), got \"{}\")",
-                match f {
-                    crate::physics::PressureForm::DensityWeighted => "density-weighted",
-                    _ => "split",
-                }
-            ));
         }
         if c.kernel() != crate::kernel::KernelKind::Wendland {
             return Err(
@@ -262,22 +253,14 @@ hi = [1.2, 0.5]
         assert!(e.contains("axis 0") && e.contains("multiple"), "{e}");
         let e = err(&CHANNEL.replace("levels = 2", "levels = 2\ntransition = -1.0"));
         assert!(e.contains("refinement.transition"), "{e}");
-        let e = err(&CHANNEL.replace(
-            "[[wall]]\nface = \"y-\"",
-            "[numerics]\npressure_form = \"split\"\n[[wall]]\nface = \"y-\"",
-        ));
-        assert!(
-            e.contains("numerics.pressure_form") && e.contains("colagrossi"),
-            "{e}"
-        );
         let e = err(&CHANNEL.replace("levels = 2", "levels = 2\nfoo = 1"));
         assert!(e.contains("foo"), "{e}");
         let two = CHANNEL.replace(
             "[initial]",
             "[[fluid]]\nname = \"oil\"\ndensity = 1.0\nviscosity = 0.1\n[initial]",
         );
-        let e = err(&two);
-        assert!(e.contains("more than one fluid"), "{e}");
+        // two fluids: valid (where the second lies is checked by the build)
+        assert_eq!(err(&two), "");
         // the density's form and its diffusion coefficient
         let numerics = |keys: &str| {
             CHANNEL.replace(

@@ -530,7 +530,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
             pressure::PressureForm::DensityWeighted => {
                 let rhoj = unsafe { V::gather_at(rhob, idx) };
                 let pt = pressure::weighted_pressure_of(pi, prj, rhoi, rhoj);
-                pressure::weighted_of(voli, volj, pt, fk)
+                pressure::weighted_form_of(LEVELS, voli, volj, pt, fk)
             }
             pressure::PressureForm::Split => {
                 let rhoj = unsafe { V::gather_at(rhob, idx) };
@@ -544,7 +544,7 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
                     let split = pressure::split_pressure_of(pi, prj, oi, oj, rhoi, rhoj);
                     pt = pt.keep(!cross).add(split.keep(cross));
                 }
-                pressure::weighted_of(voli, volj, pt, fk)
+                pressure::weighted_form_of(LEVELS, voli, volj, pt, fk)
             }
         }
         .keep(fluid);
@@ -609,6 +609,7 @@ pub(crate) fn wall_terms<const D: usize>(
     let volj = ctx.vol[j];
     let sp = pressure::pair_coefficient(
         ctx.form,
+        ctx.levels.multi(),
         pc.voli,
         volj,
         pc.pi,

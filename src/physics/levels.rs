@@ -42,11 +42,13 @@
 //!   ([`Levels::lattice_bias`]). The list entry of a pair is kept by the
 //!   pair kernel's support (both forms).
 //! * **Pressure (5)** in the paper's form `V_i V_j (p_i + p_j)`
-//!   (`numerics.pressure_form = "colagrossi"`, required with levels): the
-//!   density-weighted forms `(V_i² + V_j²) p̃` weigh a neighbour by its own
-//!   volume squared, which for a constant pressure leaves a net force where
-//!   volumes differ (a static two-level box, 2D, 40/20 per unit: speeds up
-//!   to 0.085 c with the split form, 0.025 c with this one).
+//!   (`numerics.pressure_form = "colagrossi"`, the default with levels and
+//!   one fluid), or the split and density-weighted forms with the volume
+//!   factor `2 V_i V_j` ([`super::pressure::weighted_levels_of`], the
+//!   default with more fluids): `(V_i² + V_j²) p̃` weighs a neighbour by
+//!   its own volume squared, which for a constant pressure leaves a net
+//!   force where volumes differ (a static two-level box, 2D, 40/20 per
+//!   unit: speeds up to 0.085 c with it, 0.025 c with (5)).
 //! * **The rest** (viscosity (6), walls, shifting) takes the pair kernel
 //!   and each particle's own volume, which those terms already carry per
 //!   particle; η and the wall repulsion's r0 scale with the pair's h, the

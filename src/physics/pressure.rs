@@ -50,6 +50,7 @@ pub enum PressureForm {
 #[allow(clippy::too_many_arguments)]
 pub fn pair_coefficient(
     form: PressureForm,
+    levels: bool,
     vi: f64,
     vj: f64,
     pi: f64,
@@ -63,7 +64,7 @@ pub fn pair_coefficient(
         PressureForm::Colagrossi => colagrossi_of(u(vi), u(vj), u(pi), u(pj), u(f)),
         PressureForm::DensityWeighted | PressureForm::Split => {
             let pt = weighted_pressure_of(u(pi), u(pj), u(ri), u(rj));
-            weighted_of(u(vi), u(vj), pt, u(f))
+            weighted_form_of(levels, u(vi), u(vj), pt, u(f))
         }
     };
     -s.0
@@ -83,6 +84,32 @@ pub fn colagrossi_of<T: Real>(vi: T, vj: T, pi: T, pj: T, f: T) -> T {
 #[inline(always)]
 pub fn weighted_of<T: Real>(vi: T, vj: T, pt: T, f: T) -> T {
     vj.times_plus(vj, vi.times(vi)).times(pt).times(f)
+}
+
+/// The density-weighted forms across resolution levels, `2 V_i V_j p̃_ij
+/// F`. Where two levels meet, particles of different lattice volumes are
+/// neighbours, and `V_i² + V_j²` is not the volume factor of (5) (a
+/// coarse and a fine particle in 2D: 17 V_f² against 2 · 4 V_f²);
+/// `2 V_i V_j` is, with `2 p̃_ij = p_i + p_j` for one fluid at one
+/// density. Where two fluids meet, every particle is of the finest level
+/// ([`crate::refine::Refiner::fine_margin`]) and the two factors differ by
+/// `(V_i − V_j)²`. Why not (5) there: the 2D static drop at density
+/// ratio 83 and 20 per diameter, with (5), gives a Laplace jump 14 % low
+/// (uniform) and 28 % low (levels); with this form see
+/// docs/multi-resolution.md.
+#[inline(always)]
+pub fn weighted_levels_of<T: Real>(vi: T, vj: T, pt: T, f: T) -> T {
+    vi.times(vj).times(pt.plus(pt)).times(f)
+}
+
+/// [`weighted_levels_of`] with resolution levels, else [`weighted_of`].
+#[inline(always)]
+pub fn weighted_form_of<T: Real>(levels: bool, vi: T, vj: T, pt: T, f: T) -> T {
+    if levels {
+        weighted_levels_of(vi, vj, pt, f)
+    } else {
+        weighted_of(vi, vj, pt, f)
+    }
 }
 
 /// `p̃_ij = (ρ_j p_i + ρ_i p_j)/(ρ_i + ρ_j)` (Hu & Adams 2006).

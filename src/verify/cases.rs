@@ -191,19 +191,55 @@ pub fn pressure_jump<const D: usize>(
 /// the spurious velocity as a capillary number μ_l |v|max / σ.
 pub fn static_drop(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     match dim {
-        2 => static_drop_d::<2>(ppd, ratio, tol),
-        _ => static_drop_d::<3>(ppd, ratio, tol),
+        2 => static_drop_d::<2>(ppd, ratio, tol, false),
+        _ => static_drop_d::<3>(ppd, ratio, tol, false),
     }
 }
 
-fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
+/// [`static_drop`] with two resolution levels (issue 20): the drop at
+/// `ppd` in a box of level 0 that holds it by the liquid's margin
+/// ([`crate::refine::Refiner::fine_margin`], 10 h with the default
+/// transition), the gas outside at half the resolution, six coarse
+/// spacings wide on every side; the continuity density and the split
+/// pressure form with `2 V_i V_j` (the defaults with levels and two
+/// fluids).
+pub fn static_drop_levels(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
+    match dim {
+        2 => static_drop_d::<2>(ppd, ratio, tol, true),
+        _ => static_drop_d::<3>(ppd, ratio, tol, true),
+    }
+}
+
+/// The `[refinement]` table of two levels with the box of level 0 of
+/// half-width `half` at the centre of the box `box_d` wide.
+fn drop_levels_text(dim: usize, box_d: f64, half: f64) -> String {
+    let c = 0.5 * box_d;
+    format!(
+        "\n[refinement]\nlevels = 2\n[[refinement.region]]\nlevel = 0\nlo = {}\nhi = {}\n",
+        vec_str(c - half, dim),
+        vec_str(c + half, dim)
+    )
+}
+
+fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64, levels: bool) -> Vec<Check> {
     let mu_l = 0.1;
-    let box_d = if D == 2 { 1.8 } else { 1.5 };
+    // with levels: the drop's radius, the margin of 10 h = 20/ppd and one
+    // spacing, on the coarse lattice (spacing 2/ppd)
+    let coarse = 2.0 / ppd;
+    let half = ((0.5 + 21.0 / ppd) / coarse).ceil() * coarse;
+    let box_d = match (levels, D) {
+        (true, _) => 2.0 * (half + 6.0 * coarse),
+        (false, 2) => 1.8,
+        _ => 1.5,
+    };
     // The drop keeps breathing acoustically (±30 % of the jump in 2D), so
     // the jump is the time average over the second half of the run,
     // sampled every step.
     let t_end = 2.0;
-    let text = drop_case_text("static drop", D, ppd, ratio, box_d, mu_l, t_end, None);
+    let mut text = drop_case_text("static drop", D, ppd, ratio, box_d, mu_l, t_end, None);
+    if levels {
+        text += &drop_levels_text(D, box_d, half);
+    }
     let mut sim = setup::<D>(&text, "static drop");
     let r = 0.5;
     let h = sim.model.kernel.h;
@@ -234,9 +270,24 @@ fn static_drop_d<const D: usize>(ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
         .map(|i| norm2(&sim.p.v[i]).sqrt())
         .fold(0.0, f64::max);
     let ca = mu_l * vmax / 1.0;
+    let vmax_coarse = (0..sim.p.n_owned)
+        .filter(|&i| sim.p.level[i] > 0)
+        .map(|i| norm2(&sim.p.v[i]).sqrt())
+        .fold(0.0, f64::max);
     let expected = (D as f64 - 1.0) * 1.0 / r;
+    let lv = if levels {
+        format!(
+            ", levels (box of level 0 {:.3} wide in {box_d:.3}; {} splits, {} merges; |v|max of the coarse level {:.2e})",
+            2.0 * half,
+            sim.refined.split,
+            sim.refined.merged,
+            vmax_coarse
+        )
+    } else {
+        String::new()
+    };
     vec![Check {
-        case: format!("static drop {D}D ppd {ppd} ratio {ratio}"),
+        case: format!("static drop {D}D ppd {ppd} ratio {ratio}{lv}"),
         quantity: "pressure jump".into(),
         measured: dp,
         expected,

@@ -63,6 +63,44 @@ fn static_drop_2d_ratio1() {
 }
 
 #[test]
+fn static_drop_2d_levels_ratio1() {
+    // Two resolution levels (issue 20): the drop at 30 per diameter in a
+    // box of level 0, the gas outside at 15: Laplace jump σ/R within 2 %
+    // as uniform (measured −0.76 %, uniform −0.76 %; Ca 2.5e-3 against 1.4e-3).
+    assert_checks(&cases::static_drop_levels(2, 30.0, 1.0, 0.02));
+}
+
+#[test]
+fn a_drop_too_close_to_the_finest_levels_edge_is_refused() {
+    // the drop (radius 0.5 at 1.6) at 20 per diameter, h = 0.1: it must lie
+    // (6 + 4) h = 1.0 inside the box of level 0; the box [0.4, 2.8] holds
+    // it by 0.7
+    let text = cases::drop_case_text("d", 2, 20.0, 83.0, 3.2, 0.1, 0.1, None)
+        + "[refinement]\nlevels = 2\n[[refinement.region]]\nlevel = 0\nlo = [0.4, 0.4]\nhi = [2.8, 2.8]\n";
+    let case = dropsph::case::Case::parse(&text, "d.toml", &[]).unwrap();
+    let e = dropsph::case::build::simulation::<2>(&case.resolve(), "d.toml")
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("table `refinement`") && e.contains("\"liquid\"") && e.contains("level = 0"),
+        "{e}"
+    );
+    // with the ramp of 2 h instead of 6 h the margin is 0.6: accepted
+    let text = text.replace("levels = 2", "levels = 2\ntransition = 2.0");
+    let case = dropsph::case::Case::parse(&text, "d.toml", &[]).unwrap();
+    assert!(dropsph::case::build::simulation::<2>(&case.resolve(), "d.toml").is_ok());
+}
+
+#[test]
+#[ignore = "fuel's density ratio with levels; run with --ignored"]
+fn static_drop_2d_levels_ratio83() {
+    // As static_drop_2d_ratio83, with the levels of static_drop_2d_levels_ratio1
+    // (measured +0.80 %, uniform +1.19 %; about 140 s on one contended AVX2 core).
+    assert_checks(&cases::static_drop_levels(2, 20.0, 83.0, 0.02));
+}
+
+#[test]
 #[ignore = "about 90 s on a slow 2-core host; dropsph verify runs it at 20 (quick) and 30 per diameter; the suite keeps the quarter-domain 3D drop at ratio 83, the flat interface and the lone particles"]
 fn static_drop_2d_ratio83() {
     // Fuel in air (density ratio 83), 20 particles per diameter: Laplace jump
