@@ -887,7 +887,7 @@ fn diverged<const D: usize>(
     case: &Case,
     file: &str,
     out: &Path,
-    e: impl std::fmt::Display,
+    e: crate::sim::SimError,
     last_checkpoint: &Option<PathBuf>,
 ) -> anyhow::Error {
     let comm = crate::parallel::world();
@@ -906,13 +906,22 @@ fn diverged<const D: usize>(
         .enumerate()
         .map(|(i, f)| format!("{i} = {}", f.name))
         .collect();
+    // the regions of the levels are not `case.*` or `numerics.*`: a resume
+    // cannot change them
+    let next = if matches!(e, crate::sim::SimError::LeftFineLevel { .. }) {
+        "run the case again with a larger region of level 0 (`droplet.fine_region` or `refinement.region`)".to_string()
+    } else {
+        format!(
+            "to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",
+            out.display()
+        )
+    };
     RunError::Unstable(format!(
-        "{file}: {e}\n  fluids: {}\n  {frame}\n  last good checkpoint: {}\n  to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",
+        "{file}: {e}\n  fluids: {}\n  {frame}\n  last good checkpoint: {}\n  {next}",
         names.join(", "),
         last_checkpoint
             .as_ref()
             .map_or("none".into(), |p| p.display().to_string()),
-        out.display()
     ))
     .into()
 }

@@ -83,7 +83,24 @@ pub struct DropletSpec {
     pub symmetry: Option<String>,
     #[serde(default)]
     pub inclusion: Option<Inclusion>,
+    /// Resolution levels (1, the default: uniform; 2–4: the gas at 2, 4, 8
+    /// spacings away from the drop; see [`refinement_table`]).
+    #[serde(default)]
+    pub levels: Option<usize>,
+    /// With levels: where the liquid may go, in d0 from the drop's initial
+    /// centre, `[upstream, downstream, across]` (default
+    /// [`FINE_REGION`]); the box of level 0 holds it by the liquid's
+    /// margin.
+    #[serde(default)]
+    pub fine_region: Option<Vec<f64>>,
 }
+
+/// Default `droplet.fine_region`: the drop flattens against the flow (its
+/// front stays within 0.5 d0 of the start for a few t*), drifts
+/// downstream by about 0.6 d0 in 1 t* and 1.4 d0 in 1.6 t* (We 10, fuel,
+/// `docs/results/3d-fuel-we10-convergence`), and widens to a cross-stream
+/// extent of about 2 d0 before its rim tears.
+pub const FINE_REGION: [f64; 3] = [0.6, 1.6, 1.2];
 
 /// A second liquid inside the drop.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -119,6 +136,15 @@ impl DropletSpec {
     }
     pub fn dx(&self) -> f64 {
         self.d0 / self.ppd()
+    }
+    pub fn levels(&self) -> usize {
+        self.levels.unwrap_or(1)
+    }
+    pub fn fine_region(&self) -> [f64; 3] {
+        match self.fine_region.as_deref() {
+            Some([a, b, c]) => [*a, *b, *c],
+            _ => FINE_REGION,
+        }
     }
     pub fn symmetry(&self) -> &str {
         self.symmetry.as_deref().unwrap_or("none")
@@ -212,6 +238,26 @@ impl DropletSpec {
             return Err(format!(
                 "key `droplet.position`: the drop (centre {x} d0, diameter 1 d0) must lie inside the channel (length {l} d0) with 0.25 d0 to spare"
             ));
+        }
+        if !(1..=crate::physics::levels::MAX_LEVELS).contains(&self.levels()) {
+            return Err(format!(
+                "key `droplet.levels`: 1 (uniform) to {} (got {})",
+                crate::physics::levels::MAX_LEVELS,
+                self.levels()
+            ));
+        }
+        if let Some(f) = &self.fine_region {
+            if f.len() != 3 || f.iter().any(|v| !(v.is_finite() && *v >= 0.5)) {
+                return Err(format!(
+                    "key `droplet.fine_region`: [upstream, downstream, across] in d0, each at least 0.5 (the drop's radius; got {f:?})"
+                ));
+            }
+            if self.levels() == 1 {
+                return Err(
+                    "key `droplet.fine_region`: only used with `droplet.levels` of 2 or more"
+                        .into(),
+                );
+            }
         }
         let sym = self.symmetry();
         if !["none", "half", "quarter"].contains(&sym) {
@@ -356,8 +402,8 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
     let tstar = spec.d0 * (rho(&spec.liquid) / rho(&spec.gas)).sqrt() / spec.u0;
     let relax = spec.relax_time.unwrap_or(tstar);
     let d0 = spec.d0;
-    let (h, l) = (spec.height() * d0, spec.length() * d0);
     let mirrored = spec.mirrored_axes(dim);
+    let (h, l) = channel(&spec, &mirrored);
     let mut lo = vec![0.0; dim];
     let mut hi = vec![h; dim];
     hi[0] = l;
@@ -482,6 +528,15 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
         }
         t.insert("region".into(), toml::Value::Array(regions));
     }
+    if spec.levels() > 1 && !t.contains_key("refinement") {
+        let hf = t
+            .get("numerics")
+            .and_then(|n| n.get("h_over_dx"))
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            .unwrap_or(crate::kernel::KernelKind::Wendland.default_h_over_dx());
+        let r = refinement_table(&spec, dim, &lo, &hi, &centre, hf)?;
+        t.insert("refinement".into(), r);
+    }
     if let Some(toml::Value::Table(case)) = t.get_mut("case")
         && !case.contains_key("end_time")
     {
@@ -491,4 +546,81 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// The channel's height and length [m]. With levels, each extent of the
+/// part simulated is rounded to the nearest multiple of the coarsest
+/// spacing `dx·2^(levels−1)`, which the levels' lattices need (8.3 d0 at
+/// 12 per d0 and two levels: 8.33 d0).
+fn channel(spec: &DropletSpec, mirrored: &[usize]) -> (f64, f64) {
+    let d0 = spec.d0;
+    let (h, l) = (spec.height() * d0, spec.length() * d0);
+    if spec.levels() == 1 {
+        return (h, l);
+    }
+    let coarse = spec.dx() * (1u32 << (spec.levels() - 1)) as f64;
+    // a mirrored axis simulates half the height
+    let part = if mirrored.is_empty() { 1.0 } else { 0.5 };
+    let round = |v: f64| (v / coarse).round().max(1.0) * coarse;
+    (round(part * h) / part, round(l))
+}
+
+/// The `[refinement]` of `droplet.levels`: the box of level 0 holds the
+/// liquid's region (`droplet.fine_region` from the drop's centre) by the
+/// liquid's margin, `(transition + 4) h` ([`crate::refine::Refiner::fine_margin`]);
+/// the box of each coarser level l holds the one before by its level's
+/// ramp and two of its supports, `(transition + 4) h 2^l`; every face is
+/// rounded outwards to the coarsest lattice and kept two coarsest
+/// supports from the inlet and the outlet. Faces beyond the channel's
+/// walls or symmetry planes lie on them.
+fn refinement_table(
+    spec: &DropletSpec,
+    dim: usize,
+    lo: &[f64],
+    hi: &[f64],
+    centre: &[f64],
+    h_over_dx: f64,
+) -> Result<toml::Value, String> {
+    let levels = spec.levels();
+    let dx = spec.dx();
+    let h = h_over_dx * dx;
+    let coarse = dx * (1u32 << (levels - 1)) as f64;
+    let tr = super::refinement::TRANSITION;
+    let [up, down, across] = spec.fine_region().map(|v| v * spec.d0);
+    let gap = 2.0 * crate::kernel::KernelKind::Wendland.support_factor() * h_over_dx * coarse;
+    let mut blo: Vec<f64> = (0..dim)
+        .map(|k| centre[k] - if k == 0 { up } else { across })
+        .collect();
+    let mut bhi: Vec<f64> = (0..dim)
+        .map(|k| centre[k] + if k == 0 { down } else { across })
+        .collect();
+    let mut regions = Vec::new();
+    for level in 0..levels - 1 {
+        let grow = (tr + 4.0) * h * (1u32 << level) as f64;
+        for k in 0..dim {
+            let snap_lo = ((blo[k] - grow - lo[k]) / coarse).floor() * coarse + lo[k];
+            let snap_hi = ((bhi[k] + grow - lo[k]) / coarse).ceil() * coarse + lo[k];
+            blo[k] = snap_lo.max(lo[k]);
+            bhi[k] = snap_hi.min(hi[k]);
+        }
+        let (x_lo, x_hi) = (lo[0] + gap, hi[0] - gap);
+        if blo[0] < x_lo - 1e-9 * coarse || bhi[0] > x_hi + 1e-9 * coarse {
+            return Err(format!(
+                "key `droplet.fine_region`: the box of level {level} ({:.2} to {:.2} d0 along the channel) comes within two supports of the coarsest level ({:.2} d0) of the inlet or the outlet; lengthen the channel (`droplet.channel_length`), move the drop (`droplet.position`) or narrow the region",
+                blo[0] / spec.d0,
+                bhi[0] / spec.d0,
+                gap / spec.d0
+            ));
+        }
+        regions.push(table(vec![
+            ("level", toml::Value::Integer(level as i64)),
+            ("lo", arr(&blo)),
+            ("hi", arr(&bhi)),
+        ]));
+    }
+    Ok(table(vec![
+        ("levels", toml::Value::Integer(levels as i64)),
+        ("transition", toml::Value::Float(tr)),
+        ("region", toml::Value::Array(regions)),
+    ]))
 }

@@ -693,8 +693,9 @@ pub struct Numerics {
     pub pressure_form: Option<crate::physics::PressureForm>,
     /// How the density is found: "summation" (the paper's eq. 4; the
     /// default with one resolution level) or "continuity" (the continuity
-    /// equation with a δ-SPH diffusion term; needs `[refinement]`, where it
-    /// is the default), see `physics::density`.
+    /// equation with a δ-SPH diffusion term; the default with
+    /// `[refinement]`, and on one level the control of a run with levels),
+    /// see `physics::density`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density: Option<crate::physics::DensityForm>,
     /// δ of the continuity density's diffusion term (default 0.1; only
@@ -1374,10 +1375,6 @@ impl Case {
                     .into(),
             );
         }
-        if nu.density == Some(crate::physics::DensityForm::Continuity) && self.refinement.is_none()
-        {
-            return Err("key `numerics.density`: \"continuity\" needs resolution levels (`[refinement]`) for now (issue 20); a uniform run uses the summation density (4)".into());
-        }
         if let Some(v) = nu.shifting
             && !(0.0..=20.0).contains(&v)
         {
@@ -1802,13 +1799,12 @@ impl Case {
         n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
         // levels: the continuity density (physics::density)
         if levels {
-            let form = *n
-                .density
+            n.density
                 .get_or_insert(crate::physics::DensityForm::Continuity);
-            if form == crate::physics::DensityForm::Continuity {
-                n.density_diffusion
-                    .get_or_insert(defaults::DENSITY_DIFFUSION);
-            }
+        }
+        if n.density == Some(crate::physics::DensityForm::Continuity) {
+            n.density_diffusion
+                .get_or_insert(defaults::DENSITY_DIFFUSION);
         }
         // one fluid with levels: (5), as measured there
         // (docs/multi-resolution.md); with more, the split form in its

@@ -20,7 +20,8 @@
 //! level 0, by the h ramp and two supports ([`crate::refine::Refiner::fine_margin`]),
 //! at the start and throughout the run (checked at every rebuild): the
 //! surface-tension passes then see the finest level only. One MPI rank
-//! only, yet; not yet with `[droplet]`. An obstacle should
+//! only, yet (`droplet.levels` writes this table for the droplet
+//! experiment). An obstacle should
 //! lie inside one level's box (its wall particles take the lattice of the
 //! level where they are); an inlet or outlet face lies in the coarsest
 //! level, two of its kernel supports from every finer box.
@@ -102,14 +103,6 @@ impl Refinement {
                 "key `refinement.levels`: must be 2 to {MAX_LEVELS} (got {})",
                 self.levels
             ));
-        }
-        let not_yet = |what: &str| {
-            Err(format!(
-                "table `refinement`: {what} cannot use resolution levels yet (issue 20)"
-            ))
-        };
-        if c.droplet.is_some() {
-            return not_yet("the droplet experiment");
         }
         if c.kernel() != crate::kernel::KernelKind::Wendland {
             return Err(
@@ -277,11 +270,8 @@ hi = [1.2, 0.5]
             let t = numerics(keys);
             t[..t.find("[refinement]").unwrap()].to_string()
         };
-        let e = err(&uniform("density = \"continuity\""));
-        assert!(
-            e.contains("numerics.density") && e.contains("[refinement]"),
-            "{e}"
-        );
+        // the continuity density on one level (the control of a run with levels)
+        assert_eq!(err(&uniform("density = \"continuity\"")), "");
         let e = err(&uniform("density_diffusion = 0.1"));
         assert!(e.contains("numerics.density_diffusion"), "{e}");
         // an open face two coarse supports from every finer box

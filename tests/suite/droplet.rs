@@ -532,3 +532,68 @@ fn sweep_stops_on_sigint_and_continues() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
+    // issue 20: `droplet.levels` writes the [refinement] table. 2D, 12 per
+    // d0 (h = d0/6), a channel 8.3 d0 high and 20 long, the drop at 9 d0
+    // (the box of level 1 reaches 5.7 d0 upstream of it).
+    let text = fuel_drop_2d_text(10.0, 12.0, 2e-5, 1.0);
+    let sets = |extra: &[&str]| -> Vec<String> {
+        [
+            "droplet.channel_height=8.3",
+            "droplet.channel_length=20.0",
+            "droplet.position=9.0",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let case = Case::parse(&text, "d.toml", &sets(&["droplet.levels=3"]))
+        .unwrap()
+        .resolve();
+    let d0 = 57e-6;
+    let (dx, h) = (d0 / 12.0, d0 / 6.0);
+    let r = case.refinement.as_ref().unwrap();
+    assert_eq!((r.levels, r.region.len()), (3, 2));
+    // the height is rounded to the coarsest lattice (4 dx = d0/3): 8.33 d0
+    let height = case.domain.hi[1] - case.domain.lo[1];
+    assert!((height / d0 - 25.0 / 3.0).abs() < 1e-9, "{}", height / d0);
+    // the box of level 0 holds fine_region [0.6, 1.6, 1.2] d0 around the
+    // drop's centre by (6 + 4) h; the box of level 1 holds it by 20 h
+    let (b0, b1) = (&r.region[0], &r.region[1]);
+    let (cx, cy) = (9.0 * d0, 0.5 * height);
+    let m = 10.0 * h;
+    assert!(b0.lo[0] <= cx - 0.6 * d0 - m && b0.hi[0] >= cx + 1.6 * d0 + m);
+    assert!(b0.lo[1] <= cy - 1.2 * d0 - m && b0.hi[1] >= cy + 1.2 * d0 + m);
+    assert!(b1.lo[0] <= b0.lo[0] - 2.0 * m && b1.hi[0] >= b0.hi[0] + 2.0 * m);
+    // ... and its faces lie on the coarsest lattice, two of its supports
+    // (8 · 4 dx) from the inlet and the outlet
+    for v in [b0.lo[0], b0.hi[0], b1.lo[0], b1.hi[0]] {
+        assert!(((v / (4.0 * dx)) - (v / (4.0 * dx)).round()).abs() < 1e-6);
+    }
+    assert!(b1.lo[0] >= 32.0 * dx * (1.0 - 1e-9));
+    // the case builds: the drop lies inside level 0 by the margin
+    build::simulation::<2>(&case, "d.toml").unwrap();
+    // the drop at 3 d0: the boxes come too close to the inlet
+    let refused = |extra: &[&str]| {
+        let all = sets(extra);
+        let all: Vec<&str> = all.iter().map(|s| s.as_str()).collect();
+        refusal(&text, &all)
+    };
+    let e = refused(&["droplet.levels=3", "droplet.position=3.0"]);
+    assert!(
+        e.contains("droplet.fine_region") && e.contains("inlet"),
+        "{e}"
+    );
+    let e = refused(&["droplet.levels=5"]);
+    assert!(e.contains("droplet.levels"), "{e}");
+    let e = refused(&["droplet.fine_region=[0.6, 1.6, 1.2]"]);
+    assert!(
+        e.contains("droplet.fine_region") && e.contains("levels"),
+        "{e}"
+    );
+    let e = refused(&["droplet.levels=2", "droplet.fine_region=[0.6, 0.2, 1.2]"]);
+    assert!(e.contains("droplet.fine_region"), "{e}");
+}
