@@ -1716,6 +1716,15 @@ impl Case {
                 ));
             }
         }
+        let continuity = self.numerics.density == Some(crate::physics::DensityForm::Continuity)
+            || (self.refinement.is_some()
+                && self.numerics.density != Some(crate::physics::DensityForm::Summation));
+        if continuity && self.case.dim == 3 && self.fluid.len() > 1 {
+            w.push(
+                "`numerics.density` = \"continuity\" (the default with `[refinement]`) does not yet hold a 3D drop's volume in a gas stream: +24 % by 0.54 t* after the sudden load, the liquid's mean pressure -48 kPa (fuel, 8 per d0; docs/multi-resolution.md, stop 27)"
+                    .into(),
+            );
+        }
         if let Some(fi) = self.case.frame_interval
             && fi > 0.0
             && self.case.end_time / fi > 10_000.0

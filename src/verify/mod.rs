@@ -130,8 +130,8 @@ fn boundary_cases(
 }
 
 /// The resolution-level cases (issue 20): the `cargo test` sizes with
-/// `quick`, else two passages in 3D, the periodic circle to 8 D/U and the
-/// circle channel.
+/// `quick`, else two passages in 3D, the periodic circle to 8 D/U, the
+/// ratio-83 static drop and the circle channel.
 fn level_cases(quick: bool, progress: &mut impl FnMut(&str)) -> Vec<Check> {
     let mut out = Vec::new();
     progress("resolution levels: Poiseuille, Taylor-Green, flow through a band 2D and 3D");
@@ -144,6 +144,11 @@ fn level_cases(quick: bool, progress: &mut impl FnMut(&str)) -> Vec<Check> {
     ));
     progress("resolution levels: a circle in a periodic box, Re 20");
     out.extend(drag::circle_levels(10, if quick { 6.0 } else { 8.0 }));
+    progress("resolution levels: a static drop inside the finest level, ratio 1 and 83");
+    out.extend(cases::static_drop_levels(2, 30.0, 1.0, 0.02));
+    if !quick {
+        out.extend(cases::static_drop_levels(2, 20.0, 83.0, 0.02));
+    }
     if !quick {
         progress("resolution levels: the circle channel, Re 20, 10 per D near it (about 5 min)");
         out.extend(drag::circle_channel_levels(10, 20.0));
