@@ -459,7 +459,10 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
                 else {
                     return None;
                 };
-                if !r.exact_volume.unwrap_or(false) || *mode != 0 || refine.is_some() {
+                // with levels on the finest lattice, where every fluid but
+                // the gas lies (refine::Refiner::fine_margin; checked after
+                // the build)
+                if !r.exact_volume.unwrap_or(false) || *mode != 0 || level > 0 {
                     return None;
                 }
                 let mut frac = 1.0;

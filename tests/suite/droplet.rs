@@ -574,8 +574,16 @@ fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
         assert!(((v / (4.0 * dx)) - (v / (4.0 * dx)).round()).abs() < 1e-6);
     }
     assert!(b1.lo[0] >= 32.0 * dx * (1.0 - 1e-9));
-    // the case builds: the drop lies inside level 0 by the margin
-    build::simulation::<2>(&case, "d.toml").unwrap();
+    // the case builds: the drop lies inside level 0 by the margin, and the
+    // stamp fills its area exactly (to one particle) on the finest lattice
+    let sim = build::simulation::<2>(&case, "d.toml").unwrap();
+    let liquid = (0..sim.p.n_owned).filter(|&i| sim.p.phase[i] == 1).count();
+    let target = std::f64::consts::PI * 0.25 * d0 * d0 / (dx * dx);
+    assert!(
+        (liquid as f64 - target).abs() <= 1.0,
+        "{liquid} against {target}"
+    );
+    assert!((0..sim.p.n_owned).all(|i| sim.p.phase[i] == 0 || sim.p.level[i] == 0));
     // the drop at 3 d0: the boxes come too close to the inlet
     let refused = |extra: &[&str]| {
         let all = sets(extra);
