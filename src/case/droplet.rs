@@ -32,9 +32,15 @@
 //!   the x–y observation plane whole) or `"quarter"` (3D: y and z) runs a
 //!   part of the channel with symmetry planes through the drop.
 //!
+//! * `levels = 2 … 4` (issue 20): the gas at 2, 4, 8 spacings away from
+//!   the drop, in boxes around `fine_region` ([`refinement_table`]); the
+//!   channel's extents are rounded to the coarsest lattice. In 3D the
+//!   continuity density that levels take does not yet hold the drop's
+//!   volume (docs/multi-resolution.md, stop 27).
+//!
 //! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
-//! `[initial]` and `case.end_time` given explicitly is kept (a custom
-//! channel); the others are generated.
+//! `[initial]`, `[refinement]` and `case.end_time` given explicitly is kept
+//! (a custom channel); the others are generated.
 
 use serde::{Deserialize, Serialize};
 
