@@ -42,6 +42,15 @@
 
 use crate::particles::{FLUID, Particles};
 
+/// The reach of a level's edge at smoothing length `h`: its h ramp
+/// (`transition` h) and two kernel supports (4 h). Within it of a box's
+/// face the shifting keeps off the edge's normal; another fluid than the
+/// gas keeps outside it ([`Refiner::fine_margin`]), and the droplet's
+/// boxes are nested by it (`case::droplet`).
+pub fn reach(transition: f64, h: f64) -> f64 {
+    (transition + 4.0) * h
+}
+
 /// A box of one finer level.
 #[derive(Clone, Debug)]
 pub struct LevelBox<const D: usize> {
@@ -146,7 +155,7 @@ impl<const D: usize> Refiner<D> {
     /// neighbours, has the finest spacing and h. The normal, curvature
     /// and interface-viscosity passes are then those of a uniform run.
     pub fn fine_margin(&self) -> f64 {
-        (self.transition + 4.0) * self.h
+        reach(self.transition, self.h)
     }
 
     /// The first owned particle of a fluid other than the gas that lies
@@ -194,7 +203,7 @@ impl<const D: usize> Refiner<D> {
         let mut best = (f64::INFINITY, [0.0; D]);
         for b in &self.boxes {
             let s = (1u32 << b.level) as f64;
-            let reach = (self.transition + 4.0) * self.h * s;
+            let reach = reach(self.transition, self.h) * s;
             for k in 0..D {
                 let tol = 1e-9 * (self.dom_hi[k] - self.dom_lo[k]);
                 // within the face's extent (grown by the reach) along the other axes

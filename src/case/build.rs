@@ -104,10 +104,9 @@ pub fn model(c: &Case) -> Model {
         surface_tension: sigma.iter().flatten().any(|s| *s > 0.0),
         sigma,
         p_background: n.background_pressure.unwrap_or(0.0),
-        continuity: (n.density == Some(crate::physics::DensityForm::Continuity)
-            || (c.refinement.is_some()
-                && n.density != Some(crate::physics::DensityForm::Summation)))
-        .then(|| n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION)),
+        continuity: c
+            .continuity_density()
+            .then(|| n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION)),
         eta2: 0.01 * dx * dx,
         visc_mean: n.viscosity_mean.unwrap_or(defaults::VISCOSITY_MEAN),
         body_force,

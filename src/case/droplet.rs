@@ -593,7 +593,7 @@ fn refinement_table(
     let coarse = dx * (1u32 << (levels - 1)) as f64;
     let tr = super::refinement::TRANSITION;
     let [up, down, across] = spec.fine_region().map(|v| v * spec.d0);
-    let gap = 2.0 * crate::kernel::KernelKind::Wendland.support_factor() * h_over_dx * coarse;
+    let gap = super::refinement::open_gap(crate::kernel::KernelKind::Wendland, h_over_dx, coarse);
     let mut blo: Vec<f64> = (0..dim)
         .map(|k| centre[k] - if k == 0 { up } else { across })
         .collect();
@@ -602,7 +602,7 @@ fn refinement_table(
         .collect();
     let mut regions = Vec::new();
     for level in 0..levels - 1 {
-        let grow = (tr + 4.0) * h * (1u32 << level) as f64;
+        let grow = crate::refine::reach(tr, h) * (1u32 << level) as f64;
         for k in 0..dim {
             let snap_lo = ((blo[k] - grow - lo[k]) / coarse).floor() * coarse + lo[k];
             let snap_hi = ((bhi[k] + grow - lo[k]) / coarse).ceil() * coarse + lo[k];

@@ -1716,10 +1716,7 @@ impl Case {
                 ));
             }
         }
-        let continuity = self.numerics.density == Some(crate::physics::DensityForm::Continuity)
-            || (self.refinement.is_some()
-                && self.numerics.density != Some(crate::physics::DensityForm::Summation));
-        if continuity && self.case.dim == 3 && self.fluid.len() > 1 {
+        if self.continuity_density() && self.case.dim == 3 && self.fluid.len() > 1 {
             w.push(
                 "`numerics.density` = \"continuity\" (the default with `[refinement]`) does not yet hold a 3D drop's volume in a gas stream: +24 % by 0.54 t* after the sudden load, the liquid's mean pressure -48 kPa (fuel, 8 per d0; docs/multi-resolution.md, stop 27)"
                     .into(),
@@ -1735,6 +1732,16 @@ impl Case {
             ));
         }
         w
+    }
+
+    /// Whether the density follows the continuity equation: asked for,
+    /// or the default with `[refinement]` (`physics::density`).
+    pub fn continuity_density(&self) -> bool {
+        use crate::physics::DensityForm;
+        match self.numerics.density {
+            Some(form) => form == DensityForm::Continuity,
+            None => self.refinement.is_some(),
+        }
     }
 
     /// Diameter of the smallest sphere region.

@@ -56,6 +56,13 @@ pub struct Refinement {
 /// against 4 (docs/multi-resolution.md).
 pub const TRANSITION: f64 = 6.0;
 
+/// How far a box of a finer level keeps from an open face: two kernel
+/// supports of the coarsest level (spacing `coarse`), whose lattice the
+/// face's particles take (its markers average the fluid within one).
+pub fn open_gap(kernel: crate::kernel::KernelKind, h_over_dx: f64, coarse: f64) -> f64 {
+    2.0 * kernel.support_factor() * h_over_dx * coarse
+}
+
 /// A box of one finer level.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -167,7 +174,7 @@ impl Refinement {
                 .numerics
                 .h_over_dx
                 .unwrap_or(c.kernel().default_h_over_dx());
-            let gap = 2.0 * c.kernel().support_factor() * hf * coarse;
+            let gap = open_gap(c.kernel(), hf, coarse);
             for o in &c.open {
                 let Some((axis, upper)) = super::parse_face(&o.face) else {
                     continue;
