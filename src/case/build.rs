@@ -104,9 +104,15 @@ pub fn model(c: &Case) -> Model {
         surface_tension: sigma.iter().flatten().any(|s| *s > 0.0),
         sigma,
         p_background: n.background_pressure.unwrap_or(0.0),
-        continuity: c
-            .continuity_density()
-            .then(|| n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION)),
+        continuity: c.continuity_density().then(|| {
+            // continuity-gas: (4) in every fluid but the gas
+            let gas = c.fluid_index(&c.initial.fluid).unwrap_or(0);
+            let mixed = n.density == Some(crate::physics::DensityForm::ContinuityGas);
+            crate::physics::density::Continuity {
+                delta: n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION),
+                summed: std::array::from_fn(|k| mixed && k != gas),
+            }
+        }),
         eta2: 0.01 * dx * dx,
         visc_mean: n.viscosity_mean.unwrap_or(defaults::VISCOSITY_MEAN),
         body_force,
@@ -271,10 +277,13 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
     let counts: [usize; D] = std::array::from_fn(|k| (counts[k] as f64 / scale).round() as usize);
     let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
     let kernel = model.levels.pair(scale, scale);
-    let v_lat = if model.continuity.is_some() {
-        spacing.iter().product()
-    } else {
-        lattice_volume(&kernel, &spacing)
+    // the lattice volume of a continuity density, or that of the sum (4)
+    let v_lat = |fluid: usize| {
+        if model.continued(fluid as u8) {
+            spacing.iter().product()
+        } else {
+            lattice_volume(&kernel, &spacing)
+        }
     };
     let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
         std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
@@ -317,7 +326,7 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
                     Vec::new()
                 },
                 pressure: model.p_background + o.pressure.unwrap_or(0.0),
-                mass: model.eos[fluid].rho0 * v_lat,
+                mass: model.eos[fluid].rho0 * v_lat(fluid),
                 marker_lo: lo,
                 marker_dx: spacing,
                 marker_n,
@@ -688,7 +697,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
     // Wendland C2 at h = 1.3 dx, and a 1 % density offset would be a
     // pressure offset of 7 % of ρc²)
     for i in 0..p.n_owned {
-        if !p.is_fluid(i) || model.continuity.is_some() {
+        if !p.is_fluid(i) || model.continued(p.phase[i]) {
             continue;
         }
         let xi = p.x[i];

@@ -692,14 +692,15 @@ pub struct Numerics {
     #[serde(default)]
     pub pressure_form: Option<crate::physics::PressureForm>,
     /// How the density is found: "summation" (the paper's eq. 4; the
-    /// default with one resolution level) or "continuity" (the continuity
+    /// default with one resolution level), "continuity" (the continuity
     /// equation with a δ-SPH diffusion term; the default with
-    /// `[refinement]`, and on one level the control of a run with levels),
-    /// see `physics::density`.
+    /// `[refinement]`, and on one level the control of a run with levels)
+    /// or "continuity-gas" (the continuity equation in `initial.fluid`,
+    /// eq. 4 in every other fluid), see `physics::density`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density: Option<crate::physics::DensityForm>,
     /// δ of the continuity density's diffusion term (default 0.1; only
-    /// with `density = "continuity"`).
+    /// with `density = "continuity"` or `"continuity-gas"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_diffusion: Option<f64>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
@@ -1367,11 +1368,11 @@ impl Case {
             ));
         }
         if nu.density_diffusion.is_some()
-            && nu.density != Some(crate::physics::DensityForm::Continuity)
+            && !nu.density.is_some_and(|d| d.continuity())
             && self.refinement.is_none()
         {
             return Err(
-                "key `numerics.density_diffusion`: only used with `numerics.density = \"continuity\"`"
+                "key `numerics.density_diffusion`: only used with `numerics.density = \"continuity\"` or \"continuity-gas\""
                     .into(),
             );
         }
@@ -1716,7 +1717,10 @@ impl Case {
                 ));
             }
         }
-        if self.continuity_density() && self.case.dim == 3 && self.fluid.len() > 1 {
+        if self.density_form() == crate::physics::DensityForm::Continuity
+            && self.case.dim == 3
+            && self.fluid.len() > 1
+        {
             w.push(
                 "`numerics.density` = \"continuity\" (the default with `[refinement]`) does not yet hold a 3D drop's volume in a gas stream: +24 % by 0.54 t* after the sudden load, the liquid's mean pressure -48 kPa (fuel, 8 per d0; docs/multi-resolution.md, stop 27)"
                     .into(),
@@ -1734,14 +1738,22 @@ impl Case {
         w
     }
 
-    /// Whether the density follows the continuity equation: asked for,
-    /// or the default with `[refinement]` (`physics::density`).
-    pub fn continuity_density(&self) -> bool {
+    /// The density form: asked for, or the default (the continuity
+    /// density with `[refinement]`, else summation; `physics::density`).
+    pub fn density_form(&self) -> crate::physics::DensityForm {
         use crate::physics::DensityForm;
-        match self.numerics.density {
-            Some(form) => form == DensityForm::Continuity,
-            None => self.refinement.is_some(),
-        }
+        self.numerics
+            .density
+            .unwrap_or(if self.refinement.is_some() {
+                DensityForm::Continuity
+            } else {
+                DensityForm::Summation
+            })
+    }
+
+    /// Whether any fluid's density follows the continuity equation.
+    pub fn continuity_density(&self) -> bool {
+        self.density_form().continuity()
     }
 
     /// Diameter of the smallest sphere region.
@@ -1818,7 +1830,7 @@ impl Case {
             n.density
                 .get_or_insert(crate::physics::DensityForm::Continuity);
         }
-        if n.density == Some(crate::physics::DensityForm::Continuity) {
+        if n.density.is_some_and(|d| d.continuity()) {
             n.density_diffusion
                 .get_or_insert(defaults::DENSITY_DIFFUSION);
         }

@@ -279,6 +279,12 @@ hi = [1.2, 0.5]
         };
         // the continuity density on one level (the control of a run with levels)
         assert_eq!(err(&uniform("density = \"continuity\"")), "");
+        assert_eq!(
+            err(&uniform(
+                "density = \"continuity-gas\"\ndensity_diffusion = 0.05"
+            )),
+            ""
+        );
         let e = err(&uniform("density_diffusion = 0.1"));
         assert!(e.contains("numerics.density_diffusion"), "{e}");
         // an open face two coarse supports from every finer box
@@ -311,5 +317,28 @@ hi = [1.2, 0.5]
             n.density_diffusion,
             Some(crate::case::defaults::DENSITY_DIFFUSION)
         );
+    }
+
+    /// `continuity-gas`: the gas (`initial.fluid`) by continuity, every
+    /// other fluid by (4); `continuity`: every fluid by continuity.
+    #[test]
+    fn continuity_gas_sums_every_fluid_but_the_gas() {
+        let two = CHANNEL.replace(
+            "[initial]",
+            "[[fluid]]\nname = \"oil\"\ndensity = 1.0\nviscosity = 0.1\n[initial]",
+        );
+        let model = |form: &str| {
+            let text = two.replace(
+                "[[wall]]\nface = \"y-\"",
+                &format!("[numerics]\ndensity = \"{form}\"\n[[wall]]\nface = \"y-\""),
+            );
+            crate::case::build::model(&Case::parse(&text, "c.toml", &[]).unwrap().resolve())
+        };
+        let m = model("continuity-gas");
+        assert!(m.continued(0) && !m.continued(1));
+        let m = model("continuity");
+        assert!(m.continued(0) && m.continued(1));
+        let m = model("summation");
+        assert!(!m.continued(0) && !m.continued(1) && m.continuity.is_none());
     }
 }

@@ -106,7 +106,7 @@ pub fn density_pass_with<const D: usize>(
                 // comes from the wall pass
                 continue;
             }
-            if model.continuity.is_some() {
+            if model.continued(phase[i]) {
                 // the density is advanced by continuity_pass
                 vol[c] = m[i] / rho[c];
             } else {
@@ -230,10 +230,38 @@ pub enum DensityForm {
     Summation,
     /// The continuity equation with δ-SPH diffusion ([`continuity_pass`]).
     Continuity,
+    /// The continuity equation in the gas (`initial.fluid`), the only fluid
+    /// that changes level, and eq. (4) in every other fluid, which stays
+    /// inside the finest level ([`Continuity::summed`]).
+    ContinuityGas,
 }
 
-/// The continuity density (with resolution levels, `model.continuity =
-/// Some(δ)`): advances every owned fluid particle's density over `dt`,
+impl DensityForm {
+    /// Whether any fluid's density follows the continuity equation.
+    pub fn continuity(self) -> bool {
+        self != DensityForm::Summation
+    }
+}
+
+/// The continuity density's settings (`model.continuity`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continuity {
+    /// δ of the δ-SPH diffusion term.
+    pub delta: f64,
+    /// The phases whose density is summed by (4) instead (those of
+    /// [`DensityForm::ContinuityGas`]'s liquids).
+    ///
+    /// Why: in 3D the continuity density does not hold a drop in a gas
+    /// stream (its volume +24 % by 0.54 t* at 8 per d0): the liquid's
+    /// divergence samples the gas's slip along the interface. A liquid
+    /// never changes level, so (4) there is the uniform run's density,
+    /// and the continuity equation is kept where splits and merges happen.
+    pub summed: [bool; crate::particles::MAX_PHASES],
+}
+
+/// The continuity density (`model.continuity`): advances the density of
+/// every owned fluid particle of a phase not [`Continuity::summed`] over
+/// `dt`,
 ///
 /// `dρ_i/dt = −ρ_i tr(Σ_j V_j (v_j − v_i) ⊗ ∇W_ij · A_i⁻¹)
 ///           + δ c_i Σ_j h_ij 2(ρ_j − ρ_i) (x_j − x_i)·∇W_ij / r_ij² V_j`,
@@ -259,50 +287,75 @@ pub fn continuity_pass<const D: usize>(
     model: &Model,
     dt: f64,
 ) {
-    let Some(delta) = model.continuity else {
+    continuity_pass_with(p, near, model, dt, crate::simd::Impl::chosen());
+}
+
+/// [`continuity_pass`] with a given lane implementation (all give the same
+/// bits; tests compare them).
+pub fn continuity_pass_with<const D: usize>(
+    p: &mut Particles<D>,
+    near: &NeighborList,
+    model: &Model,
+    dt: f64,
+    lanes: crate::simd::Impl,
+) {
+    let Some(Continuity { delta, summed }) = model.continuity else {
         return;
     };
     if dt <= 0.0 {
         return;
     }
     let n = p.n_owned;
-    let lv = &model.levels;
-    let (x, v, rho, vol, kind, hs, phase) = (&p.x, &p.v, &p.rho, &p.vol, &p.kind, &p.hs, &p.phase);
+    assert!(
+        lanes.available(),
+        "lane implementation {} on this CPU",
+        lanes.name()
+    );
+    let tag = crate::particles::particle_tags(&p.kind, &p.phase);
+    let ctx = ContinuityCtx {
+        x: &p.x,
+        v: &p.v,
+        vol: &p.vol,
+        rho: &p.rho,
+        hs: &p.hs,
+        tag: &tag,
+        kernel: &model.kernel,
+        levels: &model.levels,
+    };
+    // the lane loops read x[j] unchecked: every list entry indexes the
+    // particle arrays (checked once per rebuild, see NeighborList::check)
+    near.check_bounds(p.x.len());
+    let (kind, phase) = (&p.kind, &p.phase);
     let rate: Vec<f64> = (0..n)
         .into_par_iter()
         .with_min_len(256)
         .map(|i| {
-            if kind[i] != FLUID {
+            if kind[i] != FLUID || summed[phase[i] as usize] {
                 return 0.0;
             }
-            let mut am = [[0.0; D]; D];
-            let mut gm = [[0.0; D]; D];
-            let mut dif = 0.0;
-            for &j in near.of(i) {
+            let list = near.of(i);
+            // SAFETY: every entry indexes the arrays (check_bounds above)
+            let (am, mut gm, dif) = unsafe {
+                if model.levels.multi() {
+                    continuity_sums_with::<D, true>(lanes, &ctx, i, list)
+                } else {
+                    continuity_sums_with::<D, false>(lanes, &ctx, i, list)
+                }
+            };
+            // wall neighbours count with their wall's velocity
+            for &j in list {
                 let j = j as usize;
-                let d = crate::vector::sub(&x[i], &x[j]);
-                let r2 = crate::vector::norm2(&d);
-                let (f, hij) = lv.pair_f(hs[i], hs[j], r2);
-                if f == 0.0 {
+                if !crate::particles::is_wall(kind[j]) {
                     continue;
                 }
-                let wall = crate::particles::is_wall(kind[j]);
-                let vj = if wall {
-                    std::array::from_fn(|k| model.walls[kind[j] as usize - 1].velocity[k])
-                } else {
-                    v[j]
-                };
-                // ∇W_ij = f d, x_j − x_i = −d
-                let wf = vol[j] * f;
+                let d = crate::vector::sub(&ctx.x[i], &ctx.x[j]);
+                let wf = ctx.vol[j] * ctx.pair_f(i, j, crate::vector::norm2(&d)).0;
+                let vw = &model.walls[kind[j] as usize - 1].velocity;
                 for a in 0..D {
-                    let (da, dva) = (wf * d[a], wf * (vj[a] - v[i][a]));
+                    let dva = wf * (vw[a] - ctx.v[i][a]);
                     for b in 0..D {
-                        am[a][b] -= da * d[b];
                         gm[a][b] += dva * d[b];
                     }
-                }
-                if !wall && phase[j] == phase[i] {
-                    dif -= 2.0 * (rho[j] - rho[i]) * f * vol[j] * hij;
                 }
             }
             let div: f64 = match invert(&am) {
@@ -311,11 +364,11 @@ pub fn continuity_pass<const D: usize>(
                     .sum(),
                 None => (0..D).map(|a| gm[a][a]).sum(),
             };
-            -rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
+            -ctx.rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
         })
         .collect();
     for (i, r) in rate.into_iter().enumerate() {
-        if p.kind[i] != FLUID {
+        if p.kind[i] != FLUID || summed[p.phase[i] as usize] {
             continue;
         }
         p.rho[i] += dt * r;
@@ -323,6 +376,117 @@ pub fn continuity_pass<const D: usize>(
         p.p[i] = model.eos[p.phase[i] as usize].pressure(p.rho[i]) + model.p_background;
     }
 }
+
+/// What the continuity sums read of all particles.
+struct ContinuityCtx<'a, const D: usize> {
+    x: &'a [[f64; D]],
+    v: &'a [[f64; D]],
+    vol: &'a [f64],
+    rho: &'a [f64],
+    hs: &'a [f64],
+    /// [`crate::particles::particle_tags`]: phase | wall bit.
+    tag: &'a [i32],
+    kernel: &'a Kernel,
+    levels: &'a super::levels::Levels,
+}
+
+impl<const D: usize> ContinuityCtx<'_, D> {
+    /// F of the pair (i, j) at `r2` and the pair's h: the case's kernel on
+    /// one level, the mean h's Wendland kernel across levels.
+    fn pair_f(&self, i: usize, j: usize, r2: f64) -> (f64, f64) {
+        if self.levels.multi() {
+            self.levels.pair_f(self.hs[i], self.hs[j], r2)
+        } else {
+            (self.kernel.f(r2.sqrt()), self.kernel.h)
+        }
+    }
+}
+
+/// The sums of [`continuity_pass`] over particle i's `list` (eight
+/// entries at a time, see [`crate::simd`]): `A_i` (every neighbour), the
+/// velocity gradient's `Σ_j V_j (v_j − v_i) ⊗ ∇W_ij` over fluid
+/// neighbours (walls are added by the caller, with their wall's velocity)
+/// and the δ-SPH sum over fluid of i's phase.
+///
+/// # Safety
+/// Every entry of `list` must index the arrays of `ctx`.
+#[inline(always)]
+unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
+    cpu: crate::simd::Cpu<V>,
+    ctx: &ContinuityCtx<'_, D>,
+    i: usize,
+    list: &[u32],
+) -> ([[f64; D]; D], [[f64; D]; D], f64) {
+    let (xi, vi) = (ctx.x[i], ctx.v[i]);
+    let (xb, vb) = (ctx.x.as_ptr() as *const f64, ctx.v.as_ptr() as *const f64);
+    let (volb, rhob, tagb) = (ctx.vol.as_ptr(), ctx.rho.as_ptr(), ctx.tag.as_ptr());
+    let phi = ctx.tag[i];
+    let zero = cpu.splat(0.0);
+    let mut am = [[zero; D]; D];
+    let mut gm = [[zero; D]; D];
+    let mut dif = zero;
+    let (si, rhoi) = (cpu.splat(ctx.hs[i]), cpu.splat(ctx.rho[i]));
+    let half = cpu.splat(0.5);
+    let h = cpu.splat(ctx.kernel.h);
+    // a short last block reads particle i itself in the lanes past the
+    // end (masked out)
+    // SAFETY (each gather below): the entries of `list` index the arrays
+    // (this function's contract)
+    crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
+        let tag = unsafe { V::gather_i32(tagb, idx) };
+        let fluid = valid
+            & !V::idx_eq(
+                V::idx_and(tag, crate::particles::WALL_TAG),
+                crate::particles::WALL_TAG,
+            );
+        let same = valid & V::idx_eq(tag, phi);
+        let mut d = [zero; D];
+        let mut dv = [zero; D];
+        let mut r2 = zero;
+        for c in 0..D {
+            let ic = V::idx_scale(idx, D as i32, c as i32);
+            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
+            dv[c] = unsafe { V::gather_at(vb, ic) }.sub(cpu.splat(vi[c]));
+            r2 = d[c].mul_add(d[c], r2);
+        }
+        let (fk, hij) = if LEVELS {
+            // the pair kernel of the mean h (see levels.rs)
+            let s = si
+                .add(unsafe { V::gather_at(ctx.hs.as_ptr(), idx) })
+                .mul(half);
+            let (inv_h, _, fcoef) = ctx.levels.lanes::<V, D>(s);
+            (
+                crate::kernel::Kernel::f_lanes_each(r2, inv_h, fcoef),
+                h.mul(s),
+            )
+        } else {
+            (ctx.kernel.f_lanes(r2), h)
+        };
+        // ∇W_ij = F d, x_j − x_i = −d
+        let wf = unsafe { V::gather_at(volb, idx) }.mul(fk).keep(valid);
+        let wv = wf.keep(fluid);
+        for a in 0..D {
+            let (da, dva) = (wf.mul(d[a]), wv.mul(dv[a]));
+            for b in 0..D {
+                am[a][b] = da.mul_add(d[b], am[a][b]);
+                gm[a][b] = dva.mul_add(d[b], gm[a][b]);
+            }
+        }
+        let drho = unsafe { V::gather_at(rhob, idx) }.sub(rhoi);
+        dif = drho.mul(wf).mul(hij).keep(same).add(dif);
+    });
+    (
+        std::array::from_fn(|a| std::array::from_fn(|b| -am[a][b].sum())),
+        std::array::from_fn(|a| std::array::from_fn(|b| gm[a][b].sum())),
+        -2.0 * dif.sum(),
+    )
+}
+
+crate::lane_dispatch!(unsafe fn continuity_sums_with[const D: usize, const LEVELS: bool](
+    ctx: &ContinuityCtx<'_, D>,
+    i: usize,
+    list: &[u32],
+) -> ([[f64; D]; D], [[f64; D]; D], f64) = continuity_sums[D, LEVELS]);
 
 /// The inverse of a 2×2 or 3×3 matrix, None where it is singular.
 fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {

@@ -37,9 +37,9 @@ pub struct Model {
     /// σ for each pair of phases (symmetric, zero diagonal).
     pub sigma: [[f64; MAX_PHASES]; MAX_PHASES],
     pub p_background: f64,
-    /// The density by the continuity equation with this δ of the δ-SPH
-    /// diffusion term (resolution levels only), None: by summation (4).
-    pub continuity: Option<f64>,
+    /// The density by the continuity equation (its δ-SPH diffusion and the
+    /// phases summed instead), None: by summation (4) everywhere.
+    pub continuity: Option<density::Continuity>,
     /// η² of eq. (6).
     pub eta2: f64,
     pub visc_mean: ViscosityMean,
@@ -82,6 +82,13 @@ pub struct Model {
 impl Model {
     pub fn nphase(&self) -> usize {
         self.eos.len()
+    }
+
+    /// Whether particles of `phase` advance their density by the
+    /// continuity equation (not by summation).
+    #[inline]
+    pub fn continued(&self, phase: u8) -> bool {
+        self.continuity.is_some_and(|c| !c.summed[phase as usize])
     }
 }
 

@@ -59,7 +59,7 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
             for k in 0..D {
                 dr[k] -= s * nn[k];
             }
-            if multi && model.continuity.is_none() {
+            if multi && !model.continued(phase[i]) {
                 // with the summation density: not across the edges between
                 // resolution levels (refine.rs)
                 let e = &level_dir[i];

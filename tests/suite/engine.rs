@@ -236,26 +236,39 @@ fn built_in_default_case_is_valid() {
 /// AVX-512) gives the same bits: density, the within-support list, the
 /// own-fluid pressures of the split form, and every particle's
 /// acceleration, on a three-fluid lens (periodic, contact
-/// lines), on the default droplet channel (walls, inlet, outlet) and on
-/// the 3D benchmark drop (16³ particles).
+/// lines), on the default droplet channel (walls, inlet, outlet), on it
+/// with the continuity density in the gas, uniform and with two levels,
+/// and on the 3D benchmark drop (16³ particles).
 #[test]
 fn lane_implementations_agree_bit_for_bit() {
     let lens = dropsph::verify::contact::lens_text(2, 16.0, [1.0, 1.0, 1.0], 1.0, true);
     let default = include_str!("../../cases/default.toml");
-    for (name, text) in [("lens", lens.as_str()), ("default", default)] {
-        lane_bits::<2>(name, text);
-    }
-    lane_bits::<3>("bench-3d", &dropsph::bench::case_text(16));
+    lane_bits::<2>("lens", &lens, &[]);
+    lane_bits::<2>("default", default, &[]);
+    let gas = "numerics.density=continuity-gas".to_string();
+    lane_bits::<2>(
+        "default, continuity-gas",
+        default,
+        std::slice::from_ref(&gas),
+    );
+    let levels = [
+        gas,
+        "droplet.levels=2".into(),
+        "droplet.position=4.0".into(),
+    ];
+    lane_bits::<2>("default, continuity-gas, two levels", default, &levels);
+    lane_bits::<3>("bench-3d", &dropsph::bench::case_text(16), &[]);
 }
 
-/// Five steps of a case, then each lane implementation's density, normal,
-/// own-pressure and force passes from the same state, compared bit for
-/// bit with the portable ones.
-fn lane_bits<const D: usize>(name: &str, text: &str) {
+/// Five steps of a case (with the `--set` overrides `set`), then each lane
+/// implementation's density, continuity, normal, own-pressure and force
+/// passes from the same state, compared bit for bit with the portable
+/// ones.
+fn lane_bits<const D: usize>(name: &str, text: &str, set: &[String]) {
     use dropsph::particles::HaloFields;
     use dropsph::physics::{density, forces, surface};
     use dropsph::simd::Impl;
-    let case = Case::parse(text, name, &[]).unwrap().resolve();
+    let case = Case::parse(text, name, set).unwrap().resolve();
     let mut sim = build::simulation::<D>(&case, name).unwrap();
     for _ in 0..5 {
         sim.step(None).unwrap();
@@ -266,6 +279,7 @@ fn lane_bits<const D: usize>(name: &str, text: &str) {
         let mut p = sim.p.clone();
         let (list, mut near) = (&sim.search.list, sim.search.near.clone());
         density::density_pass_with(&mut p, list, &mut near, &sim.model, lanes);
+        density::continuity_pass_with(&mut p, &near, &sim.model, sim.dt, lanes);
         dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
         if !sim.model.walls.is_empty() {
             dropsph::physics::wall_pass::wall_pass(&mut p, &near, &sim.model);
