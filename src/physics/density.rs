@@ -20,7 +20,7 @@
 use super::Model;
 use crate::kernel::Kernel;
 use crate::neighbors::{ChunkWriter, LIST_CHUNK, NeighborList};
-use crate::particles::{FLUID, Particles};
+use crate::particles::{FLUID, Particles, WALL_TAG};
 use crate::simd::Lanes;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -335,7 +335,12 @@ pub fn continuity_pass_with<const D: usize>(
             }
             let list = near.of(i);
             // SAFETY: every entry indexes the arrays (check_bounds above)
-            let (am, mut gm, dif) = unsafe {
+            let ContinuitySums {
+                am,
+                mut gm,
+                dif,
+                any_wall,
+            } = unsafe {
                 if model.levels.multi() {
                     continuity_sums_with::<D, true>(lanes, &ctx, i, list)
                 } else {
@@ -343,7 +348,7 @@ pub fn continuity_pass_with<const D: usize>(
                 }
             };
             // wall neighbours count with their wall's velocity
-            for &j in list {
+            for &j in list.iter().filter(|_| any_wall) {
                 let j = j as usize;
                 if !crate::particles::is_wall(kind[j]) {
                     continue;
@@ -416,7 +421,7 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
     ctx: &ContinuityCtx<'_, D>,
     i: usize,
     list: &[u32],
-) -> ([[f64; D]; D], [[f64; D]; D], f64) {
+) -> ContinuitySums<D> {
     let (xi, vi) = (ctx.x[i], ctx.v[i]);
     let (xb, vb) = (ctx.x.as_ptr() as *const f64, ctx.v.as_ptr() as *const f64);
     let (volb, rhob, tagb) = (ctx.vol.as_ptr(), ctx.rho.as_ptr(), ctx.tag.as_ptr());
@@ -425,6 +430,7 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
     let mut am = [[zero; D]; D];
     let mut gm = [[zero; D]; D];
     let mut dif = zero;
+    let mut any_wall = 0u8;
     let (si, rhoi) = (cpu.splat(ctx.hs[i]), cpu.splat(ctx.rho[i]));
     let half = cpu.splat(0.5);
     let h = cpu.splat(ctx.kernel.h);
@@ -434,11 +440,9 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
     // (this function's contract)
     crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
         let tag = unsafe { V::gather_i32(tagb, idx) };
-        let fluid = valid
-            & !V::idx_eq(
-                V::idx_and(tag, crate::particles::WALL_TAG),
-                crate::particles::WALL_TAG,
-            );
+        let wall = valid & V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+        let fluid = valid & !wall;
+        any_wall |= wall;
         let same = valid & V::idx_eq(tag, phi);
         let mut d = [zero; D];
         let mut dv = [zero; D];
@@ -475,18 +479,28 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
         let drho = unsafe { V::gather_at(rhob, idx) }.sub(rhoi);
         dif = drho.mul(wf).mul(hij).keep(same).add(dif);
     });
-    (
-        std::array::from_fn(|a| std::array::from_fn(|b| -am[a][b].sum())),
-        std::array::from_fn(|a| std::array::from_fn(|b| gm[a][b].sum())),
-        -2.0 * dif.sum(),
-    )
+    ContinuitySums {
+        am: std::array::from_fn(|a| std::array::from_fn(|b| -am[a][b].sum())),
+        gm: std::array::from_fn(|a| std::array::from_fn(|b| gm[a][b].sum())),
+        dif: -2.0 * dif.sum(),
+        any_wall: any_wall != 0,
+    }
+}
+
+/// The sums of [`continuity_sums`]: `A_i`, the velocity gradient's sum
+/// over fluid, the δ-SPH sum, and whether a wall is among the neighbours.
+struct ContinuitySums<const D: usize> {
+    am: [[f64; D]; D],
+    gm: [[f64; D]; D],
+    dif: f64,
+    any_wall: bool,
 }
 
 crate::lane_dispatch!(unsafe fn continuity_sums_with[const D: usize, const LEVELS: bool](
     ctx: &ContinuityCtx<'_, D>,
     i: usize,
     list: &[u32],
-) -> ([[f64; D]; D], [[f64; D]; D], f64) = continuity_sums[D, LEVELS]);
+) -> ContinuitySums<D> = continuity_sums[D, LEVELS]);
 
 /// The inverse of a 2×2 or 3×3 matrix, None where it is singular.
 fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
