@@ -30,6 +30,9 @@ def at(r, t, key):
     return min(r, key=lambda x: abs(x["t_over_tstar"] - t))[key]
 
 
+if __name__ == "__main__" and (len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help")):
+    print(__doc__)
+    sys.exit(0 if len(sys.argv) > 1 else 2)
 for path in sys.argv[1:] if __name__ == "__main__" else []:
     r = rows(path)
     det = [x["t_over_tstar"] for x in r if x.get("detached_liquid_particles", 0) > 0 and x["t_over_tstar"] > 0]

@@ -16,9 +16,15 @@ import early_drag  # noqa: E402  (rows and the drag fit)
 from early_drag import rows  # noqa: E402
 
 args = sys.argv[1:]
+if not args or args[0] in ("-h", "--help"):
+    print(__doc__)
+    sys.exit(0 if args else 2)
 rho_l = 825.0
 if args[:1] == ["--rho-l"]:
     rho_l, args = float(args[1]), args[2:]
+for a in args:
+    if "=" not in a or not os.path.isfile(a.split("=", 1)[1]):
+        sys.exit(f"convergence.py: {a!r} is not LABEL=FOLDER/history.csv (an existing file); --help for the usage")
 
 
 def cd(r, a, b):
