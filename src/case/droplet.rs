@@ -34,9 +34,10 @@
 //!
 //! * `levels = 2 … 4` (issue 20): the gas at 2, 4, 8 spacings away from
 //!   the drop, in boxes around `fine_region` ([`refinement_table`]); the
-//!   channel's extents are rounded to the coarsest lattice. In 3D the
-//!   continuity density that levels take does not yet hold the drop's
-//!   volume (docs/multi-resolution.md, stop 27).
+//!   channel's extents are rounded to the coarsest lattice. The gas then
+//!   takes the continuity density and the liquid keeps (4)
+//!   (`numerics.density = "continuity-gas"`, the default with levels and
+//!   two fluids; `physics::density`).
 //!
 //! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
 //! `[initial]`, `[refinement]` and `case.end_time` given explicitly is kept

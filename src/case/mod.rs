@@ -1722,7 +1722,7 @@ impl Case {
             && self.fluid.len() > 1
         {
             w.push(
-                "`numerics.density` = \"continuity\" (the default with `[refinement]`) does not yet hold a 3D drop's volume in a gas stream: +24 % by 0.54 t* after the sudden load, the liquid's mean pressure -48 kPa (fuel, 8 per d0; docs/multi-resolution.md, stop 27)"
+                "`numerics.density` = \"continuity\" advances the liquid's density by continuity too, which is not verified on a 3D drop in a gas stream (before the diffusion kept off interfaces it let the drop's breathing grow to ±18 % by 0.5 t*); with more than one fluid the default with `[refinement]` is \"continuity-gas\" (docs/multi-resolution.md, stop 28)"
                     .into(),
             );
         }
@@ -1738,17 +1738,17 @@ impl Case {
         w
     }
 
-    /// The density form: asked for, or the default (the continuity
-    /// density with `[refinement]`, else summation; `physics::density`).
+    /// The density form: asked for, or the default (with `[refinement]`
+    /// the continuity density, in the gas only where there is more than
+    /// one fluid; else summation; `physics::density`).
     pub fn density_form(&self) -> crate::physics::DensityForm {
         use crate::physics::DensityForm;
-        self.numerics
-            .density
-            .unwrap_or(if self.refinement.is_some() {
-                DensityForm::Continuity
-            } else {
-                DensityForm::Summation
-            })
+        let default = match (self.refinement.is_some(), self.fluid.len()) {
+            (false, _) => DensityForm::Summation,
+            (true, 1) => DensityForm::Continuity,
+            (true, _) => DensityForm::ContinuityGas,
+        };
+        self.numerics.density.unwrap_or(default)
     }
 
     /// Whether any fluid's density follows the continuity equation.
@@ -1825,11 +1825,13 @@ impl Case {
         n.skin.get_or_insert(defaults::SKIN);
         n.adaptive_skin.get_or_insert(defaults::ADAPTIVE_SKIN);
         n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
-        // levels: the continuity density (physics::density)
+        // levels: the continuity density, in the gas only with more than
+        // one fluid (physics::density)
         if levels {
-            n.density
-                .get_or_insert(crate::physics::DensityForm::Continuity);
+            let form = c.density_form();
+            c.numerics.density.get_or_insert(form);
         }
+        let n = &mut c.numerics;
         if n.density.is_some_and(|d| d.continuity()) {
             n.density_diffusion
                 .get_or_insert(defaults::DENSITY_DIFFUSION);

@@ -10,7 +10,9 @@
 //!
 //! With resolution levels the density is by default advanced by the
 //! continuity equation ([`continuity_pass`], after the sum, which still
-//! writes the sub-list); by summation (`numerics.density = "summation"`)
+//! writes the sub-list), with more than one fluid in the gas only
+//! (`"continuity-gas"`: the other fluids keep the sum, as uniform runs);
+//! by summation (`numerics.density = "summation"`)
 //! it is `Σ_j W(r_ij, h_i) V0_j/V0_i` with the particle's own h, divided
 //! by the lattice bias at its h/dx (see [`super::levels`]).
 //!
@@ -270,11 +272,20 @@ pub struct Continuity {
 /// for a linear velocity field on any arrangement of particles; Randles &
 /// Libersky 1996), the pair kernel of the mean h, and the diffusion term
 /// of Molteni & Colagrossi (2009) among particles of one fluid (buffer
-/// particles of an open boundary included). Wall particles count with
+/// particles of an open boundary included), and only for a particle with
+/// no other fluid within its support. Wall particles count with
 /// their wall's velocity. Then V = m/ρ and p from
 /// the equation of state. `near` holds the entries within each pair's
 /// support (the density pass's sub-list); x is at the end of the step and
 /// v at its middle, as for the drift.
+///
+/// Why no diffusion next to another fluid: there the one-sided sum lags
+/// the drop's acoustic breathing and feeds it. A 3D drop at rest, 8 per d,
+/// ratio 83, `continuity-gas`: the liquid's mean density oscillation grew
+/// from 0.2 % to 23 % in 12 breathing periods with δ = 0.1 (3.5 % with
+/// δ = 0.02, none with δ = 0 or with this rule); the quarter drop in the
+/// air stream at 8 per d0 grew its volume's swing from ±3 % to ±15 % by
+/// 0.5 t* (docs/multi-resolution.md, stop 28).
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the
@@ -340,6 +351,7 @@ pub fn continuity_pass_with<const D: usize>(
                 mut gm,
                 dif,
                 any_wall,
+                interface,
             } = unsafe {
                 if model.levels.multi() {
                     continuity_sums_with::<D, true>(lanes, &ctx, i, list)
@@ -369,6 +381,8 @@ pub fn continuity_pass_with<const D: usize>(
                     .sum(),
                 None => (0..D).map(|a| gm[a][a]).sum(),
             };
+            // no diffusion within a support of another fluid (see above)
+            let dif = if interface { 0.0 } else { dif };
             -ctx.rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
         })
         .collect();
@@ -431,6 +445,7 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
     let mut gm = [[zero; D]; D];
     let mut dif = zero;
     let mut any_wall = 0u8;
+    let mut any_other = 0u8;
     let (si, rhoi) = (cpu.splat(ctx.hs[i]), cpu.splat(ctx.rho[i]));
     let half = cpu.splat(0.5);
     let h = cpu.splat(ctx.kernel.h);
@@ -443,6 +458,7 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
         let wall = valid & V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
         let fluid = valid & !wall;
         any_wall |= wall;
+        any_other |= fluid & !V::idx_eq(tag, phi);
         let same = valid & V::idx_eq(tag, phi);
         let mut d = [zero; D];
         let mut dv = [zero; D];
@@ -484,16 +500,19 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
         gm: std::array::from_fn(|a| std::array::from_fn(|b| gm[a][b].sum())),
         dif: -2.0 * dif.sum(),
         any_wall: any_wall != 0,
+        interface: any_other != 0,
     }
 }
 
 /// The sums of [`continuity_sums`]: `A_i`, the velocity gradient's sum
-/// over fluid, the δ-SPH sum, and whether a wall is among the neighbours.
+/// over fluid, the δ-SPH sum, whether a wall is among the neighbours and
+/// whether another fluid is.
 struct ContinuitySums<const D: usize> {
     am: [[f64; D]; D],
     gm: [[f64; D]; D],
     dif: f64,
     any_wall: bool,
+    interface: bool,
 }
 
 crate::lane_dispatch!(unsafe fn continuity_sums_with[const D: usize, const LEVELS: bool](

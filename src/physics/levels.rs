@@ -23,7 +23,9 @@
 //!   j, so every pair force stays antisymmetric and momentum is conserved
 //!   pair by pair (the "mean h" of Vacondio et al. 2013).
 //! * **Density: the continuity equation** (`numerics.density =
-//!   "continuity"`, the default with levels; [`super::density::continuity_pass`]):
+//!   "continuity"`, the default with levels and one fluid; with more,
+//!   `"continuity-gas"`: in the gas only, (4) in the other fluids, which
+//!   stay at the finest level; [`super::density::continuity_pass`]):
 //!   ρ is advanced by the renormalised velocity divergence with a δ-SPH
 //!   diffusion term, and a split or merge hands it on unchanged (children
 //!   take the parent's ρ, a merged particle the mass-weighted mean).

@@ -196,13 +196,61 @@ pub fn static_drop(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     }
 }
 
+/// A 3D drop at rest (radius 0.5, σ = 1, density ratio 83, μ_l = 0.01, in
+/// a periodic box 1.5 wide, `ppd` per diameter) with the density form
+/// `form`, for 0.6 time units (twelve acoustic breathing periods 2R/c_l):
+/// the swing (max − min) of the liquid's mean density over the last 0.1
+/// against 0 (it stays at rest). Before the δ-SPH term was kept off
+/// interfaces the continuity density in the gas let this swing grow from
+/// 0.2 % to 23 % (`physics::density`).
+pub fn breathing_drop_3d(ppd: f64, form: &str, tol: f64) -> Vec<Check> {
+    let t_end = 0.6;
+    let text = drop_case_text("breathing drop", 3, ppd, 83.0, 1.5, 0.01, t_end, None)
+        + &format!("\n[numerics]\ndensity = \"{form}\"\n");
+    let mut sim = setup::<3>(&text, "breathing drop");
+    let mean = |sim: &Simulation<3>| {
+        let p = &sim.p;
+        let (s, n) = (0..p.n_owned)
+            .filter(|&i| p.phase[i] == 1 && p.is_fluid(i))
+            .fold((0.0, 0.0), |(s, n), i| (s + p.rho[i], n + 1.0));
+        s / n
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut first = (f64::INFINITY, f64::NEG_INFINITY);
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|e| panic!("breathing drop failed: {e}"));
+        let m = mean(&sim);
+        if sim.t <= 0.1 {
+            first = (first.0.min(m), first.1.max(m));
+        }
+        if sim.t > t_end - 0.1 {
+            lo = lo.min(m);
+            hi = hi.max(m);
+        }
+    }
+    vec![Check {
+        case: format!("3D drop at rest, ppd {ppd}, ratio 83, density {form}"),
+        quantity: "liquid mean density swing, last 0.1".into(),
+        measured: hi - lo,
+        expected: 0.0,
+        tolerance: tol,
+        note: format!(
+            "first 0.1: {:.2e}; {} particles, {} steps",
+            first.1 - first.0,
+            sim.p.n_owned,
+            sim.step
+        ),
+    }]
+}
+
 /// [`static_drop`] with two resolution levels (issue 20): the drop at
 /// `ppd` in a box of level 0 that holds it by the liquid's margin
 /// ([`crate::refine::Refiner::fine_margin`], 10 h with the default
 /// transition), the gas outside at half the resolution, six coarse
-/// spacings wide on every side; the continuity density and the split
-/// pressure form with `2 V_i V_j` (the defaults with levels and two
-/// fluids).
+/// spacings wide on every side; the continuity density in the gas, (4) in
+/// the drop, and the split pressure form with `2 V_i V_j` (the defaults
+/// with levels and two fluids).
 pub fn static_drop_levels(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     match dim {
         2 => static_drop_d::<2>(ppd, ratio, tol, true),

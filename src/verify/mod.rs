@@ -146,6 +146,8 @@ fn level_cases(quick: bool, progress: &mut impl FnMut(&str)) -> Vec<Check> {
     out.extend(drag::circle_levels(10, if quick { 6.0 } else { 8.0 }));
     progress("resolution levels: a static drop inside the finest level, ratio 1 and 83");
     out.extend(cases::static_drop_levels(2, 30.0, 1.0, 0.02));
+    progress("resolution levels' density: a 3D drop at rest, the continuity density in the gas");
+    out.extend(cases::breathing_drop_3d(8.0, "continuity-gas", 0.005));
     if !quick {
         out.extend(cases::static_drop_levels(2, 20.0, 83.0, 0.02));
     }

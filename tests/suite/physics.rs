@@ -65,9 +65,18 @@ fn static_drop_2d_ratio1() {
 #[test]
 fn static_drop_2d_levels_ratio1() {
     // Two resolution levels (issue 20): the drop at 30 per diameter in a
-    // box of level 0, the gas outside at 15: Laplace jump σ/R within 2 %
-    // as uniform (measured −0.76 %, uniform −0.76 %; Ca 2.5e-3 against 1.4e-3).
+    // box of level 0, the gas outside at 15 (the continuity density in the
+    // gas, (4) in the drop): Laplace jump σ/R within 2 % as uniform
+    // (measured −1.40 %, uniform −0.76 %; Ca 2.9e-3 against 1.4e-3).
     assert_checks(&cases::static_drop_levels(2, 30.0, 1.0, 0.02));
+}
+
+#[test]
+fn a_3d_drop_with_the_continuity_density_in_the_gas_stays_at_rest() {
+    // 8 per diameter, ratio 83, twelve breathing periods: the liquid's mean
+    // density swings by under 0.5 % (measured 0.24 %, as in the first
+    // 0.1; 23 % with the δ-SPH term next to the interface)
+    assert_checks(&cases::breathing_drop_3d(8.0, "continuity-gas", 0.005));
 }
 
 #[test]
@@ -96,7 +105,8 @@ fn a_drop_too_close_to_the_finest_levels_edge_is_refused() {
 #[ignore = "fuel's density ratio with levels; run with --ignored"]
 fn static_drop_2d_levels_ratio83() {
     // As static_drop_2d_ratio83, with the levels of static_drop_2d_levels_ratio1
-    // (measured +0.80 %, uniform +1.19 %; about 140 s on one contended AVX2 core).
+    // (measured +1.16 % with the continuity density in the gas, +0.80 % with
+    // it in both fluids, uniform +1.19 %; about 240 s on one contended AVX2 core).
     assert_checks(&cases::static_drop_levels(2, 20.0, 83.0, 0.02));
 }
 
