@@ -2,7 +2,7 @@
 """Issue 20 acceptance 5: a run with levels (B) against the uniform run (A):
 RMS of the relative difference of d_cross and d_str over 0..tmax t* after the
 load (B's rows, A interpolated), early drag over 0.1-0.5 t* (the 3D formula of
-early_drag.py; in 2D the ratio is the same), particles and wall time.
+early_drag.py; in 2D the ratio is the same) and the ratio of fluid particles.
 Usage: levels_vs_uniform.py A_DIR B_DIR [tmax]"""
 import sys, json, math
 import os
