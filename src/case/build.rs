@@ -107,7 +107,7 @@ pub fn model(c: &Case) -> Model {
         continuity: c.continuity_density().then(|| {
             // continuity-gas: (4) in every fluid but the gas
             let gas = c.fluid_index(&c.initial.fluid).unwrap_or(0);
-            let mixed = n.density == Some(crate::physics::DensityForm::ContinuityGas);
+            let mixed = c.density_form() == crate::physics::DensityForm::ContinuityGas;
             crate::physics::density::Continuity {
                 delta: n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION),
                 summed: std::array::from_fn(|k| mixed && k != gas),
