@@ -117,6 +117,14 @@ pub fn evaluate_with<const D: usize>(
     mut after_density: impl FnMut(&mut Particles<D>, &NeighborList) -> bool,
 ) {
     density::density_pass(p, nl, near, model);
+    // the continuity pass reads the summed fluids' new volumes of its
+    // neighbours, halo copies included (MPI ghosts, mirror images)
+    if model
+        .continuity
+        .is_some_and(|c| c.summed.iter().any(|&s| s))
+    {
+        crate::parallel::refresh_halo(p, HaloFields::Thermo);
+    }
     let nl = &*near;
     let changed = after_density(p, nl);
     crate::parallel::refresh_halo(p, HaloFields::Thermo);
