@@ -429,16 +429,31 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
             return 1;
         }
     }
-    let case = match Case::load(&case_file, set) {
-        Ok(c) => c.resolve(),
+    let mut case = match Case::load(&case_file, set) {
+        Ok(c) => c,
         Err(e) => {
             eprintln!("error: {e}");
             return 1;
         }
     };
+    // a case.toml without `numerics.density` was written when the default
+    // of a uniform run was summation everywhere (before stop 29): the run
+    // goes on with it (its case text, and so its hash, gains the key)
+    let legacy = case.numerics.density.is_none()
+        && case.density_form() != dropsph::physics::DensityForm::Summation;
+    if legacy {
+        case.numerics.density = Some(dropsph::physics::DensityForm::Summation);
+    }
+    let case = case.resolve();
     if dry_run {
         print!("{}", case.to_toml());
         return 0;
+    }
+    if legacy {
+        eprintln!(
+            "note: {} has no `numerics.density`: written before 3D runs with several fluids took \"continuity-gas\" by default, it goes on with \"summation\", as it started",
+            case_file.display()
+        );
     }
     if !set.is_empty() {
         eprintln!(
@@ -447,7 +462,7 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
         );
     }
     let start = Start::Resume {
-        case_changed: !set.is_empty(),
+        case_changed: !set.is_empty() || legacy,
     };
     execute(
         &case,

@@ -37,7 +37,7 @@
 //!   channel's extents are rounded to the coarsest lattice. The gas then
 //!   takes the continuity density and the liquid keeps (4)
 //!   (`numerics.density = "continuity-gas"`, the default with levels and
-//!   two fluids; `physics::density`).
+//!   two fluids, and for every 3D drop; `physics::density`).
 //!
 //! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
 //! `[initial]`, `[refinement]` and `case.end_time` given explicitly is kept

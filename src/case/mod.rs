@@ -692,11 +692,13 @@ pub struct Numerics {
     #[serde(default)]
     pub pressure_form: Option<crate::physics::PressureForm>,
     /// How the density is found: "summation" (the paper's eq. 4; the
-    /// default with one resolution level), "continuity" (the continuity
-    /// equation with a δ-SPH diffusion term; the default with
-    /// `[refinement]`, and on one level the control of a run with levels)
-    /// or "continuity-gas" (the continuity equation in `initial.fluid`,
-    /// eq. 4 in every other fluid), see `physics::density`.
+    /// default with one resolution level in 2D, or with one fluid),
+    /// "continuity" (the continuity equation with a δ-SPH diffusion term;
+    /// the default with `[refinement]` and one fluid, and on one level the
+    /// control of a run with levels) or "continuity-gas" (the continuity
+    /// equation in `initial.fluid`, eq. 4 in every other fluid; the
+    /// default with more than one fluid in 3D, and with `[refinement]`),
+    /// see `physics::density`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density: Option<crate::physics::DensityForm>,
     /// δ of the continuity density's diffusion term (default 0.1; only
@@ -1722,7 +1724,7 @@ impl Case {
             && self.fluid.len() > 1
         {
             w.push(
-                "`numerics.density` = \"continuity\" advances the liquid's density by continuity too, which is not verified on a 3D drop in a gas stream (before the diffusion kept off interfaces it let the drop's breathing grow to ±18 % by 0.5 t*); with more than one fluid the default with `[refinement]` is \"continuity-gas\" (docs/multi-resolution.md, stop 28)"
+                "`numerics.density` = \"continuity\" advances the liquid's density by continuity too, which is not verified on a 3D drop in a gas stream (before the diffusion kept off interfaces it let the drop's breathing grow to ±18 % by 0.5 t*); with more than one fluid the default in 3D is \"continuity-gas\" (docs/multi-resolution.md, stop 28)"
                     .into(),
             );
         }
@@ -1738,15 +1740,18 @@ impl Case {
         w
     }
 
-    /// The density form: asked for, or the default (with `[refinement]`
+    /// The density form: asked for, or the default: with `[refinement]`
     /// the continuity density, in the gas only where there is more than
-    /// one fluid; else summation; `physics::density`).
+    /// one fluid; in 3D with more than one fluid also without levels
+    /// `continuity-gas` (the summed gas density next to a deforming drop
+    /// doubled its drag at 8 per d0, docs/results/3d-fuel-we10-ablation);
+    /// else summation (`physics::density`).
     pub fn density_form(&self) -> crate::physics::DensityForm {
         use crate::physics::DensityForm;
-        let default = match (self.refinement.is_some(), self.fluid.len()) {
-            (false, _) => DensityForm::Summation,
-            (true, 1) => DensityForm::Continuity,
-            (true, _) => DensityForm::ContinuityGas,
+        let default = match (self.refinement.is_some(), self.fluid.len(), self.case.dim) {
+            (false, 0 | 1, _) | (false, _, 1 | 2) => DensityForm::Summation,
+            (true, 1, _) => DensityForm::Continuity,
+            _ => DensityForm::ContinuityGas,
         };
         self.numerics.density.unwrap_or(default)
     }
@@ -1825,10 +1830,12 @@ impl Case {
         n.skin.get_or_insert(defaults::SKIN);
         n.adaptive_skin.get_or_insert(defaults::ADAPTIVE_SKIN);
         n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
-        // levels: the continuity density, in the gas only with more than
-        // one fluid (physics::density)
-        if levels {
-            let form = c.density_form();
+        // levels, or 3D with more than one fluid: the continuity density,
+        // in the gas only with more than one fluid (physics::density);
+        // written out, so that case.toml says it (the summation default
+        // stays implicit, as in the case files written before stop 29)
+        let form = c.density_form();
+        if form != crate::physics::DensityForm::Summation {
             c.numerics.density.get_or_insert(form);
         }
         let n = &mut c.numerics;

@@ -8,10 +8,11 @@
 //! sum like fluid ones (a complete support at the wall); their own values
 //! come from [`super::wall_pass`].
 //!
-//! With resolution levels the density is by default advanced by the
-//! continuity equation ([`continuity_pass`], after the sum, which still
-//! writes the sub-list), with more than one fluid in the gas only
-//! (`"continuity-gas"`: the other fluids keep the sum, as uniform runs);
+//! With resolution levels, and in 3D with more than one fluid, the density
+//! is by default advanced by the continuity equation ([`continuity_pass`],
+//! after the sum, which still writes the sub-list), with more than one
+//! fluid in the gas only (`"continuity-gas"`: the other fluids keep the
+//! sum; see [`DensityForm::ContinuityGas`] for why in 3D);
 //! by summation (`numerics.density = "summation"`)
 //! it is `Σ_j W(r_ij, h_i) V0_j/V0_i` with the particle's own h, divided
 //! by the lattice bias at its h/dx (see [`super::levels`]).
@@ -234,7 +235,11 @@ pub enum DensityForm {
     Continuity,
     /// The continuity equation in the gas (`initial.fluid`), the only fluid
     /// that changes level, and eq. (4) in every other fluid, which stays
-    /// inside the finest level ([`Continuity::summed`]).
+    /// inside the finest level ([`Continuity::summed`]). The default with
+    /// levels and, in 3D, with more than one fluid: the summed gas density
+    /// next to a deforming drop lowered the gas pressure on its lee side
+    /// and doubled its early drag at 8 per d0 (2.32 against 1.27; 16 per
+    /// d0 by summation 1.24; docs/results/3d-fuel-we10-ablation).
     ContinuityGas,
 }
 

@@ -169,6 +169,62 @@ fn interrupted_and_resumed_3d_channel_is_byte_identical() {
     interrupt_and_resume(&channel_3d(), "sigint3d");
 }
 
+/// A 3D run with two fluids written before the default density of such
+/// runs became `continuity-gas` (stop 29) has no `numerics.density` in its
+/// case.toml: it resumes with the summation it started with, bit for bit.
+#[test]
+fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
+    let mut args = channel_3d();
+    args.extend([
+        "--set".to_string(),
+        "numerics.density=summation".to_string(),
+    ]);
+    let a = tmp("legacy-a");
+    let o = run(&args, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let b = tmp("legacy-b");
+    std::fs::create_dir_all(b.join("checkpoints")).unwrap();
+    std::fs::create_dir_all(b.join("frames")).unwrap();
+    for f in ["history.csv", "frames.pvd"] {
+        std::fs::copy(a.join(f), b.join(f)).unwrap();
+    }
+    for e in std::fs::read_dir(a.join("frames")).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), b.join("frames").join(e.file_name())).unwrap();
+    }
+    // the case as an older binary wrote it: no density key
+    let text = std::fs::read_to_string(a.join("case.toml")).unwrap();
+    assert!(text.contains("density = \"summation\"\n"), "{text}");
+    std::fs::write(
+        b.join("case.toml"),
+        text.replace("density = \"summation\"\n", ""),
+    )
+    .unwrap();
+    // only the first checkpoint: the rest of the run is made again
+    let mut ck: Vec<_> = std::fs::read_dir(a.join("checkpoints"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    ck.sort();
+    assert!(ck.len() >= 3, "checkpoints: {ck:?}");
+    std::fs::copy(
+        &ck[0],
+        b.join("checkpoints").join(ck[0].file_name().unwrap()),
+    )
+    .unwrap();
+    let o = resume(&b);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("goes on with \"summation\""),
+        "{}",
+        stderr(&o)
+    );
+    assert_same_outputs(&a, &b);
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// A run with resolution levels resumes bit for bit: the continuity
 /// density is state, carried by the checkpoint (issue 20).
 #[test]
