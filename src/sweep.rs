@@ -147,6 +147,15 @@ pub fn finished(job: &Job) -> bool {
     job.out.join("summary.json").is_file()
 }
 
+/// Whether the run in `dir` has a case.toml without `numerics.density` whose
+/// default is now another form than summation (a 3D run with several
+/// fluids made before stop 29: it used summation).
+fn summed_before_continuity_gas(dir: &Path) -> bool {
+    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| {
+        c.numerics.density.is_none() && c.density_form() != crate::physics::DensityForm::Summation
+    })
+}
+
 /// How a sweep's runs ended.
 #[derive(Debug, Default)]
 pub struct Outcome {
@@ -176,6 +185,13 @@ pub fn run_all(
     let mut pending: Vec<&Job> = jobs.iter().filter(|j| !finished(j)).collect();
     for j in jobs.iter().filter(|j| finished(j)) {
         eprintln!("sweep: {} finished before, skipped", j.name);
+        if summed_before_continuity_gas(&j.out) {
+            eprintln!(
+                "sweep: warning: {} ran with the summed gas density (its case.toml has no `numerics.density`: before 3D runs with several fluids took \"continuity-gas\" by default); the cases started now take continuity-gas. Delete {} to run it again with the new default, or add numerics.density=summation to the sweep's set for all",
+                j.name,
+                j.out.display()
+            );
+        }
     }
     pending.reverse();
     let mut running: Vec<(String, std::process::Child)> = Vec::new();
@@ -293,6 +309,28 @@ pub fn combine(jobs: &[Job], path: &Path) -> Result<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_3d_run_without_a_density_key_is_told_apart() {
+        let dir = std::env::temp_dir().join(format!("dropsph-legacy-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let base = include_str!("../cases/default.toml");
+        for (dim, extra, legacy) in [
+            (3, "", true),
+            (2, "", false),
+            (3, "\n[numerics]\ndensity = \"summation\"\n", false),
+        ] {
+            let text = base.replace("dim = 2", &format!("dim = {dim}")) + extra;
+            std::fs::write(dir.join("case.toml"), text).unwrap();
+            assert_eq!(
+                summed_before_continuity_gas(&dir),
+                legacy,
+                "dim {dim}, {extra:?}"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn sweep_csv_quotes_a_case_name_with_a_comma() {
