@@ -40,8 +40,19 @@ fn main() {
         Err(e) if required => panic!(
             "the mpi feature needs an MPI compiler wrapper (`{mpicc}`): {e}; install OpenMPI or MPICH (./.ci/install-mpi, docs/cluster.md) or set MPICC"
         ),
-        Err(_) => println!(
-            "cargo:warning=no `{mpicc}` on the PATH: this build runs on one rank only; for mpirun install MPI (./.ci/install-mpi) and rebuild (touch build.rs)"
-        ),
+        Err(_) => {
+            println!(
+                "cargo:warning=no `{mpicc}` on the PATH: this build runs on one rank only; for mpirun install MPI (./.ci/install-mpi), the next build then finds it"
+            );
+            // so that MPI installed later (a first `cargo test` before
+            // ./.ci/install-mpi) is found by the next build: a file added to
+            // a PATH directory, or another PATH, reruns this script
+            println!("cargo:rerun-if-env-changed=PATH");
+            for dir in std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()) {
+                if dir.is_dir() {
+                    println!("cargo:rerun-if-changed={}", dir.display());
+                }
+            }
+        }
     }
 }

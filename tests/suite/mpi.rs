@@ -38,7 +38,7 @@ fn mpi_binary() -> &'static Path {
         );
         if !dropsph::parallel::MPI_BUILT {
             panic!(
-                "this build has no MPI: mpicc was not on the PATH when build.rs ran; `touch build.rs` and run the tests again"
+                "this build has no MPI: build.rs found no mpicc (or DROPSPH_NO_MPI=1 was set) when it ran; `touch build.rs` and run the tests again"
             );
         }
     });
