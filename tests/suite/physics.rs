@@ -172,9 +172,11 @@ fn lone_liquid_particle_does_not_propel_itself() {
 #[ignore = "an hour on one core; run with --ignored (issue 18's 3D capillarity at a drop's resolution)"]
 fn oscillating_drop_3d_at_droplet_resolution() {
     // mode 2 of a 3D drop, density ratio 83, 16 particles per diameter:
-    // period within 12 % of Lamb's inviscid value (measured +10.4 %; +17 %
-    // at 12 per d, +39.7 % at 8: about second order in h/R, so ~5 % is
-    // expected at the paper's 22.8 per d; docs/verification.md)
+    // period within 12 % of Lamb's inviscid value (measured +10.5 % with
+    // the gas's continuity density, the 3D default since stop 29, 2734 s
+    // on a contended core; +10.4 % by summation; +17 % at 12 per d, +39.7 %
+    // at 8: about second order in h/R, so ~5 % is expected at the paper's
+    // 22.8 per d; docs/verification.md)
     assert_checks(&cases::oscillating_drop_3d(16.0, 83.0, 2.0, 0.12));
 }
 
