@@ -439,8 +439,7 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
     // a case.toml without `numerics.density` was written when the default
     // of a uniform run was summation everywhere (before stop 29): the run
     // goes on with it (its case text, and so its hash, gains the key)
-    let legacy = case.numerics.density.is_none()
-        && case.density_form() != dropsph::physics::DensityForm::Summation;
+    let legacy = case.summed_before_continuity_gas();
     if legacy {
         case.numerics.density = Some(dropsph::physics::DensityForm::Summation);
     }

@@ -151,9 +151,7 @@ pub fn finished(job: &Job) -> bool {
 /// default is now another form than summation (a 3D run with several
 /// fluids made before stop 29: it used summation).
 fn summed_before_continuity_gas(dir: &Path) -> bool {
-    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| {
-        c.numerics.density.is_none() && c.density_form() != crate::physics::DensityForm::Summation
-    })
+    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| c.summed_before_continuity_gas())
 }
 
 /// How a sweep's runs ended.

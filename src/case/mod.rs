@@ -1756,6 +1756,14 @@ impl Case {
         self.numerics.density.unwrap_or(default)
     }
 
+    /// Whether this case has no `numerics.density` and a default other
+    /// than summation: a case.toml written before stop 29 (a 3D run with
+    /// several fluids), which then ran with summation.
+    pub fn summed_before_continuity_gas(&self) -> bool {
+        self.numerics.density.is_none()
+            && self.density_form() != crate::physics::DensityForm::Summation
+    }
+
     /// Whether any fluid's density follows the continuity equation.
     pub fn continuity_density(&self) -> bool {
         self.density_form().continuity()
