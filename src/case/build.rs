@@ -117,6 +117,9 @@ pub fn model(c: &Case) -> Model {
         visc_mean: n.viscosity_mean.unwrap_or(defaults::VISCOSITY_MEAN),
         body_force,
         shifting: n.shifting.unwrap_or(defaults::SHIFTING),
+        interface_shifting: n.interface_shifting.unwrap_or_default(),
+        partition: n.interface_density
+            == Some(crate::physics::density::InterfaceDensity::Partition),
         rigid: std::array::from_fn(|k| c.fluid.get(k).is_some_and(|f| f.rigid == Some(true))),
         walls: Vec::new(),
         wall_r0: n

@@ -724,6 +724,16 @@ pub struct Numerics {
     /// `physics::shifting`.
     #[serde(default)]
     pub shifting: Option<f64>,
+    /// Within a support of another fluid, which particles take the normal
+    /// part of the shift too (default `"tangential"`: none), see
+    /// `physics::shifting`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interface_shifting: Option<crate::physics::shifting::InterfaceShifting>,
+    /// The summed fluids' density next to a continued one (default
+    /// `"number"`: (4) over every neighbour; `"partition"`: see
+    /// `physics::density::partition_pass`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interface_density: Option<crate::physics::density::InterfaceDensity>,
     /// Constant body force (acceleration) [m/s²] (default zero).
     #[serde(default)]
     pub body_force: Option<Vec<f64>>,
@@ -1382,6 +1392,23 @@ impl Case {
             && !(0.0..=20.0).contains(&v)
         {
             return Err(format!("key `numerics.shifting`: allowed 0 … 20 (got {v})"));
+        }
+        if nu.interface_density == Some(crate::physics::density::InterfaceDensity::Partition)
+            && (self.density_form() != crate::physics::DensityForm::ContinuityGas
+                || self.refinement.is_some())
+        {
+            return Err(
+                "key `numerics.interface_density`: \"partition\" needs `numerics.density = \"continuity-gas\"` (a summed liquid next to a continued gas) and one resolution level"
+                    .into(),
+            );
+        }
+        if nu.interface_shifting == Some(crate::physics::shifting::InterfaceShifting::GasFull)
+            && !self.continuity_density()
+        {
+            return Err(
+                "key `numerics.interface_shifting`: \"gas-full\" needs a gas density by the continuity equation (`numerics.density = \"continuity\"` or \"continuity-gas\"); a summed density reads the particles' arrangement itself"
+                    .into(),
+            );
         }
         if let Some(v) = nu.velocity_scale {
             positive("numerics.velocity_scale", v)?;

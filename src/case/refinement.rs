@@ -287,6 +287,17 @@ hi = [1.2, 0.5]
         );
         let e = err(&uniform("density_diffusion = 0.1"));
         assert!(e.contains("numerics.density_diffusion"), "{e}");
+        // the gas's whole shift at an interface needs its continuity density
+        assert_eq!(
+            err(&uniform(
+                "density = \"continuity\"\ninterface_shifting = \"gas-full\""
+            )),
+            ""
+        );
+        let e = err(&uniform("interface_shifting = \"gas-full\""));
+        assert!(e.contains("numerics.interface_shifting"), "{e}");
+        let e = err(&uniform("interface_shifting = \"normal\""));
+        assert!(e.contains("interface_shifting"), "{e}");
         // an open face two coarse supports from every finer box
         let open = |lo: &str, hi: &str| {
             CHANNEL

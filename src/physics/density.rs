@@ -110,8 +110,13 @@ pub fn density_pass_with<const D: usize>(
                 continue;
             }
             if model.continued(phase[i]) {
-                // the density is advanced by continuity_pass
-                vol[c] = m[i] / rho[c];
+                // the density is advanced by continuity_pass; with the
+                // partition form its number-density volume until then
+                vol[c] = if model.partition {
+                    1.0 / s
+                } else {
+                    m[i] / rho[c]
+                };
             } else {
                 vol[c] = 1.0 / s;
                 rho[c] = m[i] * s;
@@ -119,6 +124,67 @@ pub fn density_pass_with<const D: usize>(
             pres[c] = model.eos[phase[i] as usize].pressure(rho[c]) + model.p_background;
         }
     });
+}
+
+/// The partition form of (4) for the summed fluids next to a continued one
+/// (`numerics.interface_density = "partition"`): a summed particle i with a
+/// neighbour of a continued fluid takes
+///
+/// `1/V_i = Σ_{j summed} W_ij / (1 − Σ_{j continued} V_j W_ij)`,
+///
+/// the count of its own kind of particles over the part of the support the
+/// continued fluid leaves, with `V_j = 1/Σ_k W_jk` the continued
+/// particle's number-density volume (written by [`density_pass`] in this
+/// form; the halo refreshed). Then the continued particles' volumes go back
+/// to `m/ρ`. On one lattice it is (4); but a continued gas that crowds
+/// against a drop (its density does not see its arrangement) no longer
+/// counts as the drop's compression. The denominator is kept above
+/// `W(0) V_i⁰ / 2`. Not the default: it hardly moves the 3D fuel drop at 8
+/// per d0 (`docs/results/3d-fuel-we10-ablation`, footnote 9).
+pub fn partition_pass<const D: usize>(p: &mut Particles<D>, near: &NeighborList, model: &Model) {
+    let n = p.n_owned;
+    let k = model.kernel;
+    let w0 = k.w(0.0);
+    let (x, m, phase, kind) = (&p.x, &p.m, &p.phase, &p.kind);
+    let vol_all = p.vol.clone();
+    let out: Vec<Option<f64>> = (0..n)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| {
+            if kind[i] != FLUID || model.continued(phase[i]) || near.is_pure(i) {
+                return None;
+            }
+            let (mut own, mut other, mut any) = (w0, 0.0, false);
+            for &j in near.of(i) {
+                let j = j as usize;
+                let w = k.w(crate::vector::norm2(&crate::vector::sub(&x[i], &x[j])).sqrt());
+                if kind[j] == FLUID && model.continued(phase[j]) {
+                    other += vol_all[j] * w;
+                    any = true;
+                } else {
+                    own += w;
+                }
+            }
+            if !any {
+                return None;
+            }
+            let v0 = m[i] / model.eos[phase[i] as usize].rho0;
+            Some(own / (1.0 - other).max(0.5 * w0 * v0))
+        })
+        .collect();
+    for i in 0..n {
+        if kind[i] != FLUID {
+            continue;
+        }
+        let ph = phase[i] as usize;
+        if model.continued(phase[i]) {
+            p.vol[i] = m[i] / p.rho[i];
+        } else if let Some(s) = out[i] {
+            p.vol[i] = 1.0 / s;
+            p.rho[i] = m[i] * s;
+            p.p[i] = model.eos[ph].pressure(p.rho[i]) + model.p_background;
+        }
+    }
 }
 
 /// Σ_j W_ij over `list` (eight entries at a time, see [`crate::simd`]),
@@ -224,6 +290,18 @@ crate::lane_dispatch!(unsafe fn kernel_sum_levels_with[const D: usize](
     list: &[u32],
     dst: &mut ChunkWriter<'_>,
 ) -> f64 = kernel_sum_levels[D]);
+
+/// The summed fluids' density next to a continued fluid
+/// (`numerics.interface_density`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceDensity {
+    /// (4) over every neighbour.
+    #[default]
+    Number,
+    /// [`partition_pass`].
+    Partition,
+}
 
 /// How the density is found (`numerics.density`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -53,6 +53,11 @@ pub struct Model {
     pub surface_tension: bool,
     /// Coefficient A of particle shifting (0 = off), see [`shifting`].
     pub shifting: f64,
+    /// Which particles next to another fluid take the whole shift.
+    pub interface_shifting: shifting::InterfaceShifting,
+    /// The partition form of (4) next to a continued fluid
+    /// ([`density::partition_pass`]).
+    pub partition: bool,
     /// Phases that move as one rigid body (not shifted), see
     /// [`crate::integrate::rigid`].
     pub rigid: [bool; MAX_PHASES],
@@ -124,6 +129,10 @@ pub fn evaluate_with<const D: usize>(
         .is_some_and(|c| c.summed.iter().any(|&s| s))
     {
         crate::parallel::refresh_halo(p, HaloFields::Thermo);
+        if model.partition {
+            density::partition_pass(p, near, model);
+            crate::parallel::refresh_halo(p, HaloFields::Thermo);
+        }
     }
     let nl = &*near;
     let changed = after_density(p, nl);

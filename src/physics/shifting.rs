@@ -18,11 +18,31 @@
 //! tangential to the direction of that phase is applied, so shifting never moves particles across
 //! an interface. Mass, momentum and the particle set are untouched. A rigid
 //! fluid ([`crate::integrate::rigid`]) is not shifted.
+//!
+//! With `numerics.interface_shifting = "gas-full"` a particle whose density
+//! follows the continuity equation takes the whole shift there too. Why:
+//! such a density does not see the particles' arrangement, so nothing
+//! else keeps its arrangement next to a drop; in the 3D fuel drop the band
+//! gas's number density drifts from its density by 1.5–3 % (sd). Not the
+//! default: at 8 per d0 it halves the drift and moves the drop as much as
+//! 12 → 16 per d0 does (`docs/results/3d-fuel-we10-ablation`, footnote 9).
 
 use super::Model;
 use crate::particles::Particles;
 use crate::vector::{dot, norm2};
 use rayon::prelude::*;
+
+/// Which particles within a support of another fluid take the normal part
+/// of the shift (`numerics.interface_shifting`, see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceShifting {
+    /// None: only the tangential part.
+    #[default]
+    Tangential,
+    /// The fluids with a continuity density take all of it.
+    GasFull,
+}
 
 pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
     if model.shifting <= 0.0 {
@@ -54,10 +74,14 @@ pub fn shift<const D: usize>(p: &mut Particles<D>, model: &Model, dt: f64) {
             };
             let coef = -a * h * c_ref * dt;
             let mut dr: [f64; D] = std::array::from_fn(|k| coef * gc[i][k]);
-            let nn = &dir[i];
-            let s = dot(&dr, nn);
-            for k in 0..D {
-                dr[k] -= s * nn[k];
+            let whole =
+                model.interface_shifting == InterfaceShifting::GasFull && model.continued(phase[i]);
+            if !whole {
+                let nn = &dir[i];
+                let s = dot(&dr, nn);
+                for k in 0..D {
+                    dr[k] -= s * nn[k];
+                }
             }
             if multi && !model.continued(phase[i]) {
                 // with the summation density: not across the edges between

@@ -419,3 +419,51 @@ fn a_parabolic_inlet_is_the_laminar_profile_between_walls_and_needs_them() {
     );
     assert!(e.contains("open[0].profile") && e.contains("\"y-\""), "{e}");
 }
+
+/// The partition form of (4) (`numerics.interface_density = "partition"`)
+/// is (4) where the gas and the drop lie on one lattice: the 3D quarter
+/// fuel drop as stamped, every liquid particle next to the gas within
+/// 1e-12 of its number density.
+#[test]
+fn the_partition_density_is_the_number_density_on_one_lattice() {
+    use dropsph::particles::HaloFields;
+    use dropsph::physics::density;
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/paper/fuel-u22.5.toml"),
+    )
+    .unwrap();
+    let set: Vec<String> = [
+        "droplet.resolution=8",
+        "droplet.symmetry=quarter",
+        "droplet.channel_length=4.0",
+        "droplet.channel_height=4.0",
+        "droplet.position=2.0",
+        "numerics.interface_density=partition",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let case = Case::parse(&text, "fuel", &set).unwrap().resolve();
+    let sim = build::simulation::<3>(&case, "fuel").unwrap();
+    assert!(sim.model.partition);
+    let mut p = sim.p.clone();
+    let (list, mut near) = (&sim.search.list, sim.search.near.clone());
+    density::density_pass(&mut p, list, &mut near, &sim.model);
+    dropsph::parallel::refresh_halo(&mut p, HaloFields::Thermo);
+    let number = p.rho.clone();
+    density::partition_pass(&mut p, &near, &sim.model);
+    let (mut worst, mut next_to_gas) = (0.0f64, 0);
+    for (i, rho_number) in number.iter().enumerate().take(p.n_owned) {
+        if p.phase[i] == 1 && p.kind[i] == dropsph::particles::FLUID {
+            if near.of(i).iter().any(|&j| p.phase[j as usize] == 0) {
+                next_to_gas += 1;
+            }
+            worst = worst.max((p.rho[i] / rho_number - 1.0).abs());
+        }
+    }
+    assert!(
+        next_to_gas > 30,
+        "{next_to_gas} liquid particles next to the gas"
+    );
+    assert!(worst < 1e-12, "partition against number density: {worst:e}");
+}
