@@ -36,20 +36,39 @@ def read(path):
     return out
 
 
-def main():
+def mirrored(x, plane):
+    """The points x with their images across the planes y = plane[0] and z = plane[1] (4 copies)."""
+    P = [x]
+    for my, mz in [(1, 0), (0, 1), (1, 1)]:
+        y = x.copy()
+        if my:
+            y[:, 1] = 2 * plane[0] - y[:, 1]
+        if mz:
+            y[:, 2] = 2 * plane[1] - y[:, 2]
+        P.append(y)
+    return np.vstack(P)
+
+
+def arguments(doc):
+    """DX FRAME0 FRAME ... from the command line (else the usage `doc`): the spacing, the
+    symmetry planes (y, z) half a spacing below FRAME0's lowest gas particle, and the frames."""
     if len(sys.argv) < 4 or sys.argv[1] in ("-h", "--help"):
-        print(__doc__)
+        print(doc)
         sys.exit(0 if len(sys.argv) > 1 and sys.argv[1] in ("-h", "--help") else 2)
     dx = float(sys.argv[1])
-    h = 2 * dx
     a0 = read(sys.argv[2])
     g0 = (a0["fluid"] == 0) & (a0["kind"] == 0)
-    plane = a0["Points"][g0, 1:].min(0) - 0.5 * dx
+    return dx, a0["Points"][g0, 1:].min(0) - 0.5 * dx, sys.argv[3:]
+
+
+def main():
+    dx, plane, frames = arguments(__doc__)
+    h = 2 * dx
     alpha = 21 / (16 * np.pi * h**3)
     W = lambda r: np.where(r < 2 * h, alpha * (1 - r / (2 * h)) ** 4 * (2 * r / h + 1), 0.0)
     g = np.arange(-5, 6) * dx
     s0 = W(np.linalg.norm(np.stack(np.meshgrid(g, g, g), -1).reshape(-1, 3), axis=1)).sum()
-    for f in sys.argv[3:]:
+    for f in frames:
         a = read(f)
         x, p, v, fl, kind, rho = a["Points"], a["pressure"], a["velocity"], a["fluid"], a["kind"], a["density"]
         liq, gas = (fl == 1) & (kind == 0), (fl == 0) & (kind == 0)
@@ -67,15 +86,7 @@ def main():
             cp.append(f"{(p[m].mean() - pf) / q:+.2f}" if m.any() else "  -  ")
         print(f"{f}: u_c/u0 {uc / U0:.4f}")
         print("  Cp, gas 0.5-0.7 d0 from the centre, by 30 degrees from the front:", " ".join(cp))
-        P = [x]
-        for my, mz in [(1, 0), (0, 1), (1, 1)]:
-            y = x.copy()
-            if my:
-                y[:, 1] = 2 * plane[0] - y[:, 1]
-            if mz:
-                y[:, 2] = 2 * plane[1] - y[:, 2]
-            P.append(y)
-        P = np.vstack(P)
+        P = mirrored(x, plane)
         dl, _ = cKDTree(x[liq]).query(x[gas])
         gi = np.where(gas)[0][dl < 3 * dx]
         nb = cKDTree(P).query_ball_point(x[gi], 2 * h)
