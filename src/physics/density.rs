@@ -140,7 +140,8 @@ pub fn density_pass_with<const D: usize>(
 /// against a drop (its density does not see its arrangement) no longer
 /// counts as the drop's compression. The denominator is kept above
 /// `W(0) V_i⁰ / 2`. Not the default: it hardly moves the 3D fuel drop at 8
-/// per d0 (`docs/results/3d-fuel-we10-ablation`, footnote 9).
+/// and 16 per d0, and a rim particle nearly surrounded by gas can reach
+/// 1.19 ρ_l (`docs/results/3d-fuel-we10-convergence`, stop 35).
 pub fn partition_pass<const D: usize>(p: &mut Particles<D>, near: &NeighborList, model: &Model) {
     let n = p.n_owned;
     let k = model.kernel;
