@@ -146,12 +146,12 @@ pub fn partition_pass<const D: usize>(p: &mut Particles<D>, near: &NeighborList,
     let n = p.n_owned;
     let k = model.kernel;
     let w0 = k.w(0.0);
-    let (x, m, phase, kind) = (&p.x, &p.m, &p.phase, &p.kind);
-    let vol_all = p.vol.clone();
-    let out: Vec<Option<f64>> = (0..n)
+    let (x, m, phase, kind, vol) = (&p.x, &p.m, &p.phase, &p.kind, &p.vol);
+    // (particle, its new Σ W): the summed particles next to a continued one
+    let out: Vec<(usize, f64)> = (0..n)
         .into_par_iter()
         .with_min_len(1024)
-        .map(|i| {
+        .filter_map(|i| {
             if kind[i] != FLUID || model.continued(phase[i]) || near.is_pure(i) {
                 return None;
             }
@@ -160,7 +160,7 @@ pub fn partition_pass<const D: usize>(p: &mut Particles<D>, near: &NeighborList,
                 let j = j as usize;
                 let w = k.w(crate::vector::norm2(&crate::vector::sub(&x[i], &x[j])).sqrt());
                 if kind[j] == FLUID && model.continued(phase[j]) {
-                    other += vol_all[j] * w;
+                    other += vol[j] * w;
                     any = true;
                 } else {
                     own += w;
@@ -170,20 +170,18 @@ pub fn partition_pass<const D: usize>(p: &mut Particles<D>, near: &NeighborList,
                 return None;
             }
             let v0 = m[i] / model.eos[phase[i] as usize].rho0;
-            Some(own / (1.0 - other).max(0.5 * w0 * v0))
+            Some((i, own / (1.0 - other).max(0.5 * w0 * v0)))
         })
         .collect();
+    for (i, s) in out {
+        p.vol[i] = 1.0 / s;
+        p.rho[i] = p.m[i] * s;
+        p.p[i] = model.eos[p.phase[i] as usize].pressure(p.rho[i]) + model.p_background;
+    }
+    // the continued particles' volumes back to m/ρ
     for i in 0..n {
-        if kind[i] != FLUID {
-            continue;
-        }
-        let ph = phase[i] as usize;
-        if model.continued(phase[i]) {
-            p.vol[i] = m[i] / p.rho[i];
-        } else if let Some(s) = out[i] {
-            p.vol[i] = 1.0 / s;
-            p.rho[i] = m[i] * s;
-            p.p[i] = model.eos[ph].pressure(p.rho[i]) + model.p_background;
+        if p.kind[i] == FLUID && model.continued(p.phase[i]) {
+            p.vol[i] = p.m[i] / p.rho[i];
         }
     }
 }
