@@ -139,6 +139,26 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
             style: Style::Line,
         },
     ];
+    // the moment diameters (runs since stop 36), in the extents' colours
+    // a shade lighter
+    for (label, col, c) in [
+        ("d_str/d0 by moments", "d_str_moment_over_d0", PALETTE[5]),
+        (
+            "d_cross,y/d0 by moments",
+            "d_cross_y_moment_over_d0",
+            PALETTE[7],
+        ),
+    ] {
+        let points = r.curve("t_over_tstar", col);
+        if !points.is_empty() {
+            series.push(Series {
+                label: label.into(),
+                points,
+                colour: c,
+                style: Style::Line,
+            });
+        }
+    }
     if r.num("dim") == 3.0 {
         series.push(Series {
             label: "d_cross,z/d0".into(),
@@ -205,6 +225,7 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
          | d_cross,max / d0 while the drop is whole | {cm} (at t/t* = {tcm}, t/T = {tcmT}){interior} |\n| Hsiang & Faeth (11) | {hfc} (deviation {dc}) |\n\
          | d_cross,max / d0 over the whole run (largest body) | {cmo} (at t/t* = {tcmo}) |\n| first sample with < 95 % of the drop in one body | {tnw} |\n\
          | d_str,min / d0 | {sm} (at t/t* = {tsm}, t/T = {tsmT}) |\n| Hsiang & Faeth (11) | {hfs} (deviation {dsd}) |\n\
+         | moment diameters while whole: d_cross,max / d0 | {mcm} (at t/t* = {tmcm}) |\n| moment diameters while whole: d_str,min / d0 | {msm} (at t/t* = {tmsm}) |\n\
          | drag coefficient (first t*) | {cd} |\n| drag coefficient, early (fit of u_c over 0.1–0.5 t*) | {cde} |\n\n{note}\n",
         name = r.name,
         we = f("we"),
@@ -242,6 +263,10 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
         tsmT = f("t_str_min_over_t_char"),
         hfs = f("hsiang_faeth_d_str_min_over_d0"),
         dsd = f("deviation_d_str_min"),
+        mcm = f("d_cross_moment_max_over_d0"),
+        tmcm = f("t_cross_moment_max_over_tstar"),
+        msm = f("d_str_moment_min_over_d0"),
+        tmsm = f("t_str_moment_min_over_tstar"),
         cd = f("drag_coefficient"),
         cde = f("drag_coefficient_early"),
         note = r

@@ -17,6 +17,15 @@
 //! itself oscillated about 1.3 d0). The particles outside it are counted
 //! (`detached_liquid_particles`).
 //!
+//! **Moment diameters.** The extent is set by the outermost particle, so a
+//! single rim particle about to leave moves it by a spacing. The history
+//! also carries the diameters of the uniform ellipsoid (2D: ellipse) with
+//! the body's second moments, `D_k = 2 sqrt((d + 2) (⟨(x_k − c_k)²⟩ +
+//! dx²/12))` (volume-weighted; dx²/12 is a particle cell's own moment;
+//! about the plane along a mirrored axis): 1 for the sphere at any
+//! resolution, the axes for an ellipsoid, and a particle at the rim moves
+//! them by its volume's share only.
+//!
 //! The monitor ([`DropletMonitor`]) turns these into the history columns of
 //! a droplet case, keeps the extrema after the load, and writes
 //! `summary.json` (see `run.rs`).
@@ -44,6 +53,9 @@ pub struct Extents {
     /// Total volume Σ V (images included).
     pub volume: f64,
     pub count: usize,
+    /// Diameters along x, y, z of the uniform ellipsoid (2D: ellipse) with
+    /// the set's second moments (see the module doc; z NaN in 2D).
+    pub moment_diameter: [f64; 3],
 }
 
 /// Measures the particles `sel` of a set: positions `x`, velocities `v`,
@@ -64,6 +76,8 @@ pub fn extents<const D: usize>(
     let (mut mass, mut volume, mut count) = (0.0, 0.0, 0usize);
     let mut c = [0.0; 3];
     let mut u = [0.0; 3];
+    // volume-weighted first moments, for the second moments about them
+    let mut g = [0.0; 3];
     for i in 0..x.len() {
         if !sel(i) {
             continue;
@@ -76,23 +90,38 @@ pub fn extents<const D: usize>(
             hi[k] = hi[k].max(x[i][k]);
             c[k] += m[i] * x[i][k];
             u[k] += m[i] * v[i][k];
+            g[k] += vol[i] * x[i][k];
         }
     }
     if count == 0 {
         return None;
     }
+    let planes: [Option<f64>; 3] =
+        std::array::from_fn(|k| mirror.iter().find(|(a, _)| *a == k).map(|&(_, p)| p));
+    for k in 0..D {
+        g[k] = planes[k].unwrap_or(g[k] / volume);
+    }
+    let mut var = [0.0; 3];
+    for i in (0..x.len()).filter(|&i| sel(i)) {
+        for k in 0..D {
+            var[k] += vol[i] * (x[i][k] - g[k]).powi(2);
+        }
+    }
     let mut ext = [0.0; 3];
+    let mut moment_diameter = [f64::NAN; 3];
     for k in 0..D {
         c[k] /= mass;
         u[k] /= mass;
         ext[k] = hi[k] - lo[k] + dx;
-        if let Some(&(_, plane)) = mirror.iter().find(|(a, _)| *a == k) {
+        moment_diameter[k] = 2.0 * ((D as f64 + 2.0) * (var[k] / volume + dx * dx / 12.0)).sqrt();
+        if let Some(plane) = planes[k] {
             ext[k] = 2.0 * (hi[k] - plane + 0.5 * dx);
             c[k] = plane;
             u[k] = 0.0;
-            volume *= 2.0;
         }
     }
+    // an image per symmetry plane
+    volume *= 2f64.powi(planes.iter().flatten().count() as i32);
     Some(Extents {
         d_str: ext[0],
         d_cross_y: ext[1],
@@ -101,6 +130,7 @@ pub fn extents<const D: usize>(
         velocity: u,
         volume,
         count,
+        moment_diameter,
     })
 }
 
@@ -198,7 +228,7 @@ pub fn main_body<const D: usize>(
 }
 
 /// Column names of a droplet case's history.csv, after `t`.
-pub const COLUMNS: [&str; 9] = [
+pub const COLUMNS: [&str; 12] = [
     "t_over_tstar",
     "t_over_T",
     "d_str_over_d0",
@@ -208,6 +238,9 @@ pub const COLUMNS: [&str; 9] = [
     "u_c_over_u0",
     "volume_ratio",
     "detached_liquid_particles",
+    "d_str_moment_over_d0",
+    "d_cross_y_moment_over_d0",
+    "d_cross_z_moment_over_d0",
 ];
 
 /// Inclusion columns (present when the case has an inclusion).
@@ -288,6 +321,13 @@ pub struct Summary {
     pub t_str_min_over_t_char: f64,
     /// The largest body's cross-stream maximum over the whole run, also
     /// after it shed (what the plot's curve peaks at).
+    /// The extrema of the moment diameters (module doc) while the drop is
+    /// whole: the width and flattening of the body rather than of its
+    /// outermost particle.
+    pub d_cross_moment_max_over_d0: f64,
+    pub t_cross_moment_max_over_tstar: f64,
+    pub d_str_moment_min_over_d0: f64,
+    pub t_str_moment_min_over_tstar: f64,
     pub d_cross_max_overall_over_d0: f64,
     pub t_cross_max_overall_over_tstar: f64,
     /// The first sample with less than 95 % of the drop in its largest
@@ -336,6 +376,9 @@ pub struct DropletMonitor {
     /// load in its largest body), with their times after the load.
     cross_max: (f64, f64),
     str_min: (f64, f64),
+    /// The same extrema of the moment diameters.
+    cross_moment_max: (f64, f64),
+    str_moment_min: (f64, f64),
     /// The largest body's cross-stream maximum over the whole run (also
     /// after shedding), and the first sample at which it was not whole.
     cross_max_all: (f64, f64),
@@ -399,6 +442,8 @@ impl DropletMonitor {
             at_load: None,
             cross_max: (f64::NEG_INFINITY, 0.0),
             str_min: (f64::INFINITY, 0.0),
+            cross_moment_max: (f64::NEG_INFINITY, 0.0),
+            str_moment_min: (f64::INFINITY, 0.0),
             cross_max_all: (f64::NEG_INFINITY, 0.0),
             not_whole_at: None,
             last_t: 0.0,
@@ -510,6 +555,13 @@ impl DropletMonitor {
                     if e.d_str < self.str_min.0 {
                         self.str_min = (e.d_str, tl);
                     }
+                    let [ms, mc, _] = e.moment_diameter;
+                    if mc > self.cross_moment_max.0 {
+                        self.cross_moment_max = (mc, tl);
+                    }
+                    if ms < self.str_moment_min.0 {
+                        self.str_moment_min = (ms, tl);
+                    }
                     if tl <= self.numbers.tstar {
                         self.early.push((tl, e.velocity[0]));
                     }
@@ -519,6 +571,10 @@ impl DropletMonitor {
         }
         self.last_t = tl;
         r.push(detached as f64);
+        match e {
+            Some(e) => r.extend(e.moment_diameter.map(|m| m / d0)),
+            None => r.extend([nan; 3]),
+        }
         if let Some(inc) = self.inclusion {
             let (ei, _, _) = self.measure(p, list, &[inc]);
             match (ei, e) {
@@ -597,6 +653,10 @@ impl DropletMonitor {
             d_str_min_over_d0: smin,
             t_str_min_over_tstar: ts / n.tstar,
             t_str_min_over_t_char: ts / n.t_char,
+            d_cross_moment_max_over_d0: after(self.cross_moment_max.0 / self.d0),
+            t_cross_moment_max_over_tstar: after(self.cross_moment_max.1 / n.tstar),
+            d_str_moment_min_over_d0: after(self.str_moment_min.0 / self.d0),
+            t_str_moment_min_over_tstar: after(self.str_moment_min.1 / n.tstar),
             d_cross_max_overall_over_d0: after(self.cross_max_all.0 / self.d0),
             t_cross_max_overall_over_tstar: after(self.cross_max_all.1 / n.tstar),
             t_first_not_whole_over_tstar: self.not_whole_at.map_or(f64::NAN, |t| t / n.tstar),
@@ -639,6 +699,11 @@ impl DropletMonitor {
         e.f64(self.cross_max_all.0);
         e.f64(self.cross_max_all.1);
         e.opt_f64(self.not_whole_at);
+        e.tag("droplet-moments");
+        e.f64(self.cross_moment_max.0);
+        e.f64(self.cross_moment_max.1);
+        e.f64(self.str_moment_min.0);
+        e.f64(self.str_moment_min.1);
     }
 
     /// Reads what [`save_state`](Self::save_state) wrote.
@@ -671,6 +736,13 @@ impl DropletMonitor {
             d.tag("droplet-overall")?;
             self.cross_max_all = (d.f64()?, d.f64()?);
             self.not_whole_at = d.opt_f64()?;
+        }
+        // checkpoints before stop 36 end here: the moments' extrema then
+        // start at the resume
+        if !d.is_done() {
+            d.tag("droplet-moments")?;
+            self.cross_moment_max = (d.f64()?, d.f64()?);
+            self.str_moment_min = (d.f64()?, d.f64()?);
         }
         Ok(())
     }
@@ -713,6 +785,13 @@ mod tests {
         // the volume is the sum of the particle volumes
         assert!((e.volume - k as f64 * dx * dx).abs() < 1e-12);
         assert_eq!(e.count, k);
+        // the disc's moment diameters (⟨x²⟩ = r²/4) are its diameter, to
+        // the staircase: this one of 16 cells across has 3.4 % more area
+        // than the disc (+1.9 %)
+        for d in &e.moment_diameter[..2] {
+            assert!((d / (2.0 * r) - 1.0).abs() < 2.5e-2, "{d}");
+        }
+        assert!(e.moment_diameter[2].is_nan());
     }
 
     /// A box of particles 3 × 5 × 2 cells, and its upper half with a
@@ -754,6 +833,60 @@ mod tests {
         assert!((m.volume - 3.75).abs() < 1e-12);
         assert_eq!(m.centroid[2], 0.0);
         assert_eq!(m.velocity[2], 0.0);
+    }
+
+    /// A lattice ellipsoid with semi-axes (0.6, 0.4, 0.3), 20 to 40 cells
+    /// across: its moment diameters are its axes (the uniform ellipsoid's
+    /// ⟨x²⟩ = a²/5) to 0.5 %, whole and as the quarter above two symmetry
+    /// planes; a stray particle 0.9 beyond the surface moves the extent by
+    /// 0.9 and the moment diameter by its volume share only (< 0.3 %).
+    #[test]
+    fn lattice_ellipsoid_measures_its_axes_by_its_moments() {
+        let (dx, a) = (0.02f64, [0.6f64, 0.4, 0.3]);
+        let n: [i32; 3] = a.map(|s| (s / dx).round() as i32);
+        let mut x = Vec::new();
+        for i in -n[0]..n[0] {
+            for j in -n[1]..n[1] {
+                for k in -n[2]..n[2] {
+                    let p = [i, j, k].map(|c| (c as f64 + 0.5) * dx);
+                    let q: f64 = (0..3).map(|d| (p[d] / a[d]).powi(2)).sum();
+                    if q < 1.0 {
+                        x.push(p);
+                    }
+                }
+            }
+        }
+        let k = x.len();
+        let (v, m, vol) = (vec![[0.0; 3]; k], vec![1.0; k], vec![dx.powi(3); k]);
+        let whole = extents(&x, &v, &m, &vol, |_| true, dx, &[]).unwrap();
+        let quarter = extents(
+            &x,
+            &v,
+            &m,
+            &vol,
+            |i| x[i][1] > 0.0 && x[i][2] > 0.0,
+            dx,
+            &[(1, 0.0), (2, 0.0)],
+        )
+        .unwrap();
+        for e in [whole, quarter] {
+            for d in 0..3 {
+                let err = e.moment_diameter[d] / (2.0 * a[d]) - 1.0;
+                assert!(err.abs() < 5e-3, "axis {d}: {:?}", e.moment_diameter);
+            }
+        }
+        for d in 0..3 {
+            assert!((whole.moment_diameter[d] - quarter.moment_diameter[d]).abs() < 1e-12);
+        }
+        // one stray particle 0.9 beyond the x-end
+        let mut xs = x.clone();
+        xs.push([a[0] + 0.9, 0.0, 0.0]);
+        let k = xs.len();
+        let (v, m, vol) = (vec![[0.0; 3]; k], vec![1.0; k], vec![dx.powi(3); k]);
+        let s = extents(&xs, &v, &m, &vol, |_| true, dx, &[]).unwrap();
+        assert!((s.d_str - whole.d_str - 0.9).abs() < dx);
+        let moved = s.moment_diameter[0] / whole.moment_diameter[0] - 1.0;
+        assert!(moved > 0.0 && moved < 3e-3, "{moved}");
     }
 
     #[test]

@@ -209,5 +209,6 @@ mod tests {
             Reference::load(Path::new("/no/such.csv")).unwrap_err()
         );
         assert!(e.contains("/no/such.csv"), "{e}");
+        let _ = std::fs::remove_dir_all(p.parent().unwrap());
     }
 }

@@ -360,6 +360,35 @@ fn built_in_default_case_is_round_at_the_load_and_flattens_after_it() {
         "the drop widens across the stream"
     );
     assert!(n("d_str_min_over_d0") < 0.95, "and shortens along it");
+    // the moment diameters: 1 for the relaxed disc at the load (its area
+    // within 2 %), then the body widens and flattens as its extents do
+    let hist = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    let mut lines = hist.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |k: &str| head.iter().position(|h| *h == k).unwrap();
+    let (t, ms, mc) = (
+        col("t_over_tstar"),
+        col("d_str_moment_over_d0"),
+        col("d_cross_y_moment_over_d0"),
+    );
+    let at_load: Vec<f64> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .find(|r| r[t] >= 0.0)
+        .unwrap();
+    eprintln!(
+        "moment diameters at the load: d_str {:.4}, d_cross {:.4}; max d_cross {:.3}, min d_str {:.3}",
+        at_load[ms],
+        at_load[mc],
+        n("d_cross_moment_max_over_d0"),
+        n("d_str_moment_min_over_d0")
+    );
+    assert!((at_load[ms] - 1.0).abs() < 0.02 && (at_load[mc] - 1.0).abs() < 0.02);
+    assert!(n("d_cross_moment_max_over_d0") > 1.05);
+    assert!(n("d_str_moment_min_over_d0") < 0.95);
     assert!(out.join("plots/deformation.png").exists() && out.join("report.md").exists());
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("while the drop is whole") && md.contains("over the whole run"));
@@ -426,6 +455,8 @@ fn a_run_that_ends_before_the_load_has_no_meaningless_numbers() {
         "drag_coefficient_early",
         "d_cross_max_overall_over_d0",
         "t_first_not_whole_over_tstar",
+        "d_cross_moment_max_over_d0",
+        "d_str_moment_min_over_d0",
     ] {
         assert!(s[k].is_null(), "{k} = {}", s[k]);
     }
