@@ -436,9 +436,12 @@ pub fn continuity_pass_with<const D: usize>(
                 interface,
             } = unsafe {
                 if model.levels.multi() {
-                    continuity_sums_with::<D, true>(lanes, &ctx, i, list)
+                    continuity_sums_with::<D, true, false>(lanes, &ctx, i, list)
+                } else if near.is_pure(i) {
+                    // the bulk: every entry a fluid particle of i's phase
+                    continuity_sums_with::<D, false, true>(lanes, &ctx, i, list)
                 } else {
-                    continuity_sums_with::<D, false>(lanes, &ctx, i, list)
+                    continuity_sums_with::<D, false, false>(lanes, &ctx, i, list)
                 }
             };
             // wall neighbours count with their wall's velocity
@@ -507,12 +510,14 @@ impl<const D: usize> ContinuityCtx<'_, D> {
 /// entries at a time, see [`crate::simd`]): `A_i` (every neighbour), the
 /// velocity gradient's `Σ_j V_j (v_j − v_i) ⊗ ∇W_ij` over fluid
 /// neighbours (walls are added by the caller, with their wall's velocity)
-/// and the δ-SPH sum over fluid of i's phase.
+/// and the δ-SPH sum over fluid of i's phase. `PURE`: every entry is a
+/// fluid particle of i's phase ([`NeighborList::is_pure`]), so the masks
+/// are known without the tag gather (the same arithmetic, the same bits).
 ///
 /// # Safety
 /// Every entry of `list` must index the arrays of `ctx`.
 #[inline(always)]
-unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
+unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PURE: bool>(
     cpu: crate::simd::Cpu<V>,
     ctx: &ContinuityCtx<'_, D>,
     i: usize,
@@ -536,12 +541,16 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool>(
     // SAFETY (each gather below): the entries of `list` index the arrays
     // (this function's contract)
     crate::for_blocks!(cpu, list, i as u32, |idx, valid| {
-        let tag = unsafe { V::gather_i32(tagb, idx) };
-        let wall = valid & V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
-        let fluid = valid & !wall;
-        any_wall |= wall;
-        any_other |= fluid & !V::idx_eq(tag, phi);
-        let same = valid & V::idx_eq(tag, phi);
+        let (fluid, same) = if PURE {
+            (valid, valid)
+        } else {
+            let tag = unsafe { V::gather_i32(tagb, idx) };
+            let wall = valid & V::idx_eq(V::idx_and(tag, WALL_TAG), WALL_TAG);
+            let fluid = valid & !wall;
+            any_wall |= wall;
+            any_other |= fluid & !V::idx_eq(tag, phi);
+            (fluid, valid & V::idx_eq(tag, phi))
+        };
         let mut d = [zero; D];
         let mut dv = [zero; D];
         let mut r2 = zero;
@@ -597,11 +606,11 @@ struct ContinuitySums<const D: usize> {
     interface: bool,
 }
 
-crate::lane_dispatch!(unsafe fn continuity_sums_with[const D: usize, const LEVELS: bool](
+crate::lane_dispatch!(unsafe fn continuity_sums_with[const D: usize, const LEVELS: bool, const PURE: bool](
     ctx: &ContinuityCtx<'_, D>,
     i: usize,
     list: &[u32],
-) -> ContinuitySums<D> = continuity_sums[D, LEVELS]);
+) -> ContinuitySums<D> = continuity_sums[D, LEVELS, PURE]);
 
 /// The inverse of a 2×2 or 3×3 matrix, None where it is singular.
 fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
