@@ -319,15 +319,15 @@ pub struct Summary {
     pub d_str_min_over_d0: f64,
     pub t_str_min_over_tstar: f64,
     pub t_str_min_over_t_char: f64,
-    /// The largest body's cross-stream maximum over the whole run, also
-    /// after it shed (what the plot's curve peaks at).
-    /// The extrema of the moment diameters (module doc) while the drop is
-    /// whole: the width and flattening of the body rather than of its
-    /// outermost particle.
+    /// The extrema of the moment diameters (module doc; across: along y,
+    /// as the extents) while the drop is whole: the width and flattening
+    /// of the body rather than of its outermost particle.
     pub d_cross_moment_max_over_d0: f64,
     pub t_cross_moment_max_over_tstar: f64,
     pub d_str_moment_min_over_d0: f64,
     pub t_str_moment_min_over_tstar: f64,
+    /// The largest body's cross-stream maximum over the whole run, also
+    /// after it shed (what the plot's curve peaks at).
     pub d_cross_max_overall_over_d0: f64,
     pub t_cross_max_overall_over_tstar: f64,
     /// The first sample with less than 95 % of the drop in its largest
