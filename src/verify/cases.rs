@@ -543,6 +543,115 @@ pub fn oscillating_drop_3d(ppd: f64, ratio: f64, periods: f64, tol: f64) -> Vec<
     }]
 }
 
+/// The curvature of a mode-2 deformation, on frozen particles: the drop of
+/// [`oscillating_drop`] / [`oscillating_drop_3d`] (R = 0.5, σ = 1, density
+/// ratio `ratio`) relaxes, then every particle is moved by the volume-
+/// preserving strain `(1 + ε, 1 − ε)` (2D) or `(1 + 2ε, 1 − ε, 1 − ε)`
+/// (3D) about the centre and the normals and curvature are evaluated at
+/// rest. The surface `r = R(1 + ε cos 2θ)` (2D) or `R(1 + 2ε P₂(cos θ))`
+/// (3D) has the curvature perturbation `κ' = (l² − 1) ε/R cos 2θ` or
+/// `(l − 1)(l + 2) 2ε/R P₂`. Checks: the gain, the least-squares slope of
+/// each liquid band particle's `(κ_i(+ε) − κ_i(−ε))/2` against κ' at its
+/// angle, weighted by its force weight |n| V, against 1; and the mean
+/// curvature of the undeformed drop so weighted against (d − 1)/R. This is
+/// the part of the mode's restoring force that the curvature carries (the
+/// oscillating drops measure all of it).
+pub fn curvature_mode2(
+    dim: usize,
+    ppd: f64,
+    ratio: f64,
+    tol_gain: f64,
+    tol_mean: f64,
+) -> Vec<Check> {
+    match dim {
+        2 => curvature_mode2_d::<2>(ppd, ratio, tol_gain, tol_mean),
+        _ => curvature_mode2_d::<3>(ppd, ratio, tol_gain, tol_mean),
+    }
+}
+
+fn curvature_mode2_d<const D: usize>(
+    ppd: f64,
+    ratio: f64,
+    tol_gain: f64,
+    tol_mean: f64,
+) -> Vec<Check> {
+    let (r, box_d, eps) = (0.5, 2.5, 0.01);
+    let c = 0.5 * box_d;
+    let name = "curvature of mode 2";
+    let text = drop_case_text(name, D, ppd, ratio, box_d, 0.01, 2.0, None);
+    let mut sim = setup::<D>(&text, name);
+    relax_viscous(&mut sim, 1.0, name);
+    let n = sim.p.n_owned;
+    let mut x0 = vec![[0.0; D]; n];
+    for i in 0..n {
+        x0[sim.p.id[i] as usize] = sim.p.x[i];
+    }
+    let stretch = if D == 2 { 1.0 } else { 2.0 };
+    // per particle id: (curvature, force weight |n| V) of a liquid particle
+    // with an interface, else None
+    let mut evaluate = |e: f64| -> Vec<Option<(f64, f64)>> {
+        for i in 0..sim.p.n_owned {
+            let x = x0[sim.p.id[i] as usize];
+            sim.p.x[i] = std::array::from_fn(|k| {
+                let g = if k == 0 { stretch } else { -1.0 };
+                c + (x[k] - c) * (1.0 + e * g)
+            });
+            sim.p.v[i] = [0.0; D];
+        }
+        sim.rebuild_and_evaluate()
+            .unwrap_or_else(|err| panic!("{name} failed: {err}"));
+        let np = sim.p.nphase;
+        let mut out = vec![None; n];
+        for i in 0..sim.p.n_owned {
+            let w = sim.p.nmag[i * np] * sim.p.vol[i];
+            if sim.p.phase[i] == 1 && w > 0.0 {
+                out[sim.p.id[i] as usize] = Some((sim.p.curv[i], w));
+            }
+        }
+        out
+    };
+    let base = evaluate(0.0);
+    let (plus, minus) = (evaluate(eps), evaluate(-eps));
+    let (mut sxy, mut sxx, mut sk, mut sw, mut count) = (0.0, 0.0, 0.0, 0.0, 0usize);
+    for id in 0..n {
+        let (Some((k0, w)), Some((kp, _)), Some((km, _))) = (base[id], plus[id], minus[id]) else {
+            continue;
+        };
+        let d: [f64; D] = std::array::from_fn(|k| x0[id][k] - c);
+        let cs2 = d[0] * d[0] / d.iter().map(|v| v * v).sum::<f64>();
+        let exact = if D == 2 {
+            3.0 * eps / r * (2.0 * cs2 - 1.0)
+        } else {
+            4.0 * 2.0 * eps / r * 0.5 * (3.0 * cs2 - 1.0)
+        };
+        sxy += w * 0.5 * (kp - km) * exact;
+        sxx += w * exact * exact;
+        sk += w * k0;
+        sw += w;
+        count += 1;
+    }
+    let case = format!("curvature of mode 2 {D}D ppd {ppd} ratio {ratio}");
+    let note = format!("ε = {eps}; {count} liquid band particles; {n} particles");
+    vec![
+        Check {
+            case: case.clone(),
+            quantity: "curvature gain".into(),
+            measured: sxy / sxx,
+            expected: 1.0,
+            tolerance: tol_gain,
+            note: note.clone(),
+        },
+        Check {
+            case,
+            quantity: "mean curvature".into(),
+            measured: sk / sw,
+            expected: (D as f64 - 1.0) / r,
+            tolerance: tol_mean,
+            note,
+        },
+    ]
+}
+
 /// Runs to `t_relax` at ten times the case's viscosities (the stamp's
 /// spurious currents die out), then restores them.
 fn relax_viscous<const D: usize>(sim: &mut Simulation<D>, t_relax: f64, name: &str) {

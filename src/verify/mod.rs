@@ -177,6 +177,8 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::static_drop(2, 20.0, 83.0, 0.04));
         progress("oscillating drop 2D, 20 per diameter, ratio 1");
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
+        progress("curvature of a mode-2 deformation 2D, 32 per diameter");
+        out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
         out.extend(boundary_cases(20, 20.0, 0.04, 10, &mut progress));
         out.extend(level_cases(true, &mut progress));
         progress("sessile drop 2D, 30 per diameter, 90 degrees");
@@ -202,6 +204,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
             ));
             out.extend(cases::oscillating_drop(30.0, ratio, 2.0, 0.03));
         }
+        progress("curvature of a mode-2 deformation 2D, 32 per diameter");
+        out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
+        progress("curvature of a mode-2 deformation 3D, 16 per diameter (about 6 min)");
+        out.extend(cases::curvature_mode2(3, 16.0, 83.0, 0.10, 0.05));
         out.extend(boundary_cases(40, 30.0, 0.02, 20, &mut progress));
         out.extend(level_cases(false, &mut progress));
         progress("circle in a channel 2D, Re 20, 20 per D (about 25 min)");

@@ -157,6 +157,27 @@ fn oscillating_drop_equal_densities() {
 }
 
 #[test]
+fn curvature_of_a_mode_2_deformation() {
+    // the relaxed 2D drop (30 per diameter, ratio 83) strained by ±1 % at
+    // rest: each liquid band particle's curvature change against the
+    // analytic 3ε/R cos 2θ, within 3 % (measured gain 1.000 at 32 per d,
+    // 0.998 at 20, 0.948 at 24, 0.985 at 16); the mean curvature within 2 %
+    // of 1/R (measured +0.4 % at 32 per d)
+    assert_checks(&cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
+}
+
+#[test]
+#[ignore = "about 6 min on 2 threads; run with --ignored (issue 18's 3D curvature at a drop's resolution)"]
+fn curvature_of_a_mode_2_deformation_3d() {
+    // the same in 3D at 16 per diameter: gain against the analytic
+    // 4·2ε/R P2 within 10 %, mean curvature within 5 % of 2/R (measured
+    // gain 0.923, mean +2.5 %; at 12 per d 0.907 and +6.6 %, at 8 per d
+    // 0.684 and +15 %: the curvature carries about a third of the 3D
+    // drop's missing mode-2 stiffness at 12 per d, docs/verification.md)
+    assert_checks(&cases::curvature_mode2(3, 16.0, 83.0, 0.10, 0.05));
+}
+
+#[test]
 fn lone_liquid_particle_does_not_propel_itself() {
     // fragments of one and two particles (ratio 83, σ = 1, jittered gas
     // at rest): their largest speed over one time unit below 1 % of the
