@@ -69,6 +69,8 @@ pub struct Refiner<const D: usize> {
     pub h: f64,
     /// The h ramp's width in smoothing lengths of the finer level.
     pub transition: f64,
+    /// The part of the ramp inside the finer level's region (1: all).
+    pub ramp_inside: f64,
     pub dom_lo: [f64; D],
     pub dom_hi: [f64; D],
     /// Whether particles change level where they cross an edge (false:
@@ -129,13 +131,31 @@ impl<const D: usize> Refiner<D> {
 
     /// The smoothing-length factor `h_i/h` of a particle of `level` at `x`:
     /// `2^level`, rising linearly to `2^(level+1)` over the transition band
-    /// inside the edge of its level's region (and `2^(level+1)` outside it).
+    /// across the edge of its level's region (and `2^(level+1)` beyond
+    /// it); the band lies `ramp_inside` of its width inside the edge. With
+    /// part of it outside, a particle of the next coarser level near the
+    /// edge takes the same ramp (the smaller of the two factors), so that h
+    /// is continuous across the edge.
     pub fn h_factor(&self, x: &[f64; D], level: u8) -> f64 {
         let l = level as usize;
         let s = (1u32 << l) as f64;
-        if l + 1 >= self.levels {
-            return s;
+        let own = if l + 1 >= self.levels {
+            s
+        } else {
+            self.ramp(x, l)
+        };
+        if self.ramp_inside < 1.0 && l >= 1 {
+            own.min(self.ramp(x, l - 1))
+        } else {
+            own
         }
+    }
+
+    /// The ramp across the edge of level l's region: `2^l (1 + r)`, r from
+    /// 0 at `ramp_inside` of the band inside the edge to 1 at the band's
+    /// outer end.
+    fn ramp(&self, x: &[f64; D], l: usize) -> f64 {
+        let s = (1u32 << l) as f64;
         let band = self.transition * self.h * s;
         let depth = self
             .boxes
@@ -146,7 +166,7 @@ impl<const D: usize> Refiner<D> {
         if band <= 0.0 {
             return if depth >= 0.0 { s } else { 2.0 * s };
         }
-        s * (1.0 + (1.0 - depth / band).clamp(0.0, 1.0))
+        s * (1.0 + (self.ramp_inside - depth / band).clamp(0.0, 1.0))
     }
 
     /// How far inside a box of level 0 a particle of any fluid but the gas
@@ -155,7 +175,7 @@ impl<const D: usize> Refiner<D> {
     /// neighbours, has the finest spacing and h. The normal, curvature
     /// and interface-viscosity passes are then those of a uniform run.
     pub fn fine_margin(&self) -> f64 {
-        reach(self.transition, self.h)
+        reach(self.ramp_inside * self.transition, self.h)
     }
 
     /// The first owned particle of a fluid other than the gas that lies
@@ -386,6 +406,45 @@ mod tests {
         assert!((f(0.499) - 1.9975).abs() < 1e-9);
         // a wall particle behind the lower face: level 0, far from the edge
         assert_eq!(f(-0.05), 1.0);
+    }
+
+    /// With `ramp_inside` < 1 part of the ramp lies outside the finer
+    /// region, where the coarser level's particles take it; h stays
+    /// continuous across the edge, and the liquid's margin shrinks.
+    #[test]
+    fn the_ramp_can_lie_on_the_coarse_side() {
+        for (inside, at) in [
+            (0.0, [(0.3, 1.0), (0.499, 1.0), (0.7, 1.5), (0.95, 2.0)]),
+            (0.5, [(0.05, 1.0), (0.4, 1.25), (0.6, 1.75), (0.75, 2.0)]),
+        ] {
+            let text = CHANNEL.replace(
+                "levels = 2",
+                &format!("levels = 2\ntransition = 4.0\nramp_inside = {inside:?}"),
+            );
+            let c = Case::parse(&text, "c.toml", &[]).unwrap();
+            let r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
+            // h = 0.1: the band of 4 h = 0.4, (1 − inside) of it above y = 0.5
+            let f = |y: f64| r.h_factor(&[0.6, y], r.level_at(&[0.6, y], 0.0));
+            for (y, s) in at {
+                assert!(
+                    (f(y) - s).abs() < 1e-12,
+                    "inside {inside}: y {y}: {} against {s}",
+                    f(y)
+                );
+            }
+            // continuous across the edge: both levels' particles at y = 0.5
+            let (f0, f1) = (r.h_factor(&[0.6, 0.5], 0), r.h_factor(&[0.6, 0.5], 1));
+            assert!((f0 - f1).abs() < 1e-12 && (f0 - (1.0 + inside)).abs() < 1e-12);
+            assert!((r.fine_margin() - (4.0 * inside + 4.0) * 0.1).abs() < 1e-12);
+        }
+        let e = Case::parse(
+            &CHANNEL.replace("levels = 2", "levels = 2\nramp_inside = 1.5"),
+            "c.toml",
+            &[],
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("refinement.ramp_inside"), "{e}");
     }
 
     /// A particle of any fluid but the gas must lie the h ramp and two

@@ -100,6 +100,16 @@ pub struct DropletSpec {
     /// margin.
     #[serde(default)]
     pub fine_region: Option<Vec<f64>>,
+    /// With levels: the part of each level's h ramp inside its region, 0
+    /// to 1 (default [`super::refinement::RAMP_INSIDE`]; written to
+    /// `refinement.ramp_inside`).
+    #[serde(default)]
+    pub ramp_inside: Option<f64>,
+    /// With levels: the width of each level's h ramp in its smoothing
+    /// lengths (default [`super::refinement::TRANSITION`]; written to
+    /// `refinement.transition`).
+    #[serde(default)]
+    pub transition: Option<f64>,
 }
 
 /// Default `droplet.fine_region`: the drop flattens against the flow (its
@@ -264,6 +274,30 @@ impl DropletSpec {
                     "key `droplet.fine_region`: only used with `droplet.levels` of 2 or more"
                         .into(),
                 );
+            }
+        }
+        for (key, v, ok, what) in [
+            (
+                "ramp_inside",
+                self.ramp_inside,
+                self.ramp_inside.is_some_and(|f| (0.0..=1.0).contains(&f)),
+                "the part of each level's h ramp inside its region, 0 to 1",
+            ),
+            (
+                "transition",
+                self.transition,
+                self.transition.is_some_and(|t| t >= 0.0 && t.is_finite()),
+                "the width of each level's h ramp, ≥ 0 smoothing lengths",
+            ),
+        ] {
+            let Some(v) = v else { continue };
+            if !ok {
+                return Err(format!("key `droplet.{key}`: {what} (got {v})"));
+            }
+            if self.levels() == 1 {
+                return Err(format!(
+                    "key `droplet.{key}`: only used with `droplet.levels` of 2 or more"
+                ));
             }
         }
         let sym = self.symmetry();
@@ -574,11 +608,12 @@ fn channel(spec: &DropletSpec, mirrored: &[usize]) -> (f64, f64) {
 
 /// The `[refinement]` of `droplet.levels`: the box of level 0 holds the
 /// liquid's region (`droplet.fine_region` from the drop's centre) by the
-/// liquid's margin, `(transition + 4) h` ([`crate::refine::Refiner::fine_margin`]);
-/// the box of each coarser level l holds the one before by its level's
-/// ramp and two of its supports, `(transition + 4) h 2^l`; every face is
-/// rounded outwards to the coarsest lattice and kept two coarsest
-/// supports from the inlet and the outlet. Faces beyond the channel's
+/// liquid's margin, `(f T + 4) h` ([`crate::refine::Refiner::fine_margin`];
+/// T = `transition`, f = `ramp_inside`); the box of each coarser level l
+/// holds the one before by the outer part of that one's ramp, `(1 − f) T h
+/// 2^(l−1)`, and its own inner ramp and two of its supports, `(f T + 4) h
+/// 2^l`; every face is rounded outwards to the coarsest lattice and kept
+/// two coarsest supports from the inlet and the outlet. Faces beyond the channel's
 /// walls or symmetry planes lie on them.
 fn refinement_table(
     spec: &DropletSpec,
@@ -592,7 +627,8 @@ fn refinement_table(
     let dx = spec.dx();
     let h = h_over_dx * dx;
     let coarse = dx * (1u32 << (levels - 1)) as f64;
-    let tr = super::refinement::TRANSITION;
+    let tr = spec.transition.unwrap_or(super::refinement::TRANSITION);
+    let inside = spec.ramp_inside.unwrap_or(super::refinement::RAMP_INSIDE);
     let [up, down, across] = spec.fine_region().map(|v| v * spec.d0);
     let gap = super::refinement::open_gap(crate::kernel::KernelKind::Wendland, h_over_dx, coarse);
     let mut blo: Vec<f64> = (0..dim)
@@ -603,7 +639,12 @@ fn refinement_table(
         .collect();
     let mut regions = Vec::new();
     for level in 0..levels - 1 {
-        let grow = crate::refine::reach(tr, h) * (1u32 << level) as f64;
+        // this level's inner ramp and two supports, and the outer part of
+        // the finer level's ramp
+        let mut grow = crate::refine::reach(inside * tr, h) * (1u32 << level) as f64;
+        if level >= 1 {
+            grow += (1.0 - inside) * tr * h * (1u32 << (level - 1)) as f64;
+        }
         for k in 0..dim {
             let snap_lo = ((blo[k] - grow - lo[k]) / coarse).floor() * coarse + lo[k];
             let snap_hi = ((bhi[k] + grow - lo[k]) / coarse).ceil() * coarse + lo[k];
@@ -628,6 +669,7 @@ fn refinement_table(
     Ok(table(vec![
         ("levels", toml::Value::Integer(levels as i64)),
         ("transition", toml::Value::Float(tr)),
+        ("ramp_inside", toml::Value::Float(inside)),
         ("region", toml::Value::Array(regions)),
     ]))
 }

@@ -43,6 +43,11 @@ pub struct Refinement {
     /// (default [`TRANSITION`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transition: Option<f64>,
+    /// The part of that band inside the finer region, 0 to 1 (default 1:
+    /// all of it; 0 puts the ramp on the coarse side, where its particles
+    /// have fewer neighbours, see [`crate::refine`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_inside: Option<f64>,
     /// Whether particles change level where they cross a region's edge
     /// (split and merged, see [`crate::refine`]; default true); false
     /// keeps every particle's level from the start.
@@ -55,6 +60,10 @@ pub struct Refinement {
 /// 6 halves the pressure disturbance of a flow through a level edge
 /// against 4 (docs/multi-resolution.md).
 pub const TRANSITION: f64 = 6.0;
+
+/// Default part of the transition band inside the finer region (all of
+/// it).
+pub const RAMP_INSIDE: f64 = 1.0;
 
 /// How far a box of a finer level keeps from an open face: two kernel
 /// supports of the coarsest level (spacing `coarse`), whose lattice the
@@ -96,6 +105,7 @@ impl Refinement {
             dx: c.dx(),
             h,
             transition: self.transition.unwrap_or(TRANSITION),
+            ramp_inside: self.ramp_inside.unwrap_or(RAMP_INSIDE),
             dom_lo: std::array::from_fn(|k| c.domain.lo[k]),
             dom_hi: std::array::from_fn(|k| c.domain.hi[k]),
             adapt: self.adapt.unwrap_or(true),
@@ -133,6 +143,13 @@ impl Refinement {
         {
             return Err(format!(
                 "key `refinement.transition`: must be ≥ 0, in smoothing lengths (got {t})"
+            ));
+        }
+        if let Some(f) = self.ramp_inside
+            && !(0.0..=1.0).contains(&f)
+        {
+            return Err(format!(
+                "key `refinement.ramp_inside`: the part of the h ramp inside the finer region, 0 to 1 (got {f})"
             ));
         }
         for (i, r) in self.region.iter().enumerate() {

@@ -8,7 +8,11 @@
 //! * **Smoothing length.** `s_i = 2^l` inside a level's region, rising
 //!   linearly to the next level's `2^(l+1)` over a transition band of
 //!   `transition` smoothing lengths of level l inside the region's edge, so
-//!   that h is continuous where the levels meet. Why: with h jumping by 2
+//!   that h is continuous where the levels meet (`refinement.ramp_inside`
+//!   < 1 moves part of the band outside, onto the coarser level's
+//!   particles: cheaper, as the fine particles with a large h have up to 8
+//!   times a uniform particle's neighbours, but less accurate at the edge;
+//!   docs/multi-resolution.md, stop 37). Why: with h jumping by 2
 //!   at the boundary, no symmetric pair kernel is a partition of unity
 //!   there (the two sides integrate different kernels), and the summation
 //!   density and the pressure term's zeroth-order part `2 p_i V_i Σ_j V_j

@@ -635,4 +635,31 @@ fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
     );
     let e = refused(&["droplet.levels=2", "droplet.fine_region=[0.6, 0.2, 1.2]"]);
     assert!(e.contains("droplet.fine_region"), "{e}");
+    for key in ["ramp_inside", "transition"] {
+        let e = refused(&[&format!("droplet.{key}=0.5")]);
+        assert!(
+            e.contains(&format!("droplet.{key}")) && e.contains("levels"),
+            "{e}"
+        );
+        let e = refused(&["droplet.levels=2", &format!("droplet.{key}=-1.0")]);
+        assert!(e.contains(&format!("droplet.{key}")), "{e}");
+    }
+    // a quarter of the ramp outside each box: the box of level 0 holds the
+    // region by (0.75 · 6 + 4) h, the box of level 1 that one by the
+    // outer quarter (1.5 h) and (0.75 · 6 + 4) 2h
+    let case = Case::parse(
+        &text,
+        "d.toml",
+        &sets(&["droplet.levels=3", "droplet.ramp_inside=0.75"]),
+    )
+    .unwrap()
+    .resolve();
+    let r = case.refinement.as_ref().unwrap();
+    assert_eq!(r.ramp_inside, Some(0.75));
+    let (c0, c1) = (&r.region[0], &r.region[1]);
+    let m0 = 8.5 * h;
+    assert!(c0.lo[0] <= cx - 0.6 * d0 - m0 && c0.hi[0] >= cx + 1.6 * d0 + m0);
+    assert!(c0.lo[0] > b0.lo[0] - 1e-12 && c0.hi[0] < b0.hi[0] + 1e-12);
+    assert!(c1.lo[0] <= c0.lo[0] - 18.5 * h && c1.hi[0] >= c0.hi[0] + 18.5 * h);
+    build::simulation::<2>(&case, "d.toml").unwrap();
 }
