@@ -18,7 +18,8 @@
 //! particle positions, never on the thread count.
 //!
 //! Files: `domain.rs` the box, `grid.rs` the cells and the sort by cell,
-//! `list.rs` the CSR list, `scan.rs` the cell scan that fills it, `skin.rs`
+//! `list.rs` the CSR list, `scan.rs` the cell scan that fills it
+//! (`scan_levels.rs` with resolution levels: a grid per h group), `skin.rs`
 //! the adaptive skin; this file the rebuild and its halo copies.
 
 pub mod skin;
@@ -32,6 +33,7 @@ mod domain;
 mod grid;
 mod list;
 mod scan;
+mod scan_levels;
 
 pub use domain::Domain;
 use grid::{Grid, counting_sort};

@@ -4,6 +4,7 @@
 use super::SearchError;
 use super::grid::{Grid, counting_sort};
 use super::list::{LIST_CHUNK, ListChunk, NeighborList};
+use super::scan_levels::build_list_levels;
 use crate::simd::{Cpu, Lanes, W};
 use rayon::prelude::*;
 
@@ -22,6 +23,9 @@ pub(super) fn build_list<const D: usize>(
     if n_owned == 0 {
         return Ok(());
     }
+    if let Some((hs, base, pad)) = pairs {
+        return build_list_levels(list, x, n_owned, ids, hs, base, pad);
+    }
     // Cells of half the list radius: the 5^D block around a particle's cell,
     // less the cells wholly farther than the radius, holds ~2.5x the
     // neighbours instead of the ~6x of a 3^D block of full-radius cells.
@@ -38,17 +42,7 @@ pub(super) fn build_list<const D: usize>(
     let items = counting_sort(&keys, grid.ncells);
     // the particles' positions in cell order, so the scan reads memory in order
     let xs: Vec<[f64; D]> = items.iter().map(|&j| x[j as usize]).collect();
-    // with levels: the h factors in cell order
-    let hss: Vec<f64> = pairs.map_or(Vec::new(), |(hs, _, _)| {
-        items.iter().map(|&j| hs[j as usize]).collect()
-    });
     let scan = CellScan {
-        pairs: pairs.map(|(hs, base, pad)| PairRadius {
-            hs,
-            hss: &hss,
-            base,
-            pad,
-        }),
         grid: &grid,
         cell,
         cell_start: &cell_start,
@@ -84,16 +78,6 @@ pub(super) struct CellScan<'a, const D: usize> {
     pub(super) xs: &'a [[f64; D]],
     pub(super) x: &'a [[f64; D]],
     pub(super) r2: f64,
-    pub(super) pairs: Option<PairRadius<'a>>,
-}
-
-/// The per-pair list radius with levels (see [`NeighborSearch::pair_support`]).
-pub(super) struct PairRadius<'a> {
-    /// The h factors in storage order and in cell order.
-    pub(super) hs: &'a [f64],
-    pub(super) hss: &'a [f64],
-    pub(super) base: f64,
-    pub(super) pad: f64,
 }
 
 /// Lane numbers 0…7 (a constant in memory, loaded as a vector).
@@ -185,18 +169,7 @@ impl<const D: usize> CellScan<'_, D> {
                             let d = cpu.splat(xi[c]).sub(unsafe { V::gather_at(base, ic) });
                             d2 = d2.add(d.mul(d));
                         }
-                        let mut keep =
-                            d2.lt(cpu.splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
-                        if let Some(pr) = &self.pairs {
-                            // r = base (s_i + max(0, (s_j − s_i)/2)) + pad
-                            let si = cpu.splat(pr.hs[i]);
-                            // SAFETY: as above (hss is as long as xs)
-                            let sj =
-                                unsafe { V::gather_at(pr.hss.as_ptr(), V::idx_scale(pos, 1, 0)) };
-                            let ds = sj.sub(si).mul(cpu.splat(0.5)).max0();
-                            let r = si.add(ds).mul(cpu.splat(pr.base)).add(cpu.splat(pr.pad));
-                            keep &= d2.lt(r.mul(r));
-                        }
+                        let keep = d2.lt(cpu.splat(self.r2)) & !V::idx_eq(ids, i as i32) & valid;
                         let room: &mut [u32; W] = (&mut idx[len..len + W]).try_into().expect("8");
                         len += V::compress(ids, keep, room);
                     }
