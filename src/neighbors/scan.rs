@@ -24,7 +24,7 @@ pub(super) fn build_list<const D: usize>(
         return Ok(());
     }
     if let Some((hs, base, pad)) = pairs {
-        return build_list_levels(list, x, n_owned, ids, hs, base, pad);
+        return build_list_levels(list, x, n_owned, radius, ids, hs, base, pad);
     }
     // Cells of half the list radius: the 5^D block around a particle's cell,
     // less the cells wholly farther than the radius, holds ~2.5x the

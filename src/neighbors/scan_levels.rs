@@ -3,9 +3,10 @@
 //! radius, so that a fine particle scans fine cells and reaches a coarse
 //! group's cells only where they come within its pair radius.
 //!
-//! A pair is listed within `base (s_i + max(0, (s_j − s_i)/2)) + pad`
-//! ([`super::NeighborSearch::pair_support`]); against group g that is at
-//! most `r_ig = base (s_i + max(0, (s_max,g − s_i)/2)) + pad`, so particle
+//! A pair is listed within `min(base (s_i + max(0, (s_j − s_i)/2)) + pad,
+//! R)` ([`super::NeighborSearch::pair_support`]; R the list radius at the
+//! coarsest support); against group g that is at most `r_ig = min(base
+//! (s_i + max(0, (s_max,g − s_i)/2)) + pad, R)`, so particle
 //! i scans the cells of g within r_ig (a block of `ceil(r_ig / cell_g)`
 //! cells to each side, clipped to g's grid, less the cells wholly farther)
 //! and keeps each candidate by the pair's own radius.
@@ -53,15 +54,19 @@ pub(super) struct LevelScan<'a, const D: usize> {
     hs: &'a [f64],
     base: f64,
     pad: f64,
+    /// The list radius at the coarsest support: no pair is listed beyond.
+    radius: f64,
 }
 
 /// Fills `list` with the owned particles' neighbours within each pair's
-/// radius `base (s_i + max(0, (s_j − s_i)/2)) + pad` (`hs`: every
-/// particle's h factor s).
+/// radius `min(base (s_i + max(0, (s_j − s_i)/2)) + pad, radius)` (`hs`:
+/// every particle's h factor s).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn build_list_levels<const D: usize>(
     list: &mut NeighborList,
     x: &[[f64; D]],
     n_owned: usize,
+    radius: f64,
     ids: &[u32],
     hs: &[f64],
     base: f64,
@@ -74,7 +79,7 @@ pub(super) fn build_list_levels<const D: usize>(
     let mut groups = Vec::new();
     for m in members.iter().filter(|m| !m.is_empty()) {
         let smax = m.iter().map(|&j| hs[j as usize]).fold(1.0, f64::max);
-        let cell = 0.5 * (base * smax + pad);
+        let cell = 0.5 * (base * smax + pad).min(radius);
         let gx: Vec<[f64; D]> = m.iter().map(|&j| x[j as usize]).collect();
         let gids: Vec<u32> = m.iter().map(|&j| ids[j as usize]).collect();
         let grid = Grid::around(&gx, cell, &gids)?;
@@ -108,6 +113,7 @@ pub(super) fn build_list_levels<const D: usize>(
         hs,
         base,
         pad,
+        radius,
     };
     let lanes = crate::simd::Impl::chosen();
     list.chunks
@@ -138,7 +144,8 @@ impl<const D: usize> LevelScan<'_, D> {
         for i in i0..i1 {
             let (xi, si) = (self.x[i], self.hs[i]);
             for g in &self.groups {
-                let r = self.base * (si + (0.5 * (g.smax - si)).max(0.0)) + self.pad;
+                let r =
+                    (self.base * (si + (0.5 * (g.smax - si)).max(0.0)) + self.pad).min(self.radius);
                 let r2 = r * r;
                 // the block of cells within r, clipped to the group's grid
                 let k = (r / g.cell).ceil();
@@ -254,7 +261,10 @@ impl<const D: usize> LevelScan<'_, D> {
                 .add(ds)
                 .mul(cpu.splat(self.base))
                 .add(cpu.splat(self.pad));
-            let keep = d2.lt(r.mul(r)) & !V::idx_eq(items, i as i32) & valid;
+            let keep = d2.lt(r.mul(r))
+                & d2.lt(cpu.splat(self.radius * self.radius))
+                & !V::idx_eq(items, i as i32)
+                & valid;
             let room: &mut [u32; W] = (&mut idx[len..len + W]).try_into().expect("8");
             len += V::compress(items, keep, room);
             s += n;
@@ -304,9 +314,11 @@ mod tests {
         let hs: Vec<f64> = x.iter().map(|p| 1.0 + 4.0 * p[0] * p[0]).collect();
         let ids: Vec<u32> = (0..n as u32).collect();
         let (base, pad) = (0.03, 0.006);
+        // the list radius at the coarsest support caps the pair radius
+        let radius = 0.135;
         let n_owned = 2500;
         let mut list = NeighborList::default();
-        build_list(&mut list, &x, n_owned, &ids, &hs, base, pad);
+        build_list(&mut list, &x, n_owned, radius, &ids, &hs, base, pad);
         for i in 0..n_owned {
             let mut found: Vec<u32> = list.of(i).to_vec();
             found.sort();
@@ -314,7 +326,8 @@ mod tests {
                 .filter(|&j| j != i)
                 .filter(|&j| {
                     let r = base * (hs[i] + (0.5 * (hs[j] - hs[i])).max(0.0)) + pad;
-                    crate::vector::norm2(&crate::vector::sub(&x[i], &x[j])) < r * r
+                    let d2 = crate::vector::norm2(&crate::vector::sub(&x[i], &x[j]));
+                    d2 < r * r && d2 < radius * radius
                 })
                 .map(|j| j as u32)
                 .collect();
@@ -323,10 +336,12 @@ mod tests {
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn build_list(
         list: &mut NeighborList,
         x: &[[f64; 3]],
         n_owned: usize,
+        radius: f64,
         ids: &[u32],
         hs: &[f64],
         base: f64,
@@ -334,6 +349,6 @@ mod tests {
     ) {
         list.chunks
             .resize_with(n_owned.div_ceil(LIST_CHUNK), ListChunk::default);
-        build_list_levels(list, x, n_owned, ids, hs, base, pad).unwrap();
+        build_list_levels(list, x, n_owned, radius, ids, hs, base, pad).unwrap();
     }
 }
