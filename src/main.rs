@@ -443,6 +443,12 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
     if legacy {
         case.numerics.density = Some(dropsph::physics::DensityForm::Summation);
     }
+    // without `numerics.csf_balance` (two fluids): written before stop 38,
+    // when the CSF force's net was not taken off; the run goes on without
+    let unbalanced = case.unbalanced_before_csf_balance();
+    if unbalanced {
+        case.numerics.csf_balance = Some(false);
+    }
     let case = case.resolve();
     if dry_run {
         print!("{}", case.to_toml());
@@ -454,6 +460,12 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
             case_file.display()
         );
     }
+    if unbalanced {
+        eprintln!(
+            "note: {} has no `numerics.csf_balance`: written before the CSF force's net was taken off a closed interface by default, it goes on without, as it started",
+            case_file.display()
+        );
+    }
     if !set.is_empty() {
         eprintln!(
             "warning: the case changes on resume ({}): the continuation is not the original run",
@@ -461,7 +473,7 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
         );
     }
     let start = Start::Resume {
-        case_changed: !set.is_empty() || legacy,
+        case_changed: !set.is_empty() || legacy || unbalanced,
     };
     execute(
         &case,

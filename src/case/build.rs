@@ -133,6 +133,11 @@ pub fn model(c: &Case) -> Model {
         wetting_band: dx,
         contact_line: Box::new(contact_line(c, &sigma, phase_sigma.is_some())),
         phase_sigma,
+        csf_balance: {
+            let on = c.numerics.csf_balance.unwrap_or(defaults::CSF_BALANCE) && c.fluid.len() == 2;
+            let sym = c.symmetry_faces();
+            std::array::from_fn(|k| on && k < c.case.dim && !sym.iter().any(|&(a, _)| a == k))
+        },
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
         pressure_form: n.pressure_form.unwrap_or(if c.refinement.is_some() {
             crate::physics::PressureForm::Colagrossi

@@ -76,6 +76,8 @@ pub mod defaults {
     pub const WALL_REPULSION_DISTANCE: f64 = 0.75;
     pub const WALL_REPULSION_STRENGTH: f64 = 1.0;
     pub const CONTACT_LINE: bool = true;
+    /// `numerics.csf_balance` (see `physics::surface::balance`).
+    pub const CSF_BALANCE: bool = true;
     pub const DENSITY_BOUND: f64 = 0.5;
     pub const DT_FLOOR: f64 = 1e-4;
     pub const GAMMA: f64 = 7.0;
@@ -748,6 +750,11 @@ pub struct Numerics {
     /// `physics::surface`); default true, used only where three fluids meet.
     #[serde(default)]
     pub contact_line: Option<bool>,
+    /// Remove the net CSF force of the closed interface of two fluids
+    /// (default true; `physics::surface::balance`): the discrete force
+    /// does not integrate to zero over a closed surface as (10) does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub csf_balance: Option<bool>,
     /// The run stops as unstable when a fluid density leaves
     /// ρ0 (1 ± bound) (default 0.5).
     #[serde(default)]
@@ -1791,6 +1798,18 @@ impl Case {
             && self.density_form() != crate::physics::DensityForm::Summation
     }
 
+    /// Whether `numerics.csf_balance` applies: two fluids with a surface
+    /// tension (`physics::surface::balance`).
+    pub fn csf_balance_applies(&self) -> bool {
+        self.fluid.len() == 2 && self.sigma(0, 1).is_some_and(|s| s > 0.0)
+    }
+
+    /// Whether this case has no `numerics.csf_balance` where it applies: a
+    /// case.toml written before stop 38, which then ran without it.
+    pub fn unbalanced_before_csf_balance(&self) -> bool {
+        self.numerics.csf_balance.is_none() && self.csf_balance_applies()
+    }
+
     /// Whether any fluid's density follows the continuity equation.
     pub fn continuity_density(&self) -> bool {
         self.density_form().continuity()
@@ -1872,6 +1891,11 @@ impl Case {
         let form = c.density_form();
         if form != crate::physics::DensityForm::Summation {
             c.numerics.density.get_or_insert(form);
+        }
+        // written out where it applies, so that case.toml says it (a
+        // case.toml without it was written before stop 38)
+        if c.csf_balance_applies() {
+            c.numerics.csf_balance.get_or_insert(defaults::CSF_BALANCE);
         }
         let n = &mut c.numerics;
         if n.density.is_some_and(|d| d.continuity()) {

@@ -257,6 +257,7 @@ pub fn force_pass_with<const D: usize>(
                 ai[c] = f[c] * inv_m + g[c] + a_wall[c];
             }
         });
+    surface::balance(p, nl, model);
 }
 
 /// The interface-normal part of the viscous term for

@@ -82,6 +82,11 @@ pub struct Model {
     /// fluids with all three pair tensions use the per-fluid colour form of
     /// the CSF force (see [`surface`]); None: the pairwise form.
     pub phase_sigma: Option<[f64; MAX_PHASES]>,
+    /// Per axis: whether the net CSF force of a closed two-fluid
+    /// interface is removed along it ([`surface::balance`]); false along an
+    /// axis with a symmetry plane (the images carry the balance) and with
+    /// `numerics.csf_balance = false`.
+    pub csf_balance: [bool; 3],
 }
 
 impl Model {

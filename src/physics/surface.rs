@@ -78,10 +78,21 @@
 //! centre of curvature; integrated across it this gives the Laplace jump
 //! σκ. The force is not pairwise antisymmetric, so momentum is conserved
 //! only to discretisation accuracy (reported by the tests).
+//!
+//! **Balance of a closed interface** ([`balance`], `numerics.csf_balance`,
+//! default on; a departure from the paper). `∮ σ κ n̂ dA = 0` over any
+//! closed surface, so (10) exerts no net force on a drop; the discrete sum
+//! `Σ_i F_i` does not vanish where the curvature's error has a fore–aft
+//! asymmetry. With two fluids, no wall within a support of the interface
+//! and along every axis without a symmetry plane, each fluid's net is taken
+//! off it as a uniform acceleration (its momentum only). Why: on the 3D fuel
+//! drop the net was +9 to +16 % of the drop's drag force over 0.15–0.37 t*
+//! at 12 per d0 (+3 to +6 % at 16), and it propelled a drop at rest
+//! (docs/verification.md, stop 38).
 
 use super::Model;
 use crate::neighbors::NeighborList;
-use crate::particles::{MAX_PHASES, Particles};
+use crate::particles::{FLUID, MAX_PHASES, Particles, is_wall};
 use crate::particles::{PHASE_TAG, WALL_TAG};
 use crate::simd::Lanes;
 use crate::vector::{axpy, dot, norm2, scale, sub};
@@ -627,4 +638,67 @@ pub(crate) fn pair_sigma(model: &Model, phi: usize, q: usize) -> f64 {
 #[inline(always)]
 pub(crate) fn csf_coefficient(sigma: f64, kappa: f64, mag: f64, voli: f64) -> f64 {
     -sigma * kappa * mag * voli
+}
+
+/// Removes the net CSF force of the closed interface of two fluids
+/// (module docs, "Balance"): after the force pass, with `F_i` the force
+/// (10) the pass added to particle i (its one interface), each fluid a's
+/// net `N_a = Σ_{i∈a} F_i` over the owned particles of every rank is taken
+/// off that fluid as a uniform acceleration, `a_i −= N_a / M_a` (M_a the
+/// fluid's mass), along each axis of [`Model::csf_balance`]: the force then
+/// changes no fluid's momentum and still shapes the interface as before.
+/// Nothing changes with more than two fluids or where a wall particle lies
+/// within the support of an interface particle (a contact line: the wall
+/// takes the balance). The sums run in storage order on each rank, so the
+/// result does not depend on the thread count.
+pub fn balance<const D: usize>(p: &mut Particles<D>, nl: &NeighborList, model: &Model) {
+    if !model.surface_tension || p.nphase != 2 || !model.csf_balance[..D].iter().any(|&b| b) {
+        return;
+    }
+    let (n, np) = (p.n_owned, p.nphase);
+    // per fluid: the net force (D), the mass; then the interface particles
+    // next to a wall
+    let mut sums = [0.0; 9];
+    for i in 0..n {
+        if p.kind[i] != FLUID {
+            continue;
+        }
+        let a = p.phase[i] as usize;
+        sums[4 * a + 3] += p.m[i];
+        // F_i = c n̂ as the force pass computed it (its strongest, here its
+        // one, interface)
+        let q = p.dominant[i];
+        if q == 255 {
+            continue;
+        }
+        let q = q as usize;
+        let c = csf_coefficient(
+            pair_sigma(model, a, q),
+            p.curv[i],
+            p.nmag[i * np + q],
+            p.vol[i],
+        );
+        let nh = &p.normal[i * np + q];
+        for k in 0..D {
+            sums[4 * a + k] += c * nh[k];
+        }
+        if nl.of(i).iter().any(|&j| is_wall(p.kind[j as usize])) {
+            sums[8] += 1.0;
+        }
+    }
+    crate::parallel::world().sum_f64(&mut sums);
+    if sums[8] > 0.0 {
+        return;
+    }
+    for i in 0..n {
+        if p.kind[i] != FLUID {
+            continue;
+        }
+        let a = p.phase[i] as usize;
+        for k in 0..D {
+            if model.csf_balance[k] {
+                p.a[i][k] -= sums[4 * a + k] / sums[4 * a + 3];
+            }
+        }
+    }
 }

@@ -196,6 +196,58 @@ pub fn static_drop(dim: usize, ppd: f64, ratio: f64, tol: f64) -> Vec<Check> {
     }
 }
 
+/// The momentum of an egg-shaped drop (issue 18, stop 38): the drop of
+/// `static_drop` (radius 0.5, σ = 1, ratio `ratio`, `ppd` per diameter, in
+/// a periodic box 2.5 wide) made fore–aft asymmetric at rest by moving
+/// every particle by `δx = 0.1 (x − c)² exp(−|x − c|²/0.49)` along x (the
+/// front half lengthens, the back half shortens), run to t = 0.2. Pressure
+/// and viscosity are antisymmetric pair by pair and no wall is near, so the
+/// total momentum stays zero exactly where the surface force exerts no net
+/// force on the closed interface (`physics::surface::balance`): |Σ m v| /
+/// Σ m |v| against 0. Without the balance the force's net drives it.
+pub fn csf_momentum(dim: usize, ppd: f64, ratio: f64, balance: bool, tol: f64) -> Vec<Check> {
+    match dim {
+        2 => csf_momentum_d::<2>(ppd, ratio, balance, tol),
+        _ => csf_momentum_d::<3>(ppd, ratio, balance, tol),
+    }
+}
+
+fn csf_momentum_d<const D: usize>(ppd: f64, ratio: f64, balance: bool, tol: f64) -> Vec<Check> {
+    let (box_d, t_end) = (2.5, 0.2);
+    let c = 0.5 * box_d;
+    let name = "momentum of an egg-shaped drop";
+    let mut text = drop_case_text(name, D, ppd, ratio, box_d, 0.01, t_end, None);
+    if !balance {
+        text = text.replace("[initial]", "[numerics]\ncsf_balance = false\n\n[initial]");
+    }
+    let mut sim = setup::<D>(&text, name);
+    for x in sim.p.x[..sim.p.n_owned].iter_mut() {
+        let r2: f64 = x.iter().map(|v| (v - c) * (v - c)).sum();
+        x[0] += 0.1 * (x[0] - c) * (x[0] - c) * (-r2 / 0.49).exp();
+    }
+    sim.run_until(t_end)
+        .unwrap_or_else(|e| panic!("{name} failed: {e}"));
+    let p = &sim.p;
+    let (mut mom, mut scale) = ([0.0; D], 0.0);
+    for i in (0..p.n_owned).filter(|&i| p.is_fluid(i)) {
+        for k in 0..D {
+            mom[k] += p.m[i] * p.v[i][k];
+        }
+        scale += p.m[i] * crate::vector::norm2(&p.v[i]).sqrt();
+    }
+    vec![Check {
+        case: format!(
+            "egg-shaped drop {D}D ppd {ppd} ratio {ratio}, CSF balance {}",
+            if balance { "on" } else { "off" }
+        ),
+        quantity: "|Σ m v| / Σ m |v| at t = 0.2".into(),
+        measured: crate::vector::norm2(&mom).sqrt() / scale,
+        expected: 0.0,
+        tolerance: tol,
+        note: format!("{} particles, {} steps", p.n_owned, sim.step),
+    }]
+}
+
 /// A 3D drop at rest (radius 0.5, σ = 1, density ratio 83, μ_l = 0.01, in
 /// a periodic box 1.5 wide, `ppd` per diameter) with the density form
 /// `form`, for 0.6 time units (twelve acoustic breathing periods 2R/c_l):

@@ -179,6 +179,9 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
         progress("curvature of a mode-2 deformation 2D, 32 per diameter");
         out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
+        progress("momentum of an egg-shaped drop 2D and 3D");
+        out.extend(cases::csf_momentum(2, 20.0, 83.0, true, 1e-12));
+        out.extend(cases::csf_momentum(3, 8.0, 83.0, true, 1e-12));
         out.extend(boundary_cases(20, 20.0, 0.04, 10, &mut progress));
         out.extend(level_cases(true, &mut progress));
         progress("sessile drop 2D, 30 per diameter, 90 degrees");
@@ -208,6 +211,9 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
         progress("curvature of a mode-2 deformation 3D, 16 per diameter (about 6 min)");
         out.extend(cases::curvature_mode2(3, 16.0, 83.0, 0.10, 0.05));
+        progress("momentum of an egg-shaped drop 2D and 3D");
+        out.extend(cases::csf_momentum(2, 30.0, 83.0, true, 1e-12));
+        out.extend(cases::csf_momentum(3, 12.0, 83.0, true, 1e-12));
         out.extend(boundary_cases(40, 30.0, 0.02, 20, &mut progress));
         out.extend(level_cases(false, &mut progress));
         progress("circle in a channel 2D, Re 20, 20 per D (about 25 min)");

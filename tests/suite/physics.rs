@@ -157,6 +157,17 @@ fn oscillating_drop_equal_densities() {
 }
 
 #[test]
+fn an_egg_shaped_drop_keeps_zero_momentum() {
+    // the drop made fore-aft asymmetric at rest in a periodic box, to
+    // t = 0.2: with the CSF balance the total momentum stays zero to
+    // round-off (measured 1.4e-16 of Σ m|v| in 2D at 20 per d, 2.4e-15 in
+    // 3D at 8 per d); without it the surface force's net drives it to
+    // 3.7e-3 and 0.18 (physics::surface::balance)
+    assert_checks(&cases::csf_momentum(2, 20.0, 83.0, true, 1e-12));
+    assert_checks(&cases::csf_momentum(3, 8.0, 83.0, true, 1e-12));
+}
+
+#[test]
 fn curvature_of_a_mode_2_deformation() {
     // the relaxed 2D drop (30 per diameter, ratio 83) strained by ±1 % at
     // rest: each liquid band particle's curvature change against the

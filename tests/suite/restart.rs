@@ -172,17 +172,17 @@ fn interrupted_and_resumed_3d_channel_is_byte_identical() {
 /// A 3D run with two fluids written before the default density of such
 /// runs became `continuity-gas` (stop 29) has no `numerics.density` in its
 /// case.toml: it resumes with the summation it started with, bit for bit.
-#[test]
-fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
-    let mut args = channel_3d();
-    args.extend([
-        "--set".to_string(),
-        "numerics.density=summation".to_string(),
-    ]);
-    let a = tmp("legacy-a");
+/// Runs `args` with the key `set` (`numerics.…=value`), then resumes a
+/// copy from its first checkpoint with the line `line` taken out of its
+/// case.toml (as an older binary wrote it): the resumed run must say
+/// `note` and give the same outputs.
+fn resumes_as_written_before(args: Vec<String>, set: &str, line: &str, note: &str, name: &str) {
+    let mut args = args;
+    args.extend(["--set".to_string(), set.to_string()]);
+    let a = tmp(&format!("{name}-a"));
     let o = run(&args, &a);
     assert!(o.status.success(), "{}", stderr(&o));
-    let b = tmp("legacy-b");
+    let b = tmp(&format!("{name}-b"));
     std::fs::create_dir_all(b.join("checkpoints")).unwrap();
     std::fs::create_dir_all(b.join("frames")).unwrap();
     for f in ["history.csv", "frames.pvd"] {
@@ -192,14 +192,9 @@ fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
         let e = e.unwrap();
         std::fs::copy(e.path(), b.join("frames").join(e.file_name())).unwrap();
     }
-    // the case as an older binary wrote it: no density key
     let text = std::fs::read_to_string(a.join("case.toml")).unwrap();
-    assert!(text.contains("density = \"summation\"\n"), "{text}");
-    std::fs::write(
-        b.join("case.toml"),
-        text.replace("density = \"summation\"\n", ""),
-    )
-    .unwrap();
+    assert!(text.contains(line), "{text}");
+    std::fs::write(b.join("case.toml"), text.replace(line, "")).unwrap();
     // only the first checkpoint: the rest of the run is made again
     let mut ck: Vec<_> = std::fs::read_dir(a.join("checkpoints"))
         .unwrap()
@@ -214,15 +209,36 @@ fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
     .unwrap();
     let o = resume(&b);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("goes on with \"summation\""),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains(note), "{}", stderr(&o));
     assert_same_outputs(&a, &b);
     for d in [a, b] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+#[test]
+fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
+    resumes_as_written_before(
+        channel_3d(),
+        "numerics.density=summation",
+        "density = \"summation\"\n",
+        "goes on with \"summation\"",
+        "legacy",
+    );
+}
+
+/// A run written before `numerics.csf_balance` (stop 38) goes on without
+/// the balance, as it started: the same outputs as the run with the
+/// balance off throughout.
+#[test]
+fn a_run_from_before_the_csf_balance_resumes_without_it() {
+    resumes_as_written_before(
+        channel_2d(),
+        "numerics.csf_balance=false",
+        "csf_balance = false\n",
+        "goes on without",
+        "unbalanced",
+    );
 }
 
 /// A run with resolution levels resumes bit for bit: the continuity
