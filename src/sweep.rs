@@ -154,6 +154,12 @@ fn summed_before_continuity_gas(dir: &Path) -> bool {
     Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| c.summed_before_continuity_gas())
 }
 
+/// Whether the run in `dir` has a case.toml without `numerics.csf_balance`
+/// where it applies (two fluids, made before stop 38: without it).
+fn unbalanced_before_csf_balance(dir: &Path) -> bool {
+    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| c.unbalanced_before_csf_balance())
+}
+
 /// How a sweep's runs ended.
 #[derive(Debug, Default)]
 pub struct Outcome {
@@ -186,6 +192,13 @@ pub fn run_all(
         if summed_before_continuity_gas(&j.out) {
             eprintln!(
                 "sweep: warning: {} ran with the summed gas density (its case.toml has no `numerics.density`: before 3D runs with several fluids took \"continuity-gas\" by default); the cases started now take continuity-gas. Delete {} to run it again with the new default, or add numerics.density=summation to the sweep's set for all",
+                j.name,
+                j.out.display()
+            );
+        }
+        if unbalanced_before_csf_balance(&j.out) {
+            eprintln!(
+                "sweep: warning: {} ran without the CSF balance (its case.toml has no `numerics.csf_balance`: made before the surface force's net was taken off by default, which lowers a 3D drop's early drag by 12-16 % at 8-12 per d0); the cases started now take it. Delete {} to run it again with the new default, or add numerics.csf_balance=false to the sweep's set for all",
                 j.name,
                 j.out.display()
             );
@@ -326,6 +339,24 @@ mod tests {
                 legacy,
                 "dim {dim}, {extra:?}"
             );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_run_without_the_csf_balance_key_is_told_apart() {
+        let dir = std::env::temp_dir().join(format!("dropsph-unbalanced-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let base = include_str!("../cases/default.toml");
+        for (extra, legacy) in [
+            ("", true),
+            ("\n[numerics]\ncsf_balance = true\n", false),
+            ("\n[numerics]\ncsf_balance = false\n", false),
+        ] {
+            std::fs::write(dir.join("case.toml"), base.to_string() + extra).unwrap();
+            assert!(Case::load(&dir.join("case.toml"), &[]).is_ok(), "{extra:?}");
+            assert_eq!(unbalanced_before_csf_balance(&dir), legacy, "{extra:?}");
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
