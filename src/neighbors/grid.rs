@@ -75,6 +75,19 @@ impl<const D: usize> Grid<D> {
     }
 }
 
+/// Where each cell's entries start in the order of [`counting_sort`]:
+/// `ncells + 1` offsets (cell b holds `start[b]..start[b + 1]`).
+pub(super) fn cell_starts(keys: &[u32], ncells: usize) -> Vec<u32> {
+    let mut start = vec![0u32; ncells + 1];
+    for &k in keys {
+        start[k as usize + 1] += 1;
+    }
+    for b in 0..ncells {
+        start[b + 1] += start[b];
+    }
+    start
+}
+
 /// Stable counting sort: returns the permutation that orders `keys`.
 pub(super) fn counting_sort(keys: &[u32], nbins: usize) -> Vec<u32> {
     let mut start = vec![0u32; nbins + 1];

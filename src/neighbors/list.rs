@@ -81,6 +81,21 @@ impl NeighborList {
         });
     }
 
+    /// Fills the chunks of the owned particles 0..n_owned in parallel:
+    /// `f(i0, i1, chunk)` writes the lists of particles i0..i1.
+    pub(super) fn fill_chunks<F>(&mut self, n_owned: usize, f: F)
+    where
+        F: Fn(usize, usize, &mut ListChunk) + Sync + Send,
+    {
+        self.chunks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                let i0 = c * LIST_CHUNK;
+                f(i0, (i0 + LIST_CHUNK).min(n_owned), chunk)
+            });
+    }
+
     /// Total number of entries (pairs i → j).
     pub fn entries(&self) -> usize {
         self.chunks.iter().map(|c| c.idx.len()).sum()

@@ -2,11 +2,10 @@
 //! the lanes of [`crate::simd`].
 
 use super::SearchError;
-use super::grid::{Grid, counting_sort};
+use super::grid::{Grid, cell_starts, counting_sort};
 use super::list::{LIST_CHUNK, ListChunk, NeighborList};
 use super::scan_levels::build_list_levels;
 use crate::simd::{Cpu, Lanes, W};
-use rayon::prelude::*;
 
 pub(super) fn build_list<const D: usize>(
     list: &mut NeighborList,
@@ -32,13 +31,7 @@ pub(super) fn build_list<const D: usize>(
     let cell = 0.5 * radius;
     let grid = Grid::around(x, cell, ids)?;
     let keys: Vec<u32> = x.iter().map(|xi| grid.cell_of(xi) as u32).collect();
-    let mut cell_start = vec![0u32; grid.ncells + 1];
-    for &k in &keys {
-        cell_start[k as usize + 1] += 1;
-    }
-    for b in 0..grid.ncells {
-        cell_start[b + 1] += cell_start[b];
-    }
+    let cell_start = cell_starts(&keys, grid.ncells);
     let items = counting_sort(&keys, grid.ncells);
     // the particles' positions in cell order, so the scan reads memory in order
     let xs: Vec<[f64; D]> = items.iter().map(|&j| x[j as usize]).collect();
@@ -52,18 +45,11 @@ pub(super) fn build_list<const D: usize>(
         r2: radius * radius,
     };
     let lanes = crate::simd::Impl::chosen();
-    list.chunks
-        .par_iter_mut()
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let i0 = c * LIST_CHUNK;
-            let i1 = (i0 + LIST_CHUNK).min(n_owned);
-            // SAFETY: the CPU has the lanes' instructions (Impl::chosen);
-            // the scan reads only the sorted arrays' own entries
-            unsafe {
-                scan_chunk_with(lanes, &scan, i0, i1, chunk);
-            }
-        });
+    list.fill_chunks(n_owned, |i0, i1, chunk| {
+        // SAFETY: the CPU has the lanes' instructions (Impl::chosen); the
+        // scan reads only the sorted arrays' own entries
+        unsafe { scan_chunk_with(lanes, &scan, i0, i1, chunk) }
+    });
     Ok(())
 }
 

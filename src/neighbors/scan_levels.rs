@@ -19,11 +19,10 @@
 //! [`super::scan`]'s, bit for bit).
 
 use super::SearchError;
-use super::grid::{Grid, counting_sort};
-use super::list::{LIST_CHUNK, ListChunk, NeighborList};
+use super::grid::{Grid, cell_starts, counting_sort};
+use super::list::{ListChunk, NeighborList};
 use super::scan::IOTA;
 use crate::simd::{Cpu, Lanes, W};
-use rayon::prelude::*;
 
 /// At most this many h groups (s up to 2^16).
 const MAX_GROUPS: usize = 16;
@@ -84,13 +83,7 @@ pub(super) fn build_list_levels<const D: usize>(
         let gids: Vec<u32> = m.iter().map(|&j| ids[j as usize]).collect();
         let grid = Grid::around(&gx, cell, &gids)?;
         let keys: Vec<u32> = gx.iter().map(|xi| grid.cell_of(xi) as u32).collect();
-        let mut cell_start = vec![0u32; grid.ncells + 1];
-        for &k in &keys {
-            cell_start[k as usize + 1] += 1;
-        }
-        for b in 0..grid.ncells {
-            cell_start[b + 1] += cell_start[b];
-        }
+        let cell_start = cell_starts(&keys, grid.ncells);
         let items: Vec<u32> = counting_sort(&keys, grid.ncells)
             .into_iter()
             .map(|k| m[k as usize])
@@ -116,18 +109,11 @@ pub(super) fn build_list_levels<const D: usize>(
         radius,
     };
     let lanes = crate::simd::Impl::chosen();
-    list.chunks
-        .par_iter_mut()
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let i0 = c * LIST_CHUNK;
-            let i1 = (i0 + LIST_CHUNK).min(n_owned);
-            // SAFETY: the CPU has the lanes' instructions (Impl::chosen);
-            // the scan reads only the sorted arrays' own entries
-            unsafe {
-                scan_levels_chunk_with(lanes, &scan, i0, i1, chunk);
-            }
-        });
+    list.fill_chunks(n_owned, |i0, i1, chunk| {
+        // SAFETY: the CPU has the lanes' instructions (Impl::chosen); the
+        // scan reads only the sorted arrays' own entries
+        unsafe { scan_levels_chunk_with(lanes, &scan, i0, i1, chunk) }
+    });
     Ok(())
 }
 
@@ -318,7 +304,15 @@ mod tests {
         let radius = 0.135;
         let n_owned = 2500;
         let mut list = NeighborList::default();
-        build_list(&mut list, &x, n_owned, radius, &ids, &hs, base, pad);
+        super::super::scan::build_list(
+            &mut list,
+            &x,
+            n_owned,
+            radius,
+            &ids,
+            Some((&hs, base, pad)),
+        )
+        .unwrap();
         for i in 0..n_owned {
             let mut found: Vec<u32> = list.of(i).to_vec();
             found.sort();
@@ -334,21 +328,5 @@ mod tests {
             brute.sort();
             assert_eq!(found, brute, "particle {i} (s = {})", hs[i]);
         }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn build_list(
-        list: &mut NeighborList,
-        x: &[[f64; 3]],
-        n_owned: usize,
-        radius: f64,
-        ids: &[u32],
-        hs: &[f64],
-        base: f64,
-        pad: f64,
-    ) {
-        list.chunks
-            .resize_with(n_owned.div_ceil(LIST_CHUNK), ListChunk::default);
-        build_list_levels(list, x, n_owned, radius, ids, hs, base, pad).unwrap();
     }
 }
