@@ -484,6 +484,23 @@ impl Schedule {
         Ok(by_time)
     }
 
+    /// On a resume whose case changed: an output interval made shorter
+    /// (`--set case.frame_interval=…`) takes effect from now, not after the
+    /// next output of the old schedule (the next time becomes the earlier
+    /// of the two). An unchanged interval leaves the schedule as saved (the
+    /// saved next time lies within one interval of `t`), so the run goes on
+    /// bit for bit.
+    fn retime(&mut self, t: f64, iv: &Intervals) {
+        let sooner = |next: &mut f64, every: f64| {
+            if every > 0.0 && t + every < *next {
+                *next = t + every;
+            }
+        };
+        sooner(&mut self.next_hist, iv.hist);
+        sooner(&mut self.next_frame, iv.frame);
+        sooner(&mut self.next_checkpoint, iv.ckpt);
+    }
+
     fn save(&self, e: &mut Encoder, hist_bytes: u64, pvd: &[(f64, String)]) {
         e.tag("driver");
         e.f64(self.next_hist);
@@ -1018,7 +1035,12 @@ fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<R
     }
     let mut last_checkpoint = resumed_from.clone();
     let (mut sim, mut sched, mut o) = match state {
-        Some(s) => s,
+        Some(mut s) => {
+            if matches!(opts.start, Start::Resume { case_changed: true }) {
+                s.1.retime(s.0.t, &iv);
+            }
+            s
+        }
         None => {
             let (sim, sched, o, first) = start_fresh(case, file, out, &columns, &iv, case_hash)?;
             last_checkpoint = Some(first);

@@ -241,6 +241,58 @@ fn a_run_from_before_the_csf_balance_resumes_without_it() {
     );
 }
 
+/// A frame interval shortened on resume (`--set case.frame_interval=…`)
+/// takes effect at once, not after the frame the old interval had
+/// scheduled: a run whose next frame lay past its end, resumed to a later
+/// end with frames every 1e-6 s, writes them every 1e-6 s from the resume.
+#[test]
+fn a_frame_interval_shortened_on_resume_applies_at_once() {
+    let mut args = channel_2d();
+    args.extend(
+        [
+            "--set",
+            "case.end_time=4e-6",
+            "--set",
+            "case.frame_interval=1e-3",
+        ]
+        .map(String::from),
+    );
+    let a = tmp("reframe");
+    let o = run(&args, &a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = Command::new(bin())
+        .args(["run", "--quiet", "--resume"])
+        .arg(&a)
+        .args([
+            "--set",
+            "case.end_time=8e-6",
+            "--set",
+            "case.frame_interval=1e-6",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pvd = std::fs::read_to_string(a.join("frames.pvd")).unwrap();
+    let times: Vec<f64> = pvd
+        .split("timestep=\"")
+        .skip(1)
+        .map(|s| s[..s.find('"').unwrap()].parse().unwrap())
+        .filter(|&t| t > 4.0e-6 * (1.0 + 1e-9))
+        .collect();
+    let want = [5e-6, 6e-6, 7e-6, 8e-6];
+    assert!(
+        times.len() >= want.len(),
+        "frames after the resume: {times:?}"
+    );
+    for (t, w) in times.iter().zip(want) {
+        assert!(
+            (t - w).abs() < 1e-9 * w,
+            "frame at {t:e} s, expected {w:e}: {times:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(a);
+}
+
 /// A run with resolution levels resumes bit for bit: the continuity
 /// density is state, carried by the checkpoint (issue 20).
 #[test]
