@@ -111,6 +111,7 @@ pub fn model(c: &Case) -> Model {
             crate::physics::density::Continuity {
                 delta: n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION),
                 summed: std::array::from_fn(|k| mixed && k != gas),
+                interface_corrected: n.interface_diffusion.unwrap_or(false),
             }
         }),
         eta2: 0.01 * dx * dx,

@@ -707,6 +707,12 @@ pub struct Numerics {
     /// with `density = "continuity"` or `"continuity-gas"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_diffusion: Option<f64>,
+    /// The δ-SPH term also within a support of another fluid, over the
+    /// particle's own fluid, with Antuono's correction by its renormalised
+    /// density gradient (default false: no term there), see
+    /// `physics::density::continuity_pass`. An experiment of issue 18.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interface_diffusion: Option<bool>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
     /// [`sound`]).
     #[serde(default)]
@@ -1392,6 +1398,12 @@ impl Case {
         {
             return Err(
                 "key `numerics.density_diffusion`: only used with `numerics.density = \"continuity\"` or \"continuity-gas\""
+                    .into(),
+            );
+        }
+        if nu.interface_diffusion == Some(true) && !self.density_form().continuity() {
+            return Err(
+                "key `numerics.interface_diffusion`: only used with a continuity density (`numerics.density = \"continuity\"` or \"continuity-gas\"); this case's density is summed"
                     .into(),
             );
         }

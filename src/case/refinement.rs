@@ -315,6 +315,15 @@ hi = [1.2, 0.5]
         assert!(e.contains("numerics.interface_shifting"), "{e}");
         let e = err(&uniform("interface_shifting = \"normal\""));
         assert!(e.contains("interface_shifting"), "{e}");
+        // the corrected diffusion at an interface: a continuity density only
+        assert_eq!(
+            err(&uniform(
+                "density = \"continuity\"\ninterface_diffusion = true"
+            )),
+            ""
+        );
+        let e = err(&uniform("interface_diffusion = true"));
+        assert!(e.contains("numerics.interface_diffusion"), "{e}");
         // an open face two coarse supports from every finer box
         let open = |lo: &str, hi: &str| {
             CHANNEL

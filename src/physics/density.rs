@@ -341,6 +341,9 @@ pub struct Continuity {
     /// never changes level, so (4) there is the uniform run's density,
     /// and the continuity equation is kept where splits and merges happen.
     pub summed: [bool; crate::particles::MAX_PHASES],
+    /// `numerics.interface_diffusion`: the diffusion term within a support
+    /// of another fluid too, corrected ([`corrected_diffusion`]).
+    pub interface_corrected: bool,
 }
 
 /// The continuity density (`model.continuity`): advances the density of
@@ -367,7 +370,14 @@ pub struct Continuity {
 /// from 0.2 % to 23 % in 12 breathing periods with δ = 0.1 (3.5 % with
 /// δ = 0.02, none with δ = 0 or with this rule); the quarter drop in the
 /// air stream at 8 per d0 grew its volume's swing from ±3 % to ±15 % by
-/// 0.5 t* (docs/multi-resolution.md, stop 28).
+/// 0.5 t* (docs/multi-resolution.md, stop 28). With
+/// `numerics.interface_diffusion = true` such a particle takes the
+/// term corrected by its renormalised density gradient instead
+/// ([`corrected_diffusion`]), which a linear field does not feel: without
+/// any term there, the first gas layer of the 3D drop keeps a density of
+/// its own (1 % above the next layer at the rear at 12 per d0), which
+/// sets the pressure the liquid feels (an experiment of issue 18, not the
+/// default yet: docs/results/3d-fuel-we10-convergence, stop 39).
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the
@@ -392,7 +402,12 @@ pub fn continuity_pass_with<const D: usize>(
     dt: f64,
     lanes: crate::simd::Impl,
 ) {
-    let Some(Continuity { delta, summed }) = model.continuity else {
+    let Some(Continuity {
+        delta,
+        summed,
+        interface_corrected,
+    }) = model.continuity
+    else {
         return;
     };
     if dt <= 0.0 {
@@ -466,8 +481,13 @@ pub fn continuity_pass_with<const D: usize>(
                     .sum(),
                 None => (0..D).map(|a| gm[a][a]).sum(),
             };
-            // no diffusion within a support of another fluid (see above)
-            let dif = if interface { 0.0 } else { dif };
+            // no diffusion within a support of another fluid (see above),
+            // or the corrected one
+            let dif = match (interface, interface_corrected) {
+                (false, _) => dif,
+                (true, false) => 0.0,
+                (true, true) => corrected_diffusion(&ctx, i, list),
+            };
             -ctx.rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
         })
         .collect();
@@ -479,6 +499,64 @@ pub fn continuity_pass_with<const D: usize>(
         p.vol[i] = p.m[i] / p.rho[i];
         p.p[i] = model.eos[p.phase[i] as usize].pressure(p.rho[i]) + model.p_background;
     }
+}
+
+/// The δ-SPH sum of particle i next to another fluid with the correction
+/// of Antuono et al. (2010, Comput. Phys. Commun. 181, 532), over the
+/// fluid neighbours j of i's phase:
+///
+/// `Σ_j h_ij ψ_ij (x_j − x_i)·∇W_ij / r_ij² V_j`,
+/// `ψ_ij = 2 (ρ_j − ρ_i − ∇ρ_i·(x_j − x_i))`,
+///
+/// with `∇ρ_i = L_i Σ_j V_j (ρ_j − ρ_i) ∇W_ij` and `L_i = (Σ_j V_j (x_j −
+/// x_i) ⊗ ∇W_ij)⁻¹` over the same neighbours: zero for a linear density
+/// field however one-sided the support, so next to an interface it does
+/// not diffuse the layer's own gradient (the uncorrected term's first-order
+/// error there fed a drop's breathing), while a particle that drifted off
+/// its neighbours' linear field is pulled back to it. i's own gradient
+/// stands for (∇ρ_i + ∇ρ_j)/2 (the neighbours' are not known on the halo).
+/// Scalar: it runs for the interface particles only.
+fn corrected_diffusion<const D: usize>(ctx: &ContinuityCtx<'_, D>, i: usize, list: &[u32]) -> f64 {
+    let phi = ctx.tag[i];
+    let same = |j: usize| ctx.tag[j] == phi;
+    let mut am = [[0.0; D]; D];
+    let mut b = [0.0; D];
+    for &j in list {
+        let j = j as usize;
+        if !same(j) {
+            continue;
+        }
+        let d = crate::vector::sub(&ctx.x[i], &ctx.x[j]);
+        let (f, _) = ctx.pair_f(i, j, crate::vector::norm2(&d));
+        let wf = ctx.vol[j] * f;
+        let drho = ctx.rho[j] - ctx.rho[i];
+        for a in 0..D {
+            b[a] += wf * drho * d[a];
+            for c in 0..D {
+                // (x_j − x_i) ⊗ ∇W_ij = −d ⊗ F d
+                am[a][c] -= wf * d[a] * d[c];
+            }
+        }
+    }
+    let grad: [f64; D] = match invert(&am) {
+        // ∇ρ_a = Σ_c L_ac b_c with L = A⁻¹ acting on the gradient side
+        Some(l) => std::array::from_fn(|a| (0..D).map(|c| l[c][a] * b[c]).sum()),
+        None => [0.0; D],
+    };
+    let mut dif = 0.0;
+    for &j in list {
+        let j = j as usize;
+        if !same(j) {
+            continue;
+        }
+        let d = crate::vector::sub(&ctx.x[i], &ctx.x[j]);
+        let (f, hij) = ctx.pair_f(i, j, crate::vector::norm2(&d));
+        // x_j − x_i = −d, so ∇ρ_i·(x_j − x_i) = −∇ρ_i·d and
+        // (x_j − x_i)·∇W_ij / r² = −F
+        let psi = 2.0 * (ctx.rho[j] - ctx.rho[i] + crate::vector::dot(&grad, &d));
+        dif -= psi * f * ctx.vol[j] * hij;
+    }
+    dif
 }
 
 /// What the continuity sums read of all particles.
@@ -640,4 +718,84 @@ fn invert<const D: usize>(m: &[[f64; D]; D]) -> Option<[[f64; D]; D]> {
         }
     }
     Some(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::KernelKind;
+
+    /// Antuono's correction: next to another fluid (a one-sided support),
+    /// the corrected δ-SPH sum of a linear density field vanishes to
+    /// round-off, while the plain one does not (its first-order error at
+    /// an interface); and it still pulls a particle off its neighbours'
+    /// linear field back to it (the sign of a diffusion).
+    #[test]
+    fn the_corrected_diffusion_of_a_linear_field_vanishes_at_an_interface() {
+        let dx = 0.1;
+        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 2);
+        let levels = super::super::levels::Levels::new(&k, 1, 2.0);
+        let mut x = Vec::new();
+        let mut tag = Vec::new();
+        for a in -8..=8 {
+            for b in -8..=8 {
+                x.push([a as f64 * dx, b as f64 * dx]);
+                // phase 0 at and below y = 0, phase 1 above
+                tag.push(if b > 0 { 1 } else { 0 });
+            }
+        }
+        let n = x.len();
+        let lin = |p: &[f64; 2]| 1.0 + 0.3 * p[0] - 0.7 * p[1];
+        let mut rho: Vec<f64> = x.iter().map(lin).collect();
+        let vol = vec![dx * dx; n];
+        let (v, hs) = (vec![[0.0; 2]; n], vec![1.0; n]);
+        let i = x.iter().position(|p| p[0] == 0.0 && p[1] == 0.0).unwrap();
+        let list: Vec<u32> = (0..n)
+            .filter(|&j| {
+                j != i && crate::vector::norm2(&crate::vector::sub(&x[i], &x[j])) < k.support2
+            })
+            .map(|j| j as u32)
+            .collect();
+        let plain = |rho: &[f64]| -> f64 {
+            let mut s = 0.0;
+            for &j in &list {
+                let j = j as usize;
+                if tag[j] == tag[i] {
+                    let d = crate::vector::sub(&x[i], &x[j]);
+                    s -= 2.0
+                        * (rho[j] - rho[i])
+                        * k.f(crate::vector::norm2(&d).sqrt())
+                        * vol[j]
+                        * k.h;
+                }
+            }
+            s
+        };
+        let ctx = |rho: &[f64]| {
+            corrected_diffusion(
+                &ContinuityCtx {
+                    x: &x,
+                    v: &v,
+                    vol: &vol,
+                    rho,
+                    hs: &hs,
+                    tag: &tag,
+                    kernel: &k,
+                    levels: &levels,
+                },
+                i,
+                &list,
+            )
+        };
+        let scale = plain(&rho).abs();
+        assert!(scale > 1e-3, "the plain term at an interface: {scale}");
+        assert!(
+            ctx(&rho).abs() < 1e-12 * scale.max(1.0),
+            "corrected: {}",
+            ctx(&rho)
+        );
+        // i above its neighbours' linear field: the term lowers it
+        rho[i] += 0.01;
+        assert!(ctx(&rho) < 0.0, "{}", ctx(&rho));
+    }
 }
