@@ -376,8 +376,10 @@ pub struct Continuity {
 /// ([`corrected_diffusion`]), which a linear field does not feel: without
 /// any term there, the first gas layer of the 3D drop keeps a density of
 /// its own (1 % above the next layer at the rear at 12 per d0), which
-/// sets the pressure the liquid feels (an experiment of issue 18, not the
-/// default yet: docs/results/3d-fuel-we10-convergence, stop 39).
+/// sets the pressure the liquid feels. Not the default: it still feeds
+/// the breathing of a 3D drop at rest (`verify::cases::breathing_drop_3d`,
+/// swing 0.178 against 0.0025; an experiment of issue 18:
+/// docs/results/3d-fuel-we10-convergence, stop 39).
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the
