@@ -90,13 +90,7 @@ pub(super) fn cell_starts(keys: &[u32], ncells: usize) -> Vec<u32> {
 
 /// Stable counting sort: returns the permutation that orders `keys`.
 pub(super) fn counting_sort(keys: &[u32], nbins: usize) -> Vec<u32> {
-    let mut start = vec![0u32; nbins + 1];
-    for &k in keys {
-        start[k as usize + 1] += 1;
-    }
-    for b in 0..nbins {
-        start[b + 1] += start[b];
-    }
+    let mut start = cell_starts(keys, nbins);
     let mut order = vec![0u32; keys.len()];
     for (i, &k) in keys.iter().enumerate() {
         let s = &mut start[k as usize];

@@ -519,46 +519,37 @@ pub fn continuity_pass_with<const D: usize>(
 /// stands for (∇ρ_i + ∇ρ_j)/2 (the neighbours' are not known on the halo).
 /// Scalar: it runs for the interface particles only.
 fn corrected_diffusion<const D: usize>(ctx: &ContinuityCtx<'_, D>, i: usize, list: &[u32]) -> f64 {
+    // One pass: with x_j − x_i = −d and (x_j − x_i)·∇W_ij / r² = −F the sum
+    // is −Σ 2 (Δρ + ∇ρ_i·d) F V_j h_ij = −2 (s + ∇ρ_i·sd), so ∇ρ_i can
+    // come after the sums.
     let phi = ctx.tag[i];
-    let same = |j: usize| ctx.tag[j] == phi;
     let mut am = [[0.0; D]; D];
-    let mut b = [0.0; D];
+    let (mut b, mut sd, mut s) = ([0.0; D], [0.0; D], 0.0);
     for &j in list {
         let j = j as usize;
-        if !same(j) {
+        if ctx.tag[j] != phi {
             continue;
         }
         let d = crate::vector::sub(&ctx.x[i], &ctx.x[j]);
-        let (f, _) = ctx.pair_f(i, j, crate::vector::norm2(&d));
+        let (f, hij) = ctx.pair_f(i, j, crate::vector::norm2(&d));
         let wf = ctx.vol[j] * f;
         let drho = ctx.rho[j] - ctx.rho[i];
+        s += drho * wf * hij;
         for a in 0..D {
             b[a] += wf * drho * d[a];
+            sd[a] += wf * hij * d[a];
             for c in 0..D {
                 // (x_j − x_i) ⊗ ∇W_ij = −d ⊗ F d
                 am[a][c] -= wf * d[a] * d[c];
             }
         }
     }
+    // ∇ρ_a = Σ_c b_c (A⁻¹)_ca, as the continuity pass's divergence
     let grad: [f64; D] = match invert(&am) {
-        // ∇ρ_a = Σ_c L_ac b_c with L = A⁻¹ acting on the gradient side
         Some(l) => std::array::from_fn(|a| (0..D).map(|c| l[c][a] * b[c]).sum()),
         None => [0.0; D],
     };
-    let mut dif = 0.0;
-    for &j in list {
-        let j = j as usize;
-        if !same(j) {
-            continue;
-        }
-        let d = crate::vector::sub(&ctx.x[i], &ctx.x[j]);
-        let (f, hij) = ctx.pair_f(i, j, crate::vector::norm2(&d));
-        // x_j − x_i = −d, so ∇ρ_i·(x_j − x_i) = −∇ρ_i·d and
-        // (x_j − x_i)·∇W_ij / r² = −F
-        let psi = 2.0 * (ctx.rho[j] - ctx.rho[i] + crate::vector::dot(&grad, &d));
-        dif -= psi * f * ctx.vol[j] * hij;
-    }
-    dif
+    -2.0 * (s + crate::vector::dot(&grad, &sd))
 }
 
 /// What the continuity sums read of all particles.
