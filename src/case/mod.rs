@@ -713,6 +713,11 @@ pub struct Numerics {
     /// `physics::density::continuity_pass`. An experiment of issue 18.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interface_diffusion: Option<bool>,
+    /// Within a support of another fluid the continuity density relaxes to
+    /// the number density (4) over this many `h / c` (default: none), see
+    /// `physics::density::continuity_pass`. An experiment of issue 18.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interface_relaxation: Option<f64>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
     /// [`sound`]).
     #[serde(default)]
@@ -1406,6 +1411,25 @@ impl Case {
                 "key `numerics.interface_diffusion`: only used with a continuity density (`numerics.density = \"continuity\"` or \"continuity-gas\"); this case's density is summed"
                     .into(),
             );
+        }
+        if let Some(k) = nu.interface_relaxation {
+            if !(k > 0.0 && k <= 1.0e4) {
+                return Err(format!(
+                    "key `numerics.interface_relaxation`: allowed above 0 up to 1e4 (the relaxation time in h/c; got {k})"
+                ));
+            }
+            if !self.density_form().continuity() {
+                return Err(
+                    "key `numerics.interface_relaxation`: only used with a continuity density (`numerics.density = \"continuity\"` or \"continuity-gas\"); this case's density is summed"
+                        .into(),
+                );
+            }
+            if nu.interface_diffusion == Some(true) {
+                return Err(
+                    "key `numerics.interface_relaxation`: not with `numerics.interface_diffusion = true` (both set the density next to another fluid; choose one)"
+                        .into(),
+                );
+            }
         }
         if let Some(v) = nu.shifting
             && !(0.0..=20.0).contains(&v)

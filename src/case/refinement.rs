@@ -324,6 +324,23 @@ hi = [1.2, 0.5]
         );
         let e = err(&uniform("interface_diffusion = true"));
         assert!(e.contains("numerics.interface_diffusion"), "{e}");
+        // the relaxation to the number density at an interface: a
+        // continuity density, a positive time, not with the corrected term
+        assert_eq!(
+            err(&uniform(
+                "density = \"continuity\"\ninterface_relaxation = 1.0"
+            )),
+            ""
+        );
+        for bad in [
+            "interface_relaxation = 1.0",
+            "density = \"continuity\"\ninterface_relaxation = 0.0",
+            "density = \"continuity\"\ninterface_relaxation = -2.0",
+            "density = \"continuity\"\ninterface_relaxation = 1.0\ninterface_diffusion = true",
+        ] {
+            let e = err(&uniform(bad));
+            assert!(e.contains("numerics.interface_relaxation"), "{bad}: {e}");
+        }
         // an open face two coarse supports from every finer box
         let open = |lo: &str, hi: &str| {
             CHANNEL

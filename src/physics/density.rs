@@ -344,6 +344,13 @@ pub struct Continuity {
     /// `numerics.interface_diffusion`: the diffusion term within a support
     /// of another fluid too, corrected ([`corrected_diffusion`]).
     pub interface_corrected: bool,
+    /// `numerics.interface_relaxation`: within a support of another fluid
+    /// the density relaxes to its number density (4) over `k h / c`
+    /// ([`ContinuityCtx::number_density`]); `(k, B)` with B the summation's
+    /// lattice bias `Σ W V0` on one level (with levels, [`Levels`]'s).
+    ///
+    /// [`Levels`]: super::levels::Levels
+    pub interface_relaxation: Option<(f64, f64)>,
 }
 
 /// The continuity density (`model.continuity`): advances the density of
@@ -379,7 +386,12 @@ pub struct Continuity {
 /// sets the pressure the liquid feels. Not the default: it still feeds
 /// the breathing of a 3D drop at rest (`verify::cases::breathing_drop_3d`,
 /// swing 0.178 against 0.0025; an experiment of issue 18:
-/// docs/results/3d-fuel-we10-convergence, stop 39).
+/// docs/results/3d-fuel-we10-convergence, stop 39). With
+/// `numerics.interface_relaxation = k` such a particle's density relaxes
+/// to its number density (4) over `k h / c` instead, with no δ term:
+/// `+ (ρ_i^(4) − ρ_i) c / (k h)` ([`ContinuityCtx::number_density`]), so
+/// its pressure reads the arrangement as the summed liquid's does; the
+/// drop at rest keeps its swing (0.00253 against 0.00246 at k = 1).
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the
@@ -408,6 +420,7 @@ pub fn continuity_pass_with<const D: usize>(
         delta,
         summed,
         interface_corrected,
+        interface_relaxation,
     }) = model.continuity
     else {
         return;
@@ -428,6 +441,7 @@ pub fn continuity_pass_with<const D: usize>(
         vol: &p.vol,
         rho: &p.rho,
         hs: &p.hs,
+        level: &p.level,
         tag: &tag,
         kernel: &model.kernel,
         levels: &model.levels,
@@ -485,12 +499,17 @@ pub fn continuity_pass_with<const D: usize>(
             };
             // no diffusion within a support of another fluid (see above),
             // or the corrected one
+            let c = model.eos[phase[i] as usize].c;
+            if let (true, Some((k, bias))) = (interface, interface_relaxation) {
+                let (rho_n, h) = ctx.number_density(i, list, bias);
+                return -ctx.rho[i] * div + (rho_n - ctx.rho[i]) * c / (k * h);
+            }
             let dif = match (interface, interface_corrected) {
                 (false, _) => dif,
                 (true, false) => 0.0,
                 (true, true) => corrected_diffusion(&ctx, i, list),
             };
-            -ctx.rho[i] * div + delta * model.eos[phase[i] as usize].c * dif
+            -ctx.rho[i] * div + delta * c * dif
         })
         .collect();
     for (i, r) in rate.into_iter().enumerate() {
@@ -559,6 +578,7 @@ struct ContinuityCtx<'a, const D: usize> {
     vol: &'a [f64],
     rho: &'a [f64],
     hs: &'a [f64],
+    level: &'a [u8],
     /// [`crate::particles::particle_tags`]: phase | wall bit.
     tag: &'a [i32],
     kernel: &'a Kernel,
@@ -566,6 +586,34 @@ struct ContinuityCtx<'a, const D: usize> {
 }
 
 impl<const D: usize> ContinuityCtx<'_, D> {
+    /// The number density (4) of particle i, `m_i Σ_j W_ij / B` over every
+    /// entry of `list` and i itself (the summed fluids' density; `B` the
+    /// lattice bias, so that a regular lattice gives ρ0), and i's h.
+    /// Scalar: it runs for the interface particles only.
+    fn number_density(&self, i: usize, list: &[u32], bias: f64) -> (f64, f64) {
+        let (w0, h, bias) = if self.levels.multi() {
+            let k = self.levels.pair(self.hs[i], self.hs[i]);
+            (
+                k.w(0.0),
+                k.h,
+                self.levels.lattice_bias(self.level[i], self.hs[i]),
+            )
+        } else {
+            (self.kernel.w(0.0), self.kernel.h, bias)
+        };
+        let mut s = w0;
+        for &j in list {
+            let j = j as usize;
+            let r2 = crate::vector::norm2(&crate::vector::sub(&self.x[i], &self.x[j]));
+            s += if self.levels.multi() {
+                self.levels.pair(self.hs[i], self.hs[j]).w_r2(r2)
+            } else {
+                self.kernel.w_r2(r2)
+            };
+        }
+        (self.vol[i] * self.rho[i] * s / bias, h)
+    }
+
     /// F of the pair (i, j) at `r2` and the pair's h: the case's kernel on
     /// one level, the mean h's Wendland kernel across levels.
     fn pair_f(&self, i: usize, j: usize, r2: f64) -> (f64, f64) {
@@ -741,7 +789,7 @@ mod tests {
         let lin = |p: &[f64; 2]| 1.0 + 0.3 * p[0] - 0.7 * p[1];
         let mut rho: Vec<f64> = x.iter().map(lin).collect();
         let vol = vec![dx * dx; n];
-        let (v, hs) = (vec![[0.0; 2]; n], vec![1.0; n]);
+        let (v, hs, level) = (vec![[0.0; 2]; n], vec![1.0; n], vec![0u8; n]);
         let i = x.iter().position(|p| p[0] == 0.0 && p[1] == 0.0).unwrap();
         let list: Vec<u32> = (0..n)
             .filter(|&j| {
@@ -772,6 +820,7 @@ mod tests {
                     vol: &vol,
                     rho,
                     hs: &hs,
+                    level: &level,
                     tag: &tag,
                     kernel: &k,
                     levels: &levels,
@@ -790,5 +839,66 @@ mod tests {
         // i above its neighbours' linear field: the term lowers it
         rho[i] += 0.01;
         assert!(ctx(&rho) < 0.0, "{}", ctx(&rho));
+    }
+
+    #[test]
+    fn the_number_density_next_to_another_fluid_is_the_lattice_density() {
+        // a gas particle (continued, V0 = dx², ρ0 = 0.012) on the lattice it
+        // shares with a liquid above y = 0: (4) over both fluids gives ρ0
+        // whatever its own continuity density, and more when its
+        // neighbours crowd in (the relaxation's target)
+        let dx = 0.1;
+        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 2);
+        let levels = super::super::levels::Levels::new(&k, 1, 2.0);
+        let bias = dx * dx / crate::case::build::lattice_volume(&k, &[dx; 2]);
+        let mut x = Vec::new();
+        let mut tag = Vec::new();
+        for a in -8..=8 {
+            for b in -8..=8 {
+                x.push([a as f64 * dx, b as f64 * dx]);
+                tag.push(if b > 0 { 1 } else { 0 });
+            }
+        }
+        let n = x.len();
+        let rho0 = 0.012;
+        // its continuity density 2 % off: the number density does not see it
+        let mut rho = vec![rho0; n];
+        let i = x.iter().position(|p| p[0] == 0.0 && p[1] == 0.0).unwrap();
+        rho[i] = 1.02 * rho0;
+        let vol: Vec<f64> = rho.iter().map(|r| rho0 * dx * dx / r).collect();
+        let (v, hs, level) = (vec![[0.0; 2]; n], vec![1.0; n], vec![0u8; n]);
+        let list = |x: &[[f64; 2]]| -> Vec<u32> {
+            (0..n)
+                .filter(|&j| {
+                    j != i && crate::vector::norm2(&crate::vector::sub(&x[i], &x[j])) < k.support2
+                })
+                .map(|j| j as u32)
+                .collect()
+        };
+        let nd = |x: &[[f64; 2]]| {
+            ContinuityCtx {
+                x,
+                v: &v,
+                vol: &vol,
+                rho: &rho,
+                hs: &hs,
+                level: &level,
+                tag: &tag,
+                kernel: &k,
+                levels: &levels,
+            }
+            .number_density(i, &list(x), bias)
+        };
+        let (r, h) = nd(&x);
+        assert!((r / rho0 - 1.0).abs() < 1e-12, "{r} against {rho0}");
+        assert_eq!(h, k.h);
+        // the lattice squeezed by 1 % about i: the number density rises 2 %
+        let squeezed: Vec<[f64; 2]> = x.iter().map(|p| [0.99 * p[0], 0.99 * p[1]]).collect();
+        let (r, _) = nd(&squeezed);
+        assert!(
+            (r / rho0 - 1.0 / 0.99f64.powi(2)).abs() < 2e-3,
+            "{}",
+            r / rho0
+        );
     }
 }

@@ -250,15 +250,15 @@ fn csf_momentum_d<const D: usize>(ppd: f64, ratio: f64, balance: bool, tol: f64)
 
 /// A 3D drop at rest (radius 0.5, σ = 1, density ratio 83, μ_l = 0.01, in
 /// a periodic box 1.5 wide, `ppd` per diameter) with the density form
-/// `form`, for 0.6 time units (twelve acoustic breathing periods 2R/c_l):
+/// `form` and the `[numerics]` lines `extra`, for 0.6 time units (twelve acoustic breathing periods 2R/c_l):
 /// the swing (max − min) of the liquid's mean density over the last 0.1
 /// against 0 (it stays at rest). Before the δ-SPH term was kept off
 /// interfaces the continuity density in the gas let this swing grow from
 /// 0.2 % to 23 % (`physics::density`).
-pub fn breathing_drop_3d(ppd: f64, form: &str, tol: f64) -> Vec<Check> {
+pub fn breathing_drop_3d(ppd: f64, form: &str, extra: &str, tol: f64) -> Vec<Check> {
     let t_end = 0.6;
     let text = drop_case_text("breathing drop", 3, ppd, 83.0, 1.5, 0.01, t_end, None)
-        + &format!("\n[numerics]\ndensity = \"{form}\"\n");
+        + &format!("\n[numerics]\ndensity = \"{form}\"\n{extra}\n");
     let mut sim = setup::<3>(&text, "breathing drop");
     let mean = |sim: &Simulation<3>| {
         let p = &sim.p;
@@ -282,7 +282,14 @@ pub fn breathing_drop_3d(ppd: f64, form: &str, tol: f64) -> Vec<Check> {
         }
     }
     vec![Check {
-        case: format!("3D drop at rest, ppd {ppd}, ratio 83, density {form}"),
+        case: format!(
+            "3D drop at rest, ppd {ppd}, ratio 83, density {form}{}",
+            if extra.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", extra.replace('\n', ", "))
+            }
+        ),
         quantity: "liquid mean density swing, last 0.1".into(),
         measured: hi - lo,
         expected: 0.0,

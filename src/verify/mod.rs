@@ -147,7 +147,7 @@ fn level_cases(quick: bool, progress: &mut impl FnMut(&str)) -> Vec<Check> {
     progress("resolution levels: a static drop inside the finest level, ratio 1 and 83");
     out.extend(cases::static_drop_levels(2, 30.0, 1.0, 0.02));
     progress("resolution levels' density: a 3D drop at rest, the continuity density in the gas");
-    out.extend(cases::breathing_drop_3d(8.0, "continuity-gas", 0.005));
+    out.extend(cases::breathing_drop_3d(8.0, "continuity-gas", "", 0.005));
     if !quick {
         out.extend(cases::static_drop_levels(2, 20.0, 83.0, 0.02));
     }
