@@ -391,7 +391,10 @@ pub struct Continuity {
 /// to its number density (4) over `k h / c` instead, with no δ term:
 /// `+ (ρ_i^(4) − ρ_i) c / (k h)` ([`ContinuityCtx::number_density`]), so
 /// its pressure reads the arrangement as the summed liquid's does; the
-/// drop at rest keeps its swing (0.00253 against 0.00246 at k = 1).
+/// drop at rest keeps its swing (0.00253 against 0.00246 at k = 1). Not
+/// yet the default (an experiment of issue 18: the 3D drop's early Cd
+/// 1.49 → 1.30 from 12 to 16 per d0, the defaults' 1.06 → 1.37;
+/// docs/results/3d-fuel-we10-convergence, stop 40).
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the
