@@ -769,6 +769,29 @@ mod tests {
     use super::*;
     use crate::kernel::KernelKind;
 
+    /// A 2D lattice (dx = 0.1, 17 × 17 about the origin, Wendland h = 2 dx):
+    /// phase 0 at and below y = 0, phase 1 above.
+    #[allow(clippy::type_complexity)]
+    fn two_fluid_lattice() -> (
+        f64,
+        Kernel,
+        super::super::levels::Levels,
+        Vec<[f64; 2]>,
+        Vec<i32>,
+    ) {
+        let dx = 0.1;
+        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 2);
+        let levels = super::super::levels::Levels::new(&k, 1, 2.0);
+        let (mut x, mut tag) = (Vec::new(), Vec::new());
+        for a in -8..=8 {
+            for b in -8..=8 {
+                x.push([a as f64 * dx, b as f64 * dx]);
+                tag.push(if b > 0 { 1 } else { 0 });
+            }
+        }
+        (dx, k, levels, x, tag)
+    }
+
     /// Antuono's correction: next to another fluid (a one-sided support),
     /// the corrected δ-SPH sum of a linear density field vanishes to
     /// round-off, while the plain one does not (its first-order error at
@@ -776,18 +799,7 @@ mod tests {
     /// linear field back to it (the sign of a diffusion).
     #[test]
     fn the_corrected_diffusion_of_a_linear_field_vanishes_at_an_interface() {
-        let dx = 0.1;
-        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 2);
-        let levels = super::super::levels::Levels::new(&k, 1, 2.0);
-        let mut x = Vec::new();
-        let mut tag = Vec::new();
-        for a in -8..=8 {
-            for b in -8..=8 {
-                x.push([a as f64 * dx, b as f64 * dx]);
-                // phase 0 at and below y = 0, phase 1 above
-                tag.push(if b > 0 { 1 } else { 0 });
-            }
-        }
+        let (dx, k, levels, x, tag) = two_fluid_lattice();
         let n = x.len();
         let lin = |p: &[f64; 2]| 1.0 + 0.3 * p[0] - 0.7 * p[1];
         let mut rho: Vec<f64> = x.iter().map(lin).collect();
@@ -850,18 +862,8 @@ mod tests {
         // shares with a liquid above y = 0: (4) over both fluids gives ρ0
         // whatever its own continuity density, and more when its
         // neighbours crowd in (the relaxation's target)
-        let dx = 0.1;
-        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 2);
-        let levels = super::super::levels::Levels::new(&k, 1, 2.0);
+        let (dx, k, levels, x, tag) = two_fluid_lattice();
         let bias = dx * dx / crate::case::build::lattice_volume(&k, &[dx; 2]);
-        let mut x = Vec::new();
-        let mut tag = Vec::new();
-        for a in -8..=8 {
-            for b in -8..=8 {
-                x.push([a as f64 * dx, b as f64 * dx]);
-                tag.push(if b > 0 { 1 } else { 0 });
-            }
-        }
         let n = x.len();
         let rho0 = 0.012;
         // its continuity density 2 % off: the number density does not see it
