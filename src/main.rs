@@ -449,6 +449,12 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
     if unbalanced {
         case.numerics.csf_balance = Some(false);
     }
+    // without `numerics.interface_relaxation` where it applies: written
+    // before stop 41, when the first gas layer kept its continued density
+    let unrelaxed = case.unrelaxed_before_interface_relaxation();
+    if unrelaxed {
+        case.numerics.interface_relaxation = Some(0.0);
+    }
     let case = case.resolve();
     if dry_run {
         print!("{}", case.to_toml());
@@ -463,6 +469,12 @@ fn resume_run(dir: &std::path::Path, set: &[String], dry_run: bool, talk: Talk) 
     if unbalanced {
         eprintln!(
             "note: {} has no `numerics.csf_balance`: written before the CSF force's net was taken off a closed interface by default, it goes on without, as it started",
+            case_file.display()
+        );
+    }
+    if unrelaxed {
+        eprintln!(
+            "note: {} has no `numerics.interface_relaxation`: written before the gas next to another fluid relaxed to its number density by default, it goes on without, as it started",
             case_file.display()
         );
     }

@@ -147,17 +147,37 @@ pub fn finished(job: &Job) -> bool {
     job.out.join("summary.json").is_file()
 }
 
-/// Whether the run in `dir` has a case.toml without `numerics.density` whose
-/// default is now another form than summation (a 3D run with several
-/// fluids made before stop 29: it used summation).
-fn summed_before_continuity_gas(dir: &Path) -> bool {
-    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| c.summed_before_continuity_gas())
-}
-
-/// Whether the run in `dir` has a case.toml without `numerics.csf_balance`
-/// where it applies (two fluids, made before stop 38: without it).
-fn unbalanced_before_csf_balance(dir: &Path) -> bool {
-    Case::load(&dir.join("case.toml"), &[]).is_ok_and(|c| c.unbalanced_before_csf_balance())
+/// The defaults that the finished run in `dir` predates: for each, what
+/// it ran with, and the `--set` that keeps it for all the sweep's cases.
+/// A case.toml written before a default changed lacks the key (the run
+/// went on as it started, `run --resume`).
+fn predated_defaults(dir: &Path) -> Vec<(&'static str, &'static str)> {
+    let Ok(c) = Case::load(&dir.join("case.toml"), &[]) else {
+        return Vec::new();
+    };
+    let rules: [(bool, &str, &str); 3] = [
+        (
+            c.summed_before_continuity_gas(),
+            "the summed gas density (no `numerics.density`: before 3D runs with several fluids took \"continuity-gas\" by default, stop 29)",
+            "numerics.density=summation",
+        ),
+        (
+            c.unbalanced_before_csf_balance(),
+            "no CSF balance (no `numerics.csf_balance`: before the surface force's net was taken off by default, stop 38, which lowers a 3D drop's early drag by 12-16 % at 8-12 per d0)",
+            "numerics.csf_balance=false",
+        ),
+        (
+            // (a run that predates continuity-gas summed the gas: no relaxation)
+            c.unrelaxed_before_interface_relaxation() && !c.summed_before_continuity_gas(),
+            "the gas's continued density next to the liquid (no `numerics.interface_relaxation`: before it relaxed to its number density by default, stop 41, which changes a 3D drop's early drag by up to 40 % at 12 per d0)",
+            "numerics.interface_relaxation=0",
+        ),
+    ];
+    rules
+        .into_iter()
+        .filter(|r| r.0)
+        .map(|(_, what, set)| (what, set))
+        .collect()
 }
 
 /// How a sweep's runs ended.
@@ -189,16 +209,9 @@ pub fn run_all(
     let mut pending: Vec<&Job> = jobs.iter().filter(|j| !finished(j)).collect();
     for j in jobs.iter().filter(|j| finished(j)) {
         eprintln!("sweep: {} finished before, skipped", j.name);
-        if summed_before_continuity_gas(&j.out) {
+        for (what, set) in predated_defaults(&j.out) {
             eprintln!(
-                "sweep: warning: {} ran with the summed gas density (its case.toml has no `numerics.density`: before 3D runs with several fluids took \"continuity-gas\" by default); the cases started now take continuity-gas. Delete {} to run it again with the new default, or add numerics.density=summation to the sweep's set for all",
-                j.name,
-                j.out.display()
-            );
-        }
-        if unbalanced_before_csf_balance(&j.out) {
-            eprintln!(
-                "sweep: warning: {} ran without the CSF balance (its case.toml has no `numerics.csf_balance`: made before the surface force's net was taken off by default, which lowers a 3D drop's early drag by 12-16 % at 8-12 per d0); the cases started now take it. Delete {} to run it again with the new default, or add numerics.csf_balance=false to the sweep's set for all",
+                "sweep: warning: {} ran with {what}; the cases started now take the new default. Delete {} to run it again with it, or add {set} to the sweep's set for all",
                 j.name,
                 j.out.display()
             );
@@ -321,42 +334,58 @@ pub fn combine(jobs: &[Job], path: &Path) -> Result<usize> {
 mod tests {
     use super::*;
 
+    /// The keys that `predated_defaults` finds missing in a case.toml.
+    fn predated(dir: &Path, text: &str) -> Vec<&'static str> {
+        std::fs::write(dir.join("case.toml"), text).unwrap();
+        assert!(Case::load(&dir.join("case.toml"), &[]).is_ok(), "{text}");
+        predated_defaults(dir).into_iter().map(|r| r.1).collect()
+    }
+
     #[test]
-    fn a_3d_run_without_a_density_key_is_told_apart() {
+    fn a_run_without_a_later_default_key_is_told_apart() {
         let dir = std::env::temp_dir().join(format!("dropsph-legacy-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let base = include_str!("../cases/default.toml");
-        for (dim, extra, legacy) in [
-            (3, "", true),
-            (2, "", false),
-            (3, "\n[numerics]\ndensity = \"summation\"\n", false),
+        let d3 = base.replace("dim = 2", "dim = 3");
+        let (density, balance, relax) = (
+            "numerics.density=summation",
+            "numerics.csf_balance=false",
+            "numerics.interface_relaxation=0",
+        );
+        for (text, keys) in [
+            // 2D, summed: only the balance applies
+            (base.to_string(), vec![balance]),
+            (
+                base.to_string() + "\n[numerics]\ncsf_balance = false\n",
+                vec![],
+            ),
+            (
+                base.to_string() + "\n[numerics]\ncsf_balance = true\n",
+                vec![],
+            ),
+            // 3D without a density key: it summed, as before stop 29
+            (d3.clone(), vec![density, balance]),
+            (
+                d3.clone() + "\n[numerics]\ndensity = \"summation\"\ncsf_balance = true\n",
+                vec![],
+            ),
+            (
+                d3.clone() + "\n[numerics]\ndensity = \"continuity-gas\"\ncsf_balance = true\n",
+                vec![relax],
+            ),
+            (
+                d3.clone()
+                    + "\n[numerics]\ndensity = \"continuity-gas\"\ncsf_balance = true\ninterface_relaxation = 0.0\n",
+                vec![],
+            ),
+            (
+                d3.clone()
+                    + "\n[numerics]\ndensity = \"continuity-gas\"\ncsf_balance = true\ninterface_diffusion = true\n",
+                vec![],
+            ),
         ] {
-            let text = base.replace("dim = 2", &format!("dim = {dim}")) + extra;
-            std::fs::write(dir.join("case.toml"), text).unwrap();
-            assert_eq!(
-                summed_before_continuity_gas(&dir),
-                legacy,
-                "dim {dim}, {extra:?}"
-            );
-        }
-        let _ = std::fs::remove_dir_all(&dir);
-    }
-
-    #[test]
-    fn a_run_without_the_csf_balance_key_is_told_apart() {
-        let dir = std::env::temp_dir().join(format!("dropsph-unbalanced-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let base = include_str!("../cases/default.toml");
-        for (extra, legacy) in [
-            ("", true),
-            ("\n[numerics]\ncsf_balance = true\n", false),
-            ("\n[numerics]\ncsf_balance = false\n", false),
-        ] {
-            std::fs::write(dir.join("case.toml"), base.to_string() + extra).unwrap();
-            assert!(Case::load(&dir.join("case.toml"), &[]).is_ok(), "{extra:?}");
-            assert_eq!(unbalanced_before_csf_balance(&dir), legacy, "{extra:?}");
+            assert_eq!(predated(&dir, &text), keys, "{text}");
         }
         let _ = std::fs::remove_dir_all(&dir);
     }

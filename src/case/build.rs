@@ -113,13 +113,19 @@ pub fn model(c: &Case) -> Model {
                 summed: std::array::from_fn(|k| mixed && k != gas),
                 interface_corrected: n.interface_diffusion.unwrap_or(false),
                 // B = Σ W V0 on the lattice, V0 = dx^D (a continued fluid's)
-                interface_relaxation: n.interface_relaxation.map(|k| {
-                    let v_lat = match c.case.dim {
-                        2 => lattice_volume::<2>(&kernel, &[dx; 2]),
-                        _ => lattice_volume::<3>(&kernel, &[dx; 3]),
-                    };
-                    (k, dx.powi(c.case.dim as i32) / v_lat)
-                }),
+                interface_relaxation: n
+                    .interface_relaxation
+                    .or(c
+                        .interface_relaxation_applies()
+                        .then_some(defaults::INTERFACE_RELAXATION))
+                    .filter(|&k| k > 0.0)
+                    .map(|k| {
+                        let v_lat = match c.case.dim {
+                            2 => lattice_volume::<2>(&kernel, &[dx; 2]),
+                            _ => lattice_volume::<3>(&kernel, &[dx; 3]),
+                        };
+                        (k, dx.powi(c.case.dim as i32) / v_lat)
+                    }),
             }
         }),
         eta2: 0.01 * dx * dx,

@@ -78,6 +78,9 @@ pub mod defaults {
     pub const CONTACT_LINE: bool = true;
     /// `numerics.csf_balance` (see `physics::surface::balance`).
     pub const CSF_BALANCE: bool = true;
+    /// `numerics.interface_relaxation` where a continued fluid meets
+    /// another (`physics::density::continuity_pass`), in `h / c`.
+    pub const INTERFACE_RELAXATION: f64 = 1.0;
     pub const DENSITY_BOUND: f64 = 0.5;
     pub const DT_FLOOR: f64 = 1e-4;
     pub const GAMMA: f64 = 7.0;
@@ -714,8 +717,9 @@ pub struct Numerics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interface_diffusion: Option<bool>,
     /// Within a support of another fluid the continuity density relaxes to
-    /// the number density (4) over this many `h / c` (default: none), see
-    /// `physics::density::continuity_pass`. An experiment of issue 18.
+    /// the number density (4) over this many `h / c` (default 1 where a
+    /// continued fluid meets another; 0 = off), see
+    /// `physics::density::continuity_pass`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interface_relaxation: Option<f64>,
     /// Background pressure [Pa] (default: the case's pressure scale, see
@@ -1413,9 +1417,9 @@ impl Case {
             );
         }
         if let Some(k) = nu.interface_relaxation {
-            if !(k > 0.0 && k <= 1.0e4) {
+            if !(0.0..=1.0e4).contains(&k) {
                 return Err(format!(
-                    "key `numerics.interface_relaxation`: allowed above 0 up to 1e4 (the relaxation time in h/c; got {k})"
+                    "key `numerics.interface_relaxation`: allowed 0 (off) … 1e4 (the relaxation time in h/c; got {k})"
                 ));
             }
             if !self.density_form().continuity() {
@@ -1424,7 +1428,7 @@ impl Case {
                         .into(),
                 );
             }
-            if nu.interface_diffusion == Some(true) {
+            if k > 0.0 && nu.interface_diffusion == Some(true) {
                 return Err(
                     "key `numerics.interface_relaxation`: not with `numerics.interface_diffusion = true` (both set the density next to another fluid; choose one)"
                         .into(),
@@ -1846,6 +1850,22 @@ impl Case {
         self.numerics.csf_balance.is_none() && self.csf_balance_applies()
     }
 
+    /// Whether `numerics.interface_relaxation` applies: a continuity
+    /// density where more than one fluid is, without
+    /// `numerics.interface_diffusion = true`.
+    pub fn interface_relaxation_applies(&self) -> bool {
+        self.continuity_density()
+            && self.fluid.len() > 1
+            && self.numerics.interface_diffusion != Some(true)
+    }
+
+    /// Whether this case has no `numerics.interface_relaxation` where it
+    /// applies: a case.toml written before stop 41, which then ran
+    /// without it.
+    pub fn unrelaxed_before_interface_relaxation(&self) -> bool {
+        self.numerics.interface_relaxation.is_none() && self.interface_relaxation_applies()
+    }
+
     /// Whether any fluid's density follows the continuity equation.
     pub fn continuity_density(&self) -> bool {
         self.density_form().continuity()
@@ -1932,6 +1952,12 @@ impl Case {
         // case.toml without it was written before stop 38)
         if c.csf_balance_applies() {
             c.numerics.csf_balance.get_or_insert(defaults::CSF_BALANCE);
+        }
+        // the same (a case.toml without it was written before stop 41)
+        if c.interface_relaxation_applies() {
+            c.numerics
+                .interface_relaxation
+                .get_or_insert(defaults::INTERFACE_RELAXATION);
         }
         let n = &mut c.numerics;
         if n.density.is_some_and(|d| d.continuity()) {

@@ -325,17 +325,19 @@ hi = [1.2, 0.5]
         let e = err(&uniform("interface_diffusion = true"));
         assert!(e.contains("numerics.interface_diffusion"), "{e}");
         // the relaxation to the number density at an interface: a
-        // continuity density, a positive time, not with the corrected term
-        assert_eq!(
-            err(&uniform(
-                "density = \"continuity\"\ninterface_relaxation = 1.0"
-            )),
-            ""
-        );
+        // continuity density, a time from 0 (off), not with the corrected
+        // term unless off
+        for good in [
+            "density = \"continuity\"\ninterface_relaxation = 1.0",
+            "density = \"continuity\"\ninterface_relaxation = 0.0",
+            "density = \"continuity\"\ninterface_relaxation = 0.0\ninterface_diffusion = true",
+        ] {
+            assert_eq!(err(&uniform(good)), "", "{good}");
+        }
         for bad in [
             "interface_relaxation = 1.0",
-            "density = \"continuity\"\ninterface_relaxation = 0.0",
             "density = \"continuity\"\ninterface_relaxation = -2.0",
+            "density = \"continuity\"\ninterface_relaxation = 2e4",
             "density = \"continuity\"\ninterface_relaxation = 1.0\ninterface_diffusion = true",
         ] {
             let e = err(&uniform(bad));

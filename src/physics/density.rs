@@ -371,30 +371,21 @@ pub struct Continuity {
 /// support (the density pass's sub-list); x is at the end of the step and
 /// v at its middle, as for the drift.
 ///
-/// Why no diffusion next to another fluid: there the one-sided sum lags
-/// the drop's acoustic breathing and feeds it. A 3D drop at rest, 8 per d,
-/// ratio 83, `continuity-gas`: the liquid's mean density oscillation grew
-/// from 0.2 % to 23 % in 12 breathing periods with δ = 0.1 (3.5 % with
-/// δ = 0.02, none with δ = 0 or with this rule); the quarter drop in the
-/// air stream at 8 per d0 grew its volume's swing from ±3 % to ±15 % by
-/// 0.5 t* (docs/multi-resolution.md, stop 28). With
-/// `numerics.interface_diffusion = true` such a particle takes the
-/// term corrected by its renormalised density gradient instead
-/// ([`corrected_diffusion`]), which a linear field does not feel: without
-/// any term there, the first gas layer of the 3D drop keeps a density of
-/// its own (1 % above the next layer at the rear at 12 per d0), which
-/// sets the pressure the liquid feels. Not the default: it still feeds
-/// the breathing of a 3D drop at rest (`verify::cases::breathing_drop_3d`,
-/// swing 0.178 against 0.0025; an experiment of issue 18:
-/// docs/results/3d-fuel-we10-convergence, stop 39). With
-/// `numerics.interface_relaxation = k` such a particle's density relaxes
-/// to its number density (4) over `k h / c` instead, with no δ term:
+/// Next to another fluid, no diffusion: there the one-sided sum lags
+/// the drop's acoustic breathing and feeds it (a 3D drop at rest, 8 per d,
+/// ratio 83, `continuity-gas`: the liquid's mean density swing grew from
+/// 0.2 % to 23 % in 12 breathing periods with δ = 0.1; corrected by the
+/// density gradient, [`corrected_diffusion`], `numerics.interface_diffusion
+/// = true`, still 18 %). Instead such a particle's density relaxes to its
+/// number density (4) over `k h / c` (`numerics.interface_relaxation = k`,
+/// default 1 where a continued fluid meets another; 0 = none):
 /// `+ (ρ_i^(4) − ρ_i) c / (k h)` ([`ContinuityCtx::number_density`]), so
-/// its pressure reads the arrangement as the summed liquid's does; the
-/// drop at rest keeps its swing (0.00253 against 0.00246 at k = 1). Not
-/// yet the default (an experiment of issue 18: the 3D drop's early Cd
-/// 1.49 → 1.30 from 12 to 16 per d0, the defaults' 1.06 → 1.37;
-/// docs/results/3d-fuel-we10-convergence, stop 40).
+/// its pressure reads the arrangement as the summed liquid's does. Why:
+/// without a term the first gas layer keeps a density of its own (1 %
+/// above the next layer at the rear of the 3D drop at 12 per d0, a
+/// pressure error of twice the dynamic pressure at c = 10 U), and the drop's
+/// drag then grew with resolution; with it the drop at rest keeps its
+/// swing (0.25 %). Measurements: docs/verification.md, stops 39–41.
 ///
 /// Why: the summation (4) over two lattices of different spacings is a
 /// quadrature whose error (about 1 % at h = 2 dx, independent of the

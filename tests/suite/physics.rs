@@ -73,24 +73,13 @@ fn static_drop_2d_levels_ratio1() {
 
 #[test]
 fn a_3d_drop_with_the_continuity_density_in_the_gas_stays_at_rest() {
-    // 8 per diameter, ratio 83, twelve breathing periods: the liquid's mean
-    // density swings by under 0.5 % (measured 0.24 %, as in the first
-    // 0.1; 23 % with the δ-SPH term next to the interface)
+    // 8 per diameter, ratio 83, twelve breathing periods, the defaults
+    // (the gas within a support of the liquid relaxed to its number
+    // density over h/c): the liquid's mean density swings by under 0.5 %
+    // over the last 0.1 (measured 0.25 %; 0.25 % without the relaxation
+    // too; 23 % with the δ-SPH term next to the interface, 18 % with it
+    // corrected by the density gradient, 2–3.5 % at a fifth of its δ)
     assert_checks(&cases::breathing_drop_3d(8.0, "continuity-gas", "", 0.005));
-}
-
-#[test]
-fn a_3d_drop_with_the_gas_relaxed_to_its_number_density_at_the_interface_stays_at_rest() {
-    // `numerics.interface_relaxation = 1` (issue 18): the gas within a
-    // support of the liquid relaxes to (4) over h/c; the swing stays that
-    // of the run without it (measured 0.00253 against 0.00246; the
-    // corrected δ term there gives 0.178, the plain one 0.226)
-    assert_checks(&cases::breathing_drop_3d(
-        8.0,
-        "continuity-gas",
-        "interface_relaxation = 1.0",
-        0.005,
-    ));
 }
 
 #[test]

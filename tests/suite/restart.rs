@@ -227,6 +227,20 @@ fn a_3d_run_from_before_the_continuity_gas_default_resumes_with_summation() {
     );
 }
 
+/// A 3D run written before `numerics.interface_relaxation` (stop 41) goes
+/// on without the relaxation, as it started: the same outputs as the run
+/// with it off throughout.
+#[test]
+fn a_3d_run_from_before_the_interface_relaxation_resumes_without_it() {
+    resumes_as_written_before(
+        channel_3d(),
+        "numerics.interface_relaxation=0",
+        "interface_relaxation = 0.0\n",
+        "has no `numerics.interface_relaxation`",
+        "unrelaxed",
+    );
+}
+
 /// A run written before `numerics.csf_balance` (stop 38) goes on without
 /// the balance, as it started: the same outputs as the run with the
 /// balance off throughout.
