@@ -19,6 +19,18 @@
 //! instead of Adami's isotropic `Σ_j |r_ij||∇W_ij| V_j / d`: the interface
 //! band is truncated along the normal, and this is exact for n̂ = r̂ on any
 //! support. With this sign κ = +(d−1)/R on the liquid side of a drop.
+//! Only neighbours whose normal faces i's enter, with the weight
+//! `min(1, max(0, 2 n̂_i·n̂_j'))` (1 within 60°, 0 beyond 90°): where a
+//! film or a rim is thinner than the support, the opposite face's normals
+//! would read as a bend of 2/e of i's own face (e the thickness), and the
+//! Laplace pressure of that false bend pushes the film's liquid into its
+//! rim against the tension. Measured on a retracting sheet
+//! ([`crate::verify::cases::sheet_retraction`], 2D, ratio 83): its
+//! tension 0.16 / 0.18 / 0.69 / 0.81 of 2σ at e = 2 / 4 / 6 / 8 dx with
+//! both faces, 0.71 / 0.90 / 0.95 / 0.98 with the same face only; on a
+//! drop with R ≥ 2h the normals within a support differ by less than
+//! 60° but for the noise of single particles (docs/verification.md,
+//! stop 41).
 //!
 //! **Distance correction.** The divergence gives the curvature of the level
 //! set through x_i, `(d−1)/(R−δ)` at a depth δ, not that of the interface;
@@ -507,7 +519,8 @@ pub(crate) struct CurvCtx<'a, const D: usize> {
 /// module docs), over the fluid neighbours with a normal of that
 /// interface: n_j of colour q (s = 1) where j is of i's phase or the
 /// per-fluid form is used, else n_j of colour phi_i (s = −1) where j is of
-/// phase q. Eight neighbours at a time; walls are masked out.
+/// phase q, weighted by `min(1, max(0, 2 n_i · s n_j))` (the same face). Eight
+/// neighbours at a time; walls are masked out.
 ///
 /// # Safety
 /// Every entry of `list` must index `x`, `vol` and `tag` of `cc`, and
@@ -566,14 +579,20 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
             let ni = &cc.normal[i * np + q];
             let mut dn = zero;
             let mut rn = zero;
+            let mut nn = zero;
             for c in 0..D {
                 let nj = unsafe { V::gather_at(nb, V::idx_scale(nidx, D as i32, c as i32)) };
-                let diff = cpu.splat(ni[c]).sub(sign.mul(nj));
+                let snj = sign.mul(nj);
+                let diff = cpu.splat(ni[c]).sub(snj);
                 dn = diff.mul_add(d[c], dn);
                 rn = d[c].mul_add(cpu.splat(ni[c]), rn);
+                nn = snj.mul_add(cpu.splat(ni[c]), nn);
             }
-            num[q] = num[q].add(dn.mul(fv).keep(m));
-            den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).keep(m));
+            // the same face only: weight min(1, max(0, 2 n_i · s n_j))
+            // (module docs; continuous, so that round-off stays round-off)
+            let w = one.sub(one.sub(nn.add(nn).max0()).max0());
+            num[q] = num[q].add(dn.mul(fv).mul(w).keep(m));
+            den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).mul(w).keep(m));
         }
     });
     (

@@ -1210,3 +1210,140 @@ pub fn flat_interface_at_rest(t_end: f64) -> Vec<Check> {
         ),
     }]
 }
+
+/// A liquid sheet retracting under its tension (Taylor 1959, Culick 1960):
+/// a film of thickness e = 0.2 and length 4 with two free ends, σ = 1,
+/// ρ_l = 1, density ratio 83, μ_l = 0.01 (Oh = μ/sqrt(ρσe) = 0.022), in a
+/// periodic box of 8 × 2 (in 3D, 10 dx deep: the film's cross-section).
+/// Checked: the film's tension at its middle, `−dP/dt` of the liquid's
+/// x-momentum right of the middle per unit depth (a straight-line fit over
+/// t ≥ 0.1), against 2σ: exact at every time, whatever the rim does, since
+/// nothing else acts on that half (the gas's push on the moving rim is
+/// ρ_g/ρ_l of it). `n` particles across the film; the note gives the
+/// rim's speed against Culick's `sqrt(2σ/(ρ e))`. Why: a film thinner than
+/// the kernel support is where a flattening 3D drop's rim goes
+/// (`physics::surface`, "Curvature").
+pub fn sheet_retraction(dim: usize, n: f64, t_end: f64, tol: f64) -> Vec<Check> {
+    match dim {
+        2 => sheet_retraction_d::<2>(n, t_end, tol),
+        _ => sheet_retraction_d::<3>(n, t_end, tol),
+    }
+}
+
+fn sheet_retraction_d<const D: usize>(n: f64, t_end: f64, tol: f64) -> Vec<Check> {
+    let (e, sigma) = (0.2, 1.0);
+    let dx = e / n;
+    let dz = 10.0 * dx;
+    let (lo, hi, rlo, rhi) = if D == 2 {
+        (
+            "[0.0, 0.0]".to_string(),
+            "[8.0, 2.0]".to_string(),
+            "[2.0, 0.9]".to_string(),
+            "[6.0, 1.1]".to_string(),
+        )
+    } else {
+        (
+            "[0.0, 0.0, 0.0]".to_string(),
+            format!("[8.0, 2.0, {dz:?}]"),
+            "[2.0, 0.9, -1.0]".to_string(),
+            format!("[6.0, 1.1, {:?}]", dz + 1.0),
+        )
+    };
+    let text = format!(
+        r#"[case]
+name = "sheet retraction"
+dim = {D}
+end_time = {t_end:?}
+frame_interval = 0.0
+history_interval = {hi_t:?}
+
+[domain]
+lo = {lo}
+hi = {hi}
+
+[resolution]
+dx = {dx:?}
+
+[[fluid]]
+name = "gas"
+density = {rg:?}
+viscosity = {mg:?}
+
+[[fluid]]
+name = "liquid"
+density = 1.0
+viscosity = 0.01
+
+[surface_tension]
+"gas-liquid" = {sigma:?}
+
+[initial]
+fluid = "gas"
+
+[[region]]
+fluid = "liquid"
+shape = "box"
+lo = {rlo}
+hi = {rhi}
+
+[numerics]
+velocity_scale = 3.2
+"#,
+        hi_t = t_end / 50.0,
+        rg = 1.0 / 83.0,
+        mg = 0.01 / 83.0,
+    );
+    let mut sim = setup::<D>(&text, "sheet retraction");
+    let depth = if D == 2 { 1.0 } else { dz };
+    // the liquid right of the middle: x-momentum per unit depth, and its
+    // outermost particle
+    let state = |s: &Simulation<D>| {
+        let p = &s.p;
+        let (mut q, mut tip) = (0.0, f64::MIN);
+        for i in (0..p.n_owned).filter(|&i| p.is_fluid(i) && p.phase[i] == 1) {
+            if p.x[i][0] > 4.0 {
+                q += p.m[i] * p.v[i][0];
+                tip = tip.max(p.x[i][0]);
+            }
+        }
+        (q / depth, tip)
+    };
+    let tip0 = state(&sim).1;
+    let (mut t, mut q, mut tip) = (vec![], vec![], vec![]);
+    let mut next = 0.0;
+    while sim.t < t_end * (1.0 - 1e-12) {
+        sim.step(Some(t_end))
+            .unwrap_or_else(|err| panic!("sheet retraction failed: {err}"));
+        if sim.t + 1e-12 >= next {
+            next += t_end / 40.0;
+            let (a, b) = state(&sim);
+            t.push(sim.t);
+            q.push(a);
+            tip.push(b);
+        }
+    }
+    let slope = |y: &[f64]| {
+        let k: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= 0.1).collect();
+        let m = k.len() as f64;
+        let tm = k.iter().map(|&j| t[j]).sum::<f64>() / m;
+        let ym = k.iter().map(|&j| y[j]).sum::<f64>() / m;
+        let num: f64 = k.iter().map(|&j| (t[j] - tm) * (y[j] - ym)).sum();
+        let den: f64 = k.iter().map(|&j| (t[j] - tm).powi(2)).sum();
+        num / den
+    };
+    let culick = (2.0 * sigma / e).sqrt();
+    vec![Check {
+        case: format!("sheet retraction {D}D, {n} particles across, ratio 83"),
+        quantity: "film tension −dP/dt / 2σ".into(),
+        measured: -slope(&q) / (2.0 * sigma),
+        expected: 1.0,
+        tolerance: tol,
+        note: format!(
+            "rim speed {:.3} of Culick's {culick:.3} (it retracted {:.3} by t = {t_end}); {} particles, {} steps",
+            -slope(&tip) / culick,
+            tip0 - tip.last().copied().unwrap_or(tip0),
+            sim.p.n_owned,
+            sim.step
+        ),
+    }]
+}

@@ -179,6 +179,8 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::oscillating_drop(20.0, 1.0, 1.5, 0.05));
         progress("curvature of a mode-2 deformation 2D, 32 per diameter");
         out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
+        progress("sheet retraction 2D, 4 particles across");
+        out.extend(cases::sheet_retraction(2, 4.0, 0.3, 0.15));
         progress("momentum of an egg-shaped drop 2D and 3D");
         out.extend(cases::csf_momentum(2, 20.0, 83.0, true, 1e-12));
         out.extend(cases::csf_momentum(3, 8.0, 83.0, true, 1e-12));
@@ -211,6 +213,10 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
         progress("curvature of a mode-2 deformation 3D, 16 per diameter (about 6 min)");
         out.extend(cases::curvature_mode2(3, 16.0, 83.0, 0.10, 0.05));
+        for (n, tol) in [(4.0, 0.15), (8.0, 0.05)] {
+            progress(&format!("sheet retraction 2D, {n} particles across"));
+            out.extend(cases::sheet_retraction(2, n, 0.45, tol));
+        }
         progress("momentum of an egg-shaped drop 2D and 3D");
         out.extend(cases::csf_momentum(2, 30.0, 83.0, true, 1e-12));
         out.extend(cases::csf_momentum(3, 12.0, 83.0, true, 1e-12));

@@ -225,3 +225,12 @@ fn flat_interface_at_rest_stays_at_rest() {
     // along the normal and the energy grows by orders of magnitude.
     assert_checks(&cases::flat_interface_at_rest(1.0));
 }
+
+#[test]
+fn a_liquid_sheet_four_particles_thick_retracts_with_its_tension() {
+    // Taylor–Culick, 2D, ratio 83, a film of e = 4 dx (one kernel support
+    // radius): the tension at its middle within 15 % of 2σ (measured 0.90
+    // to t = 0.45; 0.18 when the curvature took the film's opposite face
+    // for a bend of the own; 0.98 at 8 dx)
+    assert_checks(&cases::sheet_retraction(2, 4.0, 0.3, 0.15));
+}
