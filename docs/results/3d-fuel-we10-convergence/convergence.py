@@ -5,7 +5,10 @@ the load, the first maximum of d_cross (above 1.02) and the first minimum of
 d_str (below 0.98): the running extreme, taken once the curve has turned back
 by more than 0.02 d0 (smaller wiggles are the capillary oscillation),
 the first detached liquid particle; then, for successive runs, the change of
-d_cross at every 0.1 t* (item 4: the changes should shrink with resolution).
+d_cross at every 0.1 t* (item 4: the changes should shrink with resolution);
+then the same for the diameters by the liquid's second moments (the
+ellipsoid of the same inertia, `d_*_moment_over_d0`), which single particles
+at the rim do not move.
 
 Usage: convergence.py [--rho-l 825] LABEL=FOLDER/history.csv ...
 (runs in order of resolution; --rho-l 1000 for the water drop)."""
@@ -74,3 +77,11 @@ for t in times:
     ch = [v[k + 1] - v[k] for k in range(len(v) - 1)]
     print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   "
           + "  ".join(f"{c:+.3f}" for c in ch))
+print("t/t*   " + "  ".join(f"{l:>14}" for l, _ in runs) + "   changes of d_cross by moments / of d_str by moments")
+for t in times:
+    v = [at(r, t, "d_cross_y_moment_over_d0") for _, r in runs]
+    s = [at(r, t, "d_str_moment_over_d0") for _, r in runs]
+    if all(math.isnan(x) for x in v):
+        continue
+    ch = [f"{v[k + 1] - v[k]:+.3f} / {s[k + 1] - s[k]:+.3f}" for k in range(len(v) - 1)]
+    print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   " + "  ".join(ch))
