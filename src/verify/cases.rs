@@ -1234,65 +1234,31 @@ fn sheet_retraction_d<const D: usize>(n: f64, t_end: f64, tol: f64) -> Vec<Check
     let (e, sigma) = (0.2, 1.0);
     let dx = e / n;
     let dz = 10.0 * dx;
-    let (lo, hi, rlo, rhi) = if D == 2 {
+    // the drop case's fluids and tension, in a box of 8 × 2 (× dz) with a
+    // box of liquid for the sphere
+    let text = drop_case_text("sheet retraction", D, 1.0, 83.0, 8.0, 0.01, t_end, None);
+    let i = text
+        .find("shape = \"sphere\"")
+        .expect("the drop case has a sphere region");
+    let (hi, rlo, rhi) = if D == 2 {
         (
-            "[0.0, 0.0]".to_string(),
             "[8.0, 2.0]".to_string(),
-            "[2.0, 0.9]".to_string(),
+            "[2.0, 0.9]",
             "[6.0, 1.1]".to_string(),
         )
     } else {
         (
-            "[0.0, 0.0, 0.0]".to_string(),
             format!("[8.0, 2.0, {dz:?}]"),
-            "[2.0, 0.9, -1.0]".to_string(),
+            "[2.0, 0.9, -1.0]",
             format!("[6.0, 1.1, {:?}]", dz + 1.0),
         )
     };
     let text = format!(
-        r#"[case]
-name = "sheet retraction"
-dim = {D}
-end_time = {t_end:?}
-frame_interval = 0.0
-history_interval = {hi_t:?}
-
-[domain]
-lo = {lo}
-hi = {hi}
-
-[resolution]
-dx = {dx:?}
-
-[[fluid]]
-name = "gas"
-density = {rg:?}
-viscosity = {mg:?}
-
-[[fluid]]
-name = "liquid"
-density = 1.0
-viscosity = 0.01
-
-[surface_tension]
-"gas-liquid" = {sigma:?}
-
-[initial]
-fluid = "gas"
-
-[[region]]
-fluid = "liquid"
-shape = "box"
-lo = {rlo}
-hi = {rhi}
-
-[numerics]
-velocity_scale = 3.2
-"#,
-        hi_t = t_end / 50.0,
-        rg = 1.0 / 83.0,
-        mg = 0.01 / 83.0,
-    );
+        "{}shape = \"box\"\nlo = {rlo}\nhi = {rhi}\n\n[numerics]\nvelocity_scale = 3.2\n",
+        &text[..i]
+    )
+    .replace(&format!("hi = {}", vec_str(8.0, D)), &format!("hi = {hi}"))
+    .replace("particles_per_diameter = 1.0", &format!("dx = {dx:?}"));
     let mut sim = setup::<D>(&text, "sheet retraction");
     let depth = if D == 2 { 1.0 } else { dz };
     // the liquid right of the middle: x-momentum per unit depth, and its

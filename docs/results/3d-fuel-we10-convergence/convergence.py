@@ -68,20 +68,20 @@ for a in args:
           f"0.3-0.5 {cd(r, .3, .5):.2f}; first detached {f'{det[0]:.3f} t*' if det else 'none'}; "
           + (f"first d_cross max {cmax:.3f} at {tcmax:.2f} t*" if cmax else "d_cross still rising")
           + "; " + (f"first d_str min {smin:.3f} at {tsmin:.2f} t*" if smin else "d_str still falling"))
-print("t/t*   " + "  ".join(f"{l:>14}" for l, _ in runs) + "   changes of d_cross")
-for t in times:
-    v = [at(r, t, "d_cross_y_over_d0") for _, r in runs]
-    s = [at(r, t, "d_str_over_d0") for _, r in runs]
-    if all(math.isnan(x) for x in v):
-        continue
-    ch = [v[k + 1] - v[k] for k in range(len(v) - 1)]
-    print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   "
-          + "  ".join(f"{c:+.3f}" for c in ch))
-print("t/t*   " + "  ".join(f"{l:>14}" for l, _ in runs) + "   changes of d_cross by moments / of d_str by moments")
-for t in times:
-    v = [at(r, t, "d_cross_y_moment_over_d0") for _, r in runs]
-    s = [at(r, t, "d_str_moment_over_d0") for _, r in runs]
-    if all(math.isnan(x) for x in v):
-        continue
-    ch = [f"{v[k + 1] - v[k]:+.3f} / {s[k + 1] - s[k]:+.3f}" for k in range(len(v) - 1)]
-    print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   " + "  ".join(ch))
+
+
+def table(cross, stream, title, changes):
+    """d_cross / d_str of every run every 0.1 t*, then the changes between successive runs."""
+    print("t/t*   " + "  ".join(f"{l:>14}" for l, _ in runs) + "   " + title)
+    for t in times:
+        v = [at(r, t, cross) for _, r in runs]
+        s = [at(r, t, stream) for _, r in runs]
+        if all(math.isnan(x) for x in v):
+            continue
+        ch = [changes(v[k + 1] - v[k], s[k + 1] - s[k]) for k in range(len(v) - 1)]
+        print(f"{t:4.1f}   " + "  ".join(f"{a:6.3f} / {b:5.3f}" for a, b in zip(v, s)) + "   " + "  ".join(ch))
+
+
+table("d_cross_y_over_d0", "d_str_over_d0", "changes of d_cross", lambda c, _: f"{c:+.3f}")
+table("d_cross_y_moment_over_d0", "d_str_moment_over_d0",
+      "changes of d_cross by moments / of d_str by moments", lambda c, d: f"{c:+.3f} / {d:+.3f}")
