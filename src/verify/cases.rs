@@ -1313,3 +1313,121 @@ fn sheet_retraction_d<const D: usize>(n: f64, t_end: f64, tol: f64) -> Vec<Check
         ),
     }]
 }
+
+/// Surface area (3D) or perimeter (2D) of the spheroid / ellipse with
+/// semi-axis `c` along x and `a` across it.
+fn ellipsoid_area(dim: usize, a: f64, c: f64) -> f64 {
+    use std::f64::consts::PI;
+    if dim == 2 {
+        // the perimeter by the midpoint rule (smooth and periodic: spectral)
+        let n = 4096;
+        (0..n)
+            .map(|k| {
+                let t = 2.0 * PI * (k as f64 + 0.5) / n as f64;
+                (c * c * t.sin().powi(2) + a * a * t.cos().powi(2)).sqrt()
+            })
+            .sum::<f64>()
+            * 2.0
+            * PI
+            / n as f64
+    } else if (a - c).abs() < 1e-14 * a {
+        4.0 * PI * a * a
+    } else if c < a {
+        let e = (1.0 - c * c / (a * a)).sqrt();
+        2.0 * PI * a * a * (1.0 + (1.0 - e * e) / e * e.atanh())
+    } else {
+        let e = (1.0 - a * a / (c * c)).sqrt();
+        2.0 * PI * a * a * (1.0 + c / (a * e) * e.asin())
+    }
+}
+
+/// The capillary restoring force of a flattened drop, on frozen particles.
+/// The lattice of the drop case (σ = 1, ratio 83, R = 0.5) is coloured by
+/// the oblate spheroid (3D) or ellipse (2D) of the drop's volume with width
+/// `d_cross` across the x axis (semi-axes a = d_cross/2 across x, c =
+/// 1/(2 d_cross²) along it in 3D, 1/(2 d_cross) in 2D), the normals,
+/// curvature and forces are evaluated once, and the CSF force (10) of every
+/// particle is projected on the flattening mode, the volume-preserving
+/// strain ψ = (2x, −y, −z) (3D) or (x, −y) (2D) about the centre:
+/// `Q = Σ_i F_i·ψ_i`, the mean over four positions of the shape on the
+/// lattice (along its diagonal, a quarter spacing apart). The exact value
+/// is `−σ dA/ds`, A the area (perimeter) of the shape strained by
+/// `exp(s ψ-rates)`: the work of the tension per unit of the mode. The
+/// check is their ratio against 1. A flattened drop's restoring force
+/// comes from its rim, whose meridional radius of curvature c²/a is
+/// `1/(2 d_cross⁵)` in 3D and `1/(2 d_cross³)` in 2D: at the same width the
+/// 3D rim is much the sharper (0.135 d against 0.228 d at d_cross 1.3).
+pub fn flattened_drop_restoring(dim: usize, ppd: f64, d_cross: f64, tol: f64) -> Vec<Check> {
+    match dim {
+        2 => flattened_drop_restoring_d::<2>(ppd, d_cross, tol),
+        _ => flattened_drop_restoring_d::<3>(ppd, d_cross, tol),
+    }
+}
+
+fn flattened_drop_restoring_d<const D: usize>(ppd: f64, d_cross: f64, tol: f64) -> Vec<Check> {
+    // one box for every width, so that the lattice lies the same way
+    let (sigma, box_d) = (1.0, 2.0 * (0.75 + 4.0 / ppd) + 0.4);
+    let name = "flattened drop";
+    let text = drop_case_text(name, D, ppd, 83.0, box_d, 0.01, 1.0, None);
+    let mut sim = setup::<D>(&text, name);
+    let dx = 1.0 / ppd;
+    let a = 0.5 * d_cross;
+    let c = if D == 2 {
+        0.5 / d_cross
+    } else {
+        0.5 / (d_cross * d_cross)
+    };
+    // the mode's rates: x stretched at (D − 1), the others shrunk at 1
+    let rate: [f64; D] = std::array::from_fn(|k| if k == 0 { D as f64 - 1.0 } else { -1.0 });
+    let rho0: Vec<f64> = sim.model.eos.iter().map(|e| e.rho0).collect();
+    let (mut q_sum, mut liquid) = (0.0, 0usize);
+    const OFFSETS: usize = 4;
+    for o in 0..OFFSETS {
+        let c0 = 0.5 * box_d + dx * o as f64 / OFFSETS as f64;
+        for i in 0..sim.p.n_owned {
+            let d: [f64; D] = std::array::from_fn(|k| sim.p.x[i][k] - c0);
+            let across: f64 = d[1..].iter().map(|v| v * v).sum();
+            let inside = (d[0] / c).powi(2) + across / (a * a) < 1.0;
+            let (old, new) = (sim.p.phase[i] as usize, usize::from(inside));
+            liquid += new;
+            sim.p.m[i] *= rho0[new] / rho0[old];
+            sim.p.rho[i] *= rho0[new] / rho0[old];
+            sim.p.phase[i] = new as u8;
+            sim.p.v[i] = [0.0; D];
+        }
+        sim.rebuild_and_evaluate()
+            .unwrap_or_else(|err| panic!("{name} failed: {err}"));
+        let np = sim.p.nphase;
+        for i in 0..sim.p.n_owned {
+            let other = 1 - sim.p.phase[i] as usize;
+            let (mag, kappa) = (sim.p.nmag[i * np + other], sim.p.curv[i]);
+            if mag == 0.0 || kappa == 0.0 {
+                continue;
+            }
+            let coef = -sigma * kappa * mag * sim.p.vol[i];
+            let n = &sim.p.normal[i * np + other];
+            q_sum += coef
+                * (0..D)
+                    .map(|k| rate[k] * n[k] * (sim.p.x[i][k] - c0))
+                    .sum::<f64>();
+        }
+    }
+    let q = q_sum / OFFSETS as f64;
+    let liquid = liquid / OFFSETS;
+    let ds = 1e-6;
+    let area = |s: f64| ellipsoid_area(D, a * (-s).exp(), c * (s * (D as f64 - 1.0)).exp());
+    let exact = -sigma * (area(ds) - area(-ds)) / (2.0 * ds);
+    vec![Check {
+        case: format!("flattened drop {D}D ppd {ppd} d_cross {d_cross}"),
+        quantity: "restoring force / exact".into(),
+        measured: q / exact,
+        expected: 1.0,
+        tolerance: tol,
+        note: format!(
+            "Q = {q:.4}, −σ dA/ds = {exact:.4}; rim radius c²/a = {:.3} d = {:.2} dx; {liquid} liquid of {} particles",
+            c * c / a,
+            c * c / a * ppd,
+            sim.p.n_owned
+        ),
+    }]
+}

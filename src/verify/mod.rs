@@ -181,6 +181,9 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         out.extend(cases::curvature_mode2(2, 32.0, 83.0, 0.03, 0.02));
         progress("sheet retraction 2D, 4 particles across");
         out.extend(cases::sheet_retraction(2, 4.0, 0.3, 0.15));
+        progress("flattened drop 2D and 3D, 24 per diameter, width 1.3");
+        out.extend(cases::flattened_drop_restoring(2, 24.0, 1.3, 0.1));
+        out.extend(cases::flattened_drop_restoring(3, 24.0, 1.3, 0.1));
         progress("momentum of an egg-shaped drop 2D and 3D");
         out.extend(cases::csf_momentum(2, 20.0, 83.0, true, 1e-12));
         out.extend(cases::csf_momentum(3, 8.0, 83.0, true, 1e-12));
@@ -216,6 +219,14 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
         for (n, tol) in [(4.0, 0.15), (8.0, 0.05)] {
             progress(&format!("sheet retraction 2D, {n} particles across"));
             out.extend(cases::sheet_retraction(2, n, 0.45, tol));
+        }
+        for (dim, ppd) in [(2, 24.0), (2, 32.0), (3, 24.0), (3, 32.0)] {
+            progress(&format!(
+                "flattened drop {dim}D, {ppd} per diameter, width 1.2 to 1.4"
+            ));
+            for d in [1.2, 1.3, 1.4] {
+                out.extend(cases::flattened_drop_restoring(dim, ppd, d, 0.12));
+            }
         }
         progress("momentum of an egg-shaped drop 2D and 3D");
         out.extend(cases::csf_momentum(2, 30.0, 83.0, true, 1e-12));

@@ -234,3 +234,14 @@ fn a_liquid_sheet_four_particles_thick_retracts_with_its_tension() {
     // for a bend of the own; 0.98 at 8 dx)
     assert_checks(&cases::sheet_retraction(2, 4.0, 0.3, 0.15));
 }
+
+#[test]
+fn a_flattened_drop_is_pulled_back_by_its_surface_area_at_24_per_diameter() {
+    // the CSF force (10) on the flattening mode of an oblate spheroid of
+    // width 1.3 d (frozen particles, ratio 83) against −σ dA/ds: measured
+    // 0.919 in 3D and 0.909 in 2D at 24 per d; at 12 per d 0.685 in 3D and
+    // 0.837 in 2D, where the 3D rim's radius c²/a is 1.6 dx
+    // (docs/verification.md, stop 42)
+    assert_checks(&cases::flattened_drop_restoring(3, 24.0, 1.3, 0.1));
+    assert_checks(&cases::flattened_drop_restoring(2, 24.0, 1.3, 0.1));
+}
