@@ -31,6 +31,10 @@
 //! drop with R ≥ 2h the normals within a support differ by less than
 //! 60° but for the noise of single particles (docs/verification.md,
 //! stop 41).
+//! Where a rim's radius of curvature is below about 2–3 dx the kernel
+//! cannot follow the normal round it: a flattened 3D drop of width 1.3 d
+//! (rim radius 1.6 dx at 12 per d) keeps 69 % of its restoring force
+//! −σ dA/ds at 12 per d, 92 % at 24 ([`crate::verify::cases::flattened_drop_restoring`]).
 //!
 //! **Distance correction.** The divergence gives the curvature of the level
 //! set through x_i, `(d−1)/(R−δ)` at a depth δ, not that of the interface;
