@@ -49,6 +49,19 @@ def mirrored(x, plane):
     return np.vstack(P)
 
 
+def mirrored_vectors(v):
+    """Vectors v seen in the images of `mirrored` (their y, z components flipped by the mirrors)."""
+    V = [v]
+    for my, mz in [(1, 0), (0, 1), (1, 1)]:
+        w = v.copy()
+        if my:
+            w[:, 1] = -w[:, 1]
+        if mz:
+            w[:, 2] = -w[:, 2]
+        V.append(w)
+    return np.vstack(V)
+
+
 def arguments(doc):
     """DX FRAME0 FRAME ... from the command line (else the usage `doc`): the spacing, the
     symmetry planes (y, z) half a spacing below FRAME0's lowest gas particle, and the frames."""

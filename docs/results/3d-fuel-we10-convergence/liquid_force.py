@@ -40,7 +40,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "3d-fuel-we10-ablation"))
-from lee_side import read  # noqa: E402
+from lee_side import mirrored, mirrored_vectors, read  # noqa: E402
 
 D0, U0 = 57e-6, 22.5
 RHO0 = [9.95, 825.0]
@@ -110,18 +110,7 @@ def frame_parts(k):
         assert np.all(a["level"][sel] == 0), "a coarser level near the drop"
     X, Vv, R, P, PH, N = x[sel], v[sel], rho[sel], p[sel], ph[sel], nrm[sel]
     # the images across y = plane[0] and z = plane[1]
-    XS, VS, NS = [X], [Vv], [N]
-    for my, mz in [(1, 0), (0, 1), (1, 1)]:
-        y, w, n = X.copy(), Vv.copy(), N.copy()
-        for c, m in ((1, my), (2, mz)):
-            if m:
-                y[:, c] = 2 * plane[c - 1] - y[:, c]
-                w[:, c] = -w[:, c]
-                n[:, c] = -n[:, c]
-        XS.append(y)
-        VS.append(w)
-        NS.append(n)
-    XA, VA, NA = np.vstack(XS), np.vstack(VS), np.vstack(NS)
+    XA, VA, NA = mirrored(X, plane), mirrored_vectors(Vv), mirrored_vectors(N)
     RA, PA, PHA = np.tile(R, 4), np.tile(P, 4), np.tile(PH, 4)
     VolA = np.array(RHO0)[PHA] * dx**3 / RA
     tree = cKDTree(XA)

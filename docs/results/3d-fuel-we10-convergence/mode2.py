@@ -36,7 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "3d-fuel-we10-ablation"))
-from lee_side import read  # noqa: E402
+from lee_side import mirrored, mirrored_vectors, read  # noqa: E402
 
 D0, U0 = 57e-6, 22.5
 TS, TL = 2.3068e-5, 1.15e-5
@@ -95,18 +95,7 @@ def frame(k):
     lo, hi = x[liq].min(0) - 3 * sup, x[liq].max(0) + 3 * sup
     sel = np.where(np.all((x > lo) & (x < hi), axis=1) & fluid)[0]
     X, Vv, R, P, PH, N, KAP = x[sel], v[sel], rho[sel], p[sel], ph[sel], nrm[sel], kap[sel]
-    XS, VS, NS = [X], [Vv], [N]
-    for my, mz in [(1, 0), (0, 1), (1, 1)]:
-        y, w, n = X.copy(), Vv.copy(), N.copy()
-        for c, m in ((1, my), (2, mz)):
-            if m:
-                y[:, c] = 2 * plane[c - 1] - y[:, c]
-                w[:, c] = -w[:, c]
-                n[:, c] = -n[:, c]
-        XS.append(y)
-        VS.append(w)
-        NS.append(n)
-    XA, VA, NA = np.vstack(XS), np.vstack(VS), np.vstack(NS)
+    XA, VA, NA = mirrored(X, plane), mirrored_vectors(Vv), mirrored_vectors(N)
     RA, PA, PHA = np.tile(R, 4), np.tile(P, 4), np.tile(PH, 4)
     VolA = np.array(RHO0)[PHA] * dx**3 / RA
     tree = cKDTree(XA)
