@@ -27,8 +27,8 @@ pub struct BenchResult {
     pub skin_fraction: f64,
     /// Wall time of one rebuild.
     pub rebuild_seconds: f64,
-    /// Wall time of the density, normal and force passes.
-    pub pass_seconds: [f64; 3],
+    /// Wall time per timed step of each [`crate::physics::Pass`].
+    pub pass_seconds: [f64; 5],
     /// Mean neighbour-list entries per particle.
     pub list_entries: f64,
     /// Mean entries within the kernel support per particle (the sub-list
@@ -66,6 +66,8 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     comm.barrier();
     let (e0, r0) = (EXCHANGE_NS.load(Relaxed), REBUILD_COMM_NS.load(Relaxed));
     let rebuilds0 = sim.search.rebuilds;
+    use crate::physics::{PASS_NS, Pass};
+    let pass0: Vec<u64> = PASS_NS.iter().map(|c| c.load(Relaxed)).collect();
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
         sim.step(None)?;
@@ -95,24 +97,12 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
         sim.search.rebuild(&mut sim.p, &sim.domain)?;
     }
     let rebuild_seconds = t1.elapsed().as_secs_f64() / 3.0;
-    // time of each pass, averaged over 3 evaluations
-    use crate::particles::HaloFields;
-    use crate::physics::{density, forces, surface};
-    let mut passes = [0.0f64; 3];
-    for _ in 0..3 {
-        let t = std::time::Instant::now();
-        let search = &mut sim.search;
-        density::density_pass(&mut sim.p, &search.list, &mut search.near, &sim.model);
-        crate::parallel::refresh_halo(&mut sim.p, HaloFields::Thermo);
-        passes[0] += t.elapsed().as_secs_f64() / 3.0;
-        let t = std::time::Instant::now();
-        surface::normal_pass(&mut sim.p, &sim.search.near, &sim.model);
-        crate::parallel::refresh_halo(&mut sim.p, HaloFields::Normals);
-        passes[1] += t.elapsed().as_secs_f64() / 3.0;
-        let t = std::time::Instant::now();
-        forces::force_pass(&mut sim.p, &sim.search.near, &sim.model);
-        passes[2] += t.elapsed().as_secs_f64() / 3.0;
+    // each pass's share of the timed steps (the slowest rank's)
+    let mut passes = [0.0f64; 5];
+    for (k, pass) in Pass::ALL.into_iter().enumerate() {
+        passes[k] = (PASS_NS[pass as usize].load(Relaxed) - pass0[k]) as f64 * 1e-9 / steps as f64;
     }
+    comm.max_f64(&mut passes);
     let list_entries = sim.search.list.entries() as f64 / sim.p.n_owned.max(1) as f64;
     let near_entries = sim.search.near.entries() as f64 / sim.p.n_owned.max(1) as f64;
     let mut n = [sim.p.n_owned as f64];

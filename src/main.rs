@@ -739,12 +739,16 @@ fn bench(n: usize, steps: u64, set: &[String]) -> i32 {
                 "neighbours_within_support_per_particle: {:.0}",
                 r.near_entries
             );
+            let step = r.seconds / r.steps as f64;
+            let passes: Vec<String> = dropsph::physics::Pass::ALL
+                .iter()
+                .zip(r.pass_seconds)
+                .map(|(p, s)| format!("{} {s:.3}", p.name()))
+                .collect();
             println!(
-                "seconds_per_pass: density {:.3}, normals {:.3}, forces {:.3} (step {:.3})",
-                r.pass_seconds[0],
-                r.pass_seconds[1],
-                r.pass_seconds[2],
-                r.seconds / r.steps as f64
+                "seconds_per_pass: {}, the rest {:.3} (step {step:.3})",
+                passes.join(", "),
+                step - r.pass_seconds.iter().sum::<f64>()
             );
             println!(
                 "neighbour_list_rebuilds: {} ({} in the timed steps)",

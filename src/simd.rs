@@ -152,6 +152,18 @@ pub trait Lanes: Copy {
     }
 }
 
+/// Each vector's [`Lanes::sum`]. A loop rather than `array::from_fn`: a
+/// closure handed to `from_fn` is compiled outside the lane function's
+/// target features, so its lane stores would become calls.
+#[inline(always)]
+pub fn sums<V: Lanes, const N: usize>(a: &[V; N]) -> [f64; N] {
+    let mut s = [0.0; N];
+    for c in 0..N {
+        s[c] = a[c].sum();
+    }
+    s
+}
+
 /// One f64 or eight lanes: the operations of a formula written once for
 /// both (e.g. [`crate::kernel::Kernel::w_q`]). Each is correctly rounded,
 /// so the f64 and the lane evaluation of one formula give the same bits

@@ -699,9 +699,14 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PU
         let drho = unsafe { V::gather_at(rhob, idx) }.sub(rhoi);
         dif = drho.mul(wf).mul(hij).keep(same).add(dif);
     });
+    let (mut ams, mut gms) = ([[0.0; D]; D], [[0.0; D]; D]);
+    for a in 0..D {
+        ams[a] = crate::simd::sums(&am[a]).map(|x| -x);
+        gms[a] = crate::simd::sums(&gm[a]);
+    }
     ContinuitySums {
-        am: std::array::from_fn(|a| std::array::from_fn(|b| -am[a][b].sum())),
-        gm: std::array::from_fn(|a| std::array::from_fn(|b| gm[a][b].sum())),
+        am: ams,
+        gm: gms,
         dif: -2.0 * dif.sum(),
         any_wall: any_wall != 0,
         interface: any_other != 0,

@@ -332,7 +332,11 @@ unsafe fn interface_normal_viscosity<V: Lanes, const D: usize>(
                     .mul(dvn)
                     .div(nn);
                 // added one by one in list order, as the scalar loop did
-                let terms: [[f64; W]; D] = std::array::from_fn(|c| s.mul(nv[c]).to_array());
+                // (a loop, not `array::from_fn`: see `simd::sums`)
+                let mut terms = [[0.0; W]; D];
+                for c in 0..D {
+                    terms[c] = s.mul(nv[c]).to_array();
+                }
                 while m != 0 {
                     let l = m.trailing_zeros() as usize;
                     for c in 0..D {
@@ -569,10 +573,14 @@ unsafe fn pair_sums<V: Lanes, const D: usize, const PURE: bool, const LEVELS: bo
             }
         }
     }
+    let mut f = crate::simd::sums(&f);
+    for c in 0..D {
+        f[c] += fw[c];
+    }
     PairSums {
-        f: std::array::from_fn(|c| f[c].sum() + fw[c]),
-        gc: std::array::from_fn(|c| gc[c].sum()),
-        cg: std::array::from_fn(|c| cg[c].sum()),
+        f,
+        gc: crate::simd::sums(&gc),
+        cg: crate::simd::sums(&cg),
         a_wall,
     }
 }

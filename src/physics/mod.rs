@@ -126,6 +126,7 @@ pub fn evaluate_with<const D: usize>(
     model: &Model,
     mut after_density: impl FnMut(&mut Particles<D>, &NeighborList) -> bool,
 ) {
+    let mut clock = PassClock::start();
     density::density_pass(p, nl, near, model);
     // the continuity pass reads the summed fluids' new volumes of its
     // neighbours, halo copies included (MPI ghosts, mirror images)
@@ -139,12 +140,14 @@ pub fn evaluate_with<const D: usize>(
             crate::parallel::refresh_halo(p, HaloFields::Thermo);
         }
     }
+    clock.lap(Pass::Density);
     let nl = &*near;
     let changed = after_density(p, nl);
     crate::parallel::refresh_halo(p, HaloFields::Thermo);
     if changed {
         crate::parallel::refresh_halo(p, HaloFields::Wall);
     }
+    clock.lap(Pass::Continuity);
     if !model.walls.is_empty() {
         wall_pass::wall_pass(p, nl, model);
         crate::parallel::refresh_halo(p, HaloFields::Wall);
@@ -153,11 +156,73 @@ pub fn evaluate_with<const D: usize>(
     if split {
         pressure::own_pressure_pass(p, nl, model);
     }
+    clock.lap(Pass::WallsOwnPressure);
     if model.surface_tension {
         surface::normal_pass(p, nl, model);
     }
     if model.surface_tension || split {
         crate::parallel::refresh_halo(p, HaloFields::Normals);
     }
+    clock.lap(Pass::Normals);
     forces::force_pass(p, nl, model);
+    clock.lap(Pass::Forces);
+}
+
+/// The passes of [`evaluate_with`], in order, as [`PASS_NS`] counts them.
+#[derive(Clone, Copy, Debug)]
+pub enum Pass {
+    /// The density summation (and the `near` list it writes).
+    Density,
+    /// The continuity pass and the open boundaries (the `after_density`
+    /// hook), with their halo refresh.
+    Continuity,
+    /// The wall values and the split pressure's own-phase sums.
+    WallsOwnPressure,
+    /// The colour normals.
+    Normals,
+    /// The accelerations.
+    Forces,
+}
+
+impl Pass {
+    /// Every pass, in evaluation order.
+    pub const ALL: [Pass; 5] = [
+        Pass::Density,
+        Pass::Continuity,
+        Pass::WallsOwnPressure,
+        Pass::Normals,
+        Pass::Forces,
+    ];
+    /// Its name in `dropsph bench`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pass::Density => "density",
+            Pass::Continuity => "continuity",
+            Pass::WallsOwnPressure => "walls+own_pressure",
+            Pass::Normals => "normals",
+            Pass::Forces => "forces",
+        }
+    }
+}
+
+/// Wall-clock nanoseconds spent in each [`Pass`] by this process since it
+/// started (read by `dropsph bench` before and after its timed steps).
+pub static PASS_NS: [std::sync::atomic::AtomicU64; 5] =
+    [const { std::sync::atomic::AtomicU64::new(0) }; 5];
+
+/// Adds the time since the last lap to a pass's counter.
+struct PassClock(std::time::Instant);
+
+impl PassClock {
+    fn start() -> Self {
+        PassClock(std::time::Instant::now())
+    }
+    fn lap(&mut self, pass: Pass) {
+        let now = std::time::Instant::now();
+        PASS_NS[pass as usize].fetch_add(
+            (now - self.0).as_nanos() as u64,
+            std::sync::atomic::Ordering::Relaxed,
+        );
+        self.0 = now;
+    }
 }

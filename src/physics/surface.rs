@@ -430,7 +430,7 @@ unsafe fn colour_sums<V: Lanes, const D: usize>(
     for q in 0..np {
         if count[q] > 0 {
             any = true;
-            out_acc[q] = std::array::from_fn(|a| acc[q][a].sum());
+            out_acc[q] = crate::simd::sums(&acc[q]);
             out_col[q] = col[q].sum();
         }
     }
@@ -599,10 +599,7 @@ unsafe fn curvature_sums<V: Lanes, const D: usize>(
             den[q] = den[q].add(afv.mul(r2.sub(rn.mul(rn))).mul(w).keep(m));
         }
     });
-    (
-        std::array::from_fn(|q| num[q].sum()),
-        std::array::from_fn(|q| den[q].sum()),
-    )
+    (crate::simd::sums(&num), crate::simd::sums(&den))
 }
 
 crate::lane_dispatch!(pub(crate) unsafe fn curvature_sums_with[const D: usize](
