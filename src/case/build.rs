@@ -154,6 +154,9 @@ pub fn model(c: &Case) -> Model {
             std::array::from_fn(|k| on && k < c.case.dim && !sym.iter().any(|&(a, _)| a == k))
         },
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
+        distance_correction: n
+            .curvature_distance_correction
+            .unwrap_or(defaults::CURVATURE_DISTANCE_CORRECTION),
         pressure_form: n.pressure_form.unwrap_or(if c.refinement.is_some() {
             crate::physics::PressureForm::Colagrossi
         } else {

@@ -78,6 +78,9 @@ pub mod defaults {
     pub const CONTACT_LINE: bool = true;
     /// `numerics.csf_balance` (see `physics::surface::balance`).
     pub const CSF_BALANCE: bool = true;
+    /// `numerics.curvature_distance_correction` (see
+    /// `physics::surface::interface_curvature`).
+    pub const CURVATURE_DISTANCE_CORRECTION: bool = true;
     /// `numerics.interface_relaxation` where a continued fluid meets
     /// another (`physics::density::continuity_pass`), in `h / c`.
     pub const INTERFACE_RELAXATION: f64 = 1.0;
@@ -770,6 +773,12 @@ pub struct Numerics {
     /// does not integrate to zero over a closed surface as (10) does.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub csf_balance: Option<bool>,
+    /// Correct each particle's curvature from that of the level set
+    /// through it to that of the interface, `κ / (1 + δ κ/(d−1))` (default
+    /// true; `physics::surface`): the Laplace jump σκ right, at the cost
+    /// of the capillary modes' stiffness (docs/surface-tension.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curvature_distance_correction: Option<bool>,
     /// The run stops as unstable when a fluid density leaves
     /// ρ0 (1 ± bound) (default 0.5).
     #[serde(default)]
@@ -1844,6 +1853,12 @@ impl Case {
         self.fluid.len() == 2 && self.sigma(0, 1).is_some_and(|s| s > 0.0)
     }
 
+    /// Whether any pair of fluids has a surface tension.
+    pub fn has_surface_tension(&self) -> bool {
+        let n = self.fluid.len();
+        (0..n).any(|a| (a + 1..n).any(|b| self.sigma(a, b).is_some_and(|s| s > 0.0)))
+    }
+
     /// Whether this case has no `numerics.csf_balance` where it applies: a
     /// case.toml written before stop 38, which then ran without it.
     pub fn unbalanced_before_csf_balance(&self) -> bool {
@@ -1952,6 +1967,13 @@ impl Case {
         // case.toml without it was written before stop 38)
         if c.csf_balance_applies() {
             c.numerics.csf_balance.get_or_insert(defaults::CSF_BALANCE);
+        }
+        // the same (a case.toml without it was written before stop 43,
+        // which always corrected)
+        if c.has_surface_tension() {
+            c.numerics
+                .curvature_distance_correction
+                .get_or_insert(defaults::CURVATURE_DISTANCE_CORRECTION);
         }
         // the same (a case.toml without it was written before stop 41)
         if c.interface_relaxation_applies() {

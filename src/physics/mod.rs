@@ -87,6 +87,10 @@ pub struct Model {
     /// axis with a symmetry plane (the images carry the balance) and with
     /// `numerics.csf_balance = false`.
     pub csf_balance: [bool; 3],
+    /// `numerics.curvature_distance_correction`: the curvature of the
+    /// interface instead of the level set through each particle
+    /// ([`surface::interface_curvature`]; needs [`Model::plane_table`]).
+    pub distance_correction: bool,
 }
 
 impl Model {

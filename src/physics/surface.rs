@@ -43,7 +43,11 @@
 //! smoothed colour of the other phase, `Σ_{j∈k} V_j W_ij = Φ(δ)` (Φ the
 //! kernel's volume fraction beyond a plane,
 //! [`crate::kernel::plane_fraction_table`]), and uses
-//! `κ_interface = κ_i / (1 + δ κ_i/(d−1))`.
+//! `κ_interface = κ_i / (1 + δ κ_i/(d−1))`. It costs shape modes part of
+//! their stiffness, since the force still acts 0.7–0.8 dx deep (3D, 12 per
+//! d: 0.77 of `−σ dA/ds` on a flattened drop, 0.90 without);
+//! `numerics.curvature_distance_correction = false` switches it off
+//! (docs/surface-tension.md, "What the correction costs").
 //!
 //! **Wetting** (static contact angle at walls; the normal correction of
 //! Wieth et al. cited by the paper, as in Breinlinger et al. 2013). For a
@@ -625,7 +629,7 @@ pub(crate) fn interface_curvature(
     cfrac: &[f64],
 ) -> f64 {
     let mut kappa = -(dim - 1.0) * num / den;
-    if !model.plane_table.is_empty() {
+    if model.distance_correction && !model.plane_table.is_empty() {
         let (frac, side) = if q == phi {
             (
                 (0..cfrac.len())

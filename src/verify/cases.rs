@@ -1358,17 +1358,40 @@ fn ellipsoid_area(dim: usize, a: f64, c: f64) -> f64 {
 /// `1/(2 d_cross⁵)` in 3D and `1/(2 d_cross³)` in 2D: at the same width the
 /// 3D rim is much the sharper (0.135 d against 0.228 d at d_cross 1.3).
 pub fn flattened_drop_restoring(dim: usize, ppd: f64, d_cross: f64, tol: f64) -> Vec<Check> {
+    flattened_drop_restoring_with(dim, ppd, d_cross, true, tol)
+}
+
+/// [`flattened_drop_restoring`] with the curvature's distance correction
+/// on or off (`numerics.curvature_distance_correction`).
+pub fn flattened_drop_restoring_with(
+    dim: usize,
+    ppd: f64,
+    d_cross: f64,
+    correction: bool,
+    tol: f64,
+) -> Vec<Check> {
     match dim {
-        2 => flattened_drop_restoring_d::<2>(ppd, d_cross, tol),
-        _ => flattened_drop_restoring_d::<3>(ppd, d_cross, tol),
+        2 => flattened_drop_restoring_d::<2>(ppd, d_cross, correction, tol),
+        _ => flattened_drop_restoring_d::<3>(ppd, d_cross, correction, tol),
     }
 }
 
-fn flattened_drop_restoring_d<const D: usize>(ppd: f64, d_cross: f64, tol: f64) -> Vec<Check> {
+fn flattened_drop_restoring_d<const D: usize>(
+    ppd: f64,
+    d_cross: f64,
+    correction: bool,
+    tol: f64,
+) -> Vec<Check> {
     // one box for every width, so that the lattice lies the same way
     let (sigma, box_d) = (1.0, 2.0 * (0.75 + 4.0 / ppd) + 0.4);
     let name = "flattened drop";
-    let text = drop_case_text(name, D, ppd, 83.0, box_d, 0.01, 1.0, None);
+    let mut text = drop_case_text(name, D, ppd, 83.0, box_d, 0.01, 1.0, None);
+    if !correction {
+        text = text.replace(
+            "[initial]",
+            "[numerics]\ncurvature_distance_correction = false\n\n[initial]",
+        );
+    }
     let mut sim = setup::<D>(&text, name);
     let dx = 1.0 / ppd;
     let a = 0.5 * d_cross;
@@ -1418,7 +1441,14 @@ fn flattened_drop_restoring_d<const D: usize>(ppd: f64, d_cross: f64, tol: f64) 
     let area = |s: f64| ellipsoid_area(D, a * (-s).exp(), c * (s * (D as f64 - 1.0)).exp());
     let exact = -sigma * (area(ds) - area(-ds)) / (2.0 * ds);
     vec![Check {
-        case: format!("flattened drop {D}D ppd {ppd} d_cross {d_cross}"),
+        case: format!(
+            "flattened drop {D}D ppd {ppd} d_cross {d_cross}{}",
+            if correction {
+                ""
+            } else {
+                ", level-set curvature"
+            }
+        ),
         quantity: "restoring force / exact".into(),
         measured: q / exact,
         expected: 1.0,

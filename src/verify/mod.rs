@@ -228,6 +228,14 @@ pub fn suite(quick: bool, mut progress: impl FnMut(&str)) -> Vec<Check> {
                 out.extend(cases::flattened_drop_restoring(dim, ppd, d, 0.12));
             }
         }
+        for (dim, ppd) in [(2, 24.0), (3, 16.0), (3, 24.0)] {
+            progress(&format!(
+                "slightly flattened drop {dim}D, {ppd} per diameter, level-set curvature"
+            ));
+            out.extend(cases::flattened_drop_restoring_with(
+                dim, ppd, 1.05, false, 0.05,
+            ));
+        }
         progress("momentum of an egg-shaped drop 2D and 3D");
         out.extend(cases::csf_momentum(2, 30.0, 83.0, true, 1e-12));
         out.extend(cases::csf_momentum(3, 12.0, 83.0, true, 1e-12));

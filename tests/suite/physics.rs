@@ -245,3 +245,17 @@ fn a_flattened_drop_is_pulled_back_by_its_surface_area_at_24_per_diameter() {
     assert_checks(&cases::flattened_drop_restoring(3, 24.0, 1.3, 0.1));
     assert_checks(&cases::flattened_drop_restoring(2, 24.0, 1.3, 0.1));
 }
+
+#[test]
+fn a_slightly_flattened_drop_is_pulled_back_in_full_by_the_level_sets_curvature() {
+    // width 1.05 d, 3D, 24 per d, frozen: the level set's curvature
+    // (no distance correction) gives 1.022 of −σ dA/ds, the corrected
+    // curvature 0.919, since the force acts 0.75 dx inside the liquid
+    // (docs/results/3d-fuel-we10-convergence, stop 43)
+    assert_checks(&cases::flattened_drop_restoring_with(
+        3, 24.0, 1.05, false, 0.05,
+    ));
+    assert_checks(&cases::flattened_drop_restoring_with(
+        3, 24.0, 1.05, true, 0.1,
+    ));
+}
