@@ -67,7 +67,7 @@ pub fn run(n: usize, steps: u64, overrides: &[String]) -> Result<BenchResult> {
     let (e0, r0) = (EXCHANGE_NS.load(Relaxed), REBUILD_COMM_NS.load(Relaxed));
     let rebuilds0 = sim.search.rebuilds;
     use crate::physics::{PASS_NS, Pass};
-    let pass0: Vec<u64> = PASS_NS.iter().map(|c| c.load(Relaxed)).collect();
+    let pass0: [u64; 5] = std::array::from_fn(|k| PASS_NS[k].load(Relaxed));
     let t0 = std::time::Instant::now();
     for _ in 0..steps {
         sim.step(None)?;

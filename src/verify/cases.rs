@@ -142,6 +142,12 @@ radius = 0.5
     )
 }
 
+/// A [`drop_case_text`] with `[numerics]` lines (`key = value`, one per
+/// line) before its `[initial]` table.
+fn with_numerics(text: &str, lines: &str) -> String {
+    text.replace("[initial]", &format!("[numerics]\n{lines}\n\n[initial]"))
+}
+
 /// Extra `--set` overrides for experiments, from the environment variable
 /// `DROPSPH_VERIFY_SET` (`;`-separated `key=value`); empty normally.
 fn env_overrides() -> Vec<String> {
@@ -218,7 +224,7 @@ fn csf_momentum_d<const D: usize>(ppd: f64, ratio: f64, balance: bool, tol: f64)
     let name = "momentum of an egg-shaped drop";
     let mut text = drop_case_text(name, D, ppd, ratio, box_d, 0.01, t_end, None);
     if !balance {
-        text = text.replace("[initial]", "[numerics]\ncsf_balance = false\n\n[initial]");
+        text = with_numerics(&text, "csf_balance = false");
     }
     let mut sim = setup::<D>(&text, name);
     for x in sim.p.x[..sim.p.n_owned].iter_mut() {
@@ -1387,10 +1393,7 @@ fn flattened_drop_restoring_d<const D: usize>(
     let name = "flattened drop";
     let mut text = drop_case_text(name, D, ppd, 83.0, box_d, 0.01, 1.0, None);
     if !correction {
-        text = text.replace(
-            "[initial]",
-            "[numerics]\ncurvature_distance_correction = false\n\n[initial]",
-        );
+        text = with_numerics(&text, "curvature_distance_correction = false");
     }
     let mut sim = setup::<D>(&text, name);
     let dx = 1.0 / ppd;
