@@ -86,6 +86,25 @@ impl<V: Lanes> Cpu<V> {
     }
 }
 
+/// [`Lanes::gather_vec`] by one gather per component.
+///
+/// # Safety
+/// Every `base + idx[l]` must be a readable `[f64; D]`.
+#[inline(always)]
+unsafe fn gather_components<V: Lanes, const D: usize>(
+    base: *const [f64; D],
+    idx: V::Idx,
+) -> [V; D] {
+    let b = base as *const f64;
+    // no closure (it would not inherit the caller's target features)
+    // SAFETY: component c of entry k is f64 number D k + c
+    let mut out = [unsafe { V::gather_at(b, V::idx_scale(idx, D as i32, 0)) }; D];
+    for (c, o) in out.iter_mut().enumerate().skip(1) {
+        *o = unsafe { V::gather_at(b, V::idx_scale(idx, D as i32, c as i32)) };
+    }
+    out
+}
+
 /// Eight f64 lanes. Constructors take a [`Cpu`] token; everything else is
 /// a method of a value (or of an index value), which proves the CPU. Only
 /// the gathers are `unsafe`: they read `base[idx[l]]` without bounds
@@ -109,6 +128,16 @@ pub trait Lanes: Copy {
     /// # Safety
     /// Every `base + idx[l]` must be a readable f64.
     unsafe fn gather_at(base: *const f64, idx: Self::Idx) -> Self;
+    /// Every component of `base[idx[l]]` of an array of `[f64; D]`: the
+    /// same values as [`Lanes::gather_at`] of each component.
+    ///
+    /// # Safety
+    /// Every `base + idx[l]` must be a readable `[f64; D]`.
+    #[inline(always)]
+    unsafe fn gather_vec<const D: usize>(base: *const [f64; D], idx: Self::Idx) -> [Self; D] {
+        // SAFETY: passed on from the caller
+        unsafe { gather_components(base, idx) }
+    }
     /// `base[idx[l]]` of an i32 array.
     ///
     /// # Safety
@@ -655,6 +684,33 @@ mod x86avx2 {
         }
     }
 
+    /// Entries `a[l..l + 4]` of an array of `[f64; 3]` (at `b`), one
+    /// register per component, by masked 256-bit loads and a transpose.
+    ///
+    /// # Safety
+    /// The CPU must run AVX2; every `b + 3 a[k]` must start a readable
+    /// `[f64; 3]`.
+    #[inline(always)]
+    unsafe fn transposed3(b: *const f64, a: &[usize; W], l: usize) -> [__m256d; 3] {
+        // SAFETY: passed on from the caller
+        unsafe {
+            let m = _mm256_setr_epi64x(-1, -1, -1, 0);
+            let r0 = _mm256_maskload_pd(b.add(3 * a[l]), m);
+            let r1 = _mm256_maskload_pd(b.add(3 * a[l + 1]), m);
+            let r2 = _mm256_maskload_pd(b.add(3 * a[l + 2]), m);
+            let r3 = _mm256_maskload_pd(b.add(3 * a[l + 3]), m);
+            let t0 = _mm256_unpacklo_pd(r0, r1);
+            let t1 = _mm256_unpackhi_pd(r0, r1);
+            let t2 = _mm256_unpacklo_pd(r2, r3);
+            let t3 = _mm256_unpackhi_pd(r2, r3);
+            [
+                _mm256_permute2f128_pd::<0x20>(t0, t2),
+                _mm256_permute2f128_pd::<0x20>(t1, t3),
+                _mm256_permute2f128_pd::<0x31>(t0, t2),
+            ]
+        }
+    }
+
     /// For each lane mask, the positions of its set lanes in order, four
     /// bits per position (the rest 0): the permutation of `compress`.
     const COMPRESS: [u32; 256] = {
@@ -747,6 +803,26 @@ mod x86avx2 {
                     _mm256_setr_pd(g(0), g(1), g(2), g(3)),
                     _mm256_setr_pd(g(4), g(5), g(6), g(7)),
                 )
+            }
+        }
+        #[inline(always)]
+        unsafe fn gather_vec<const D: usize>(base: *const [f64; D], idx: Self::Idx) -> [Self; D] {
+            if D != 3 {
+                // SAFETY: passed on from the caller
+                return unsafe { super::gather_components(base, idx) };
+            }
+            // three components of each entry by one masked 256-bit load (the
+            // fourth lane neither read nor faulted), transposed four entries
+            // at a time: 8 loads and 12 shuffles for the 24 scalar loads and
+            // 18 inserts of three gathers, the same values. Used where it
+            // measured faster (the continuity pass, x and v); in the density
+            // pass, x alone, it was 5 % slower (docs/performance.md, stop 44)
+            // SAFETY: the caller guarantees every index is in bounds; the
+            // index value proves the CPU
+            unsafe {
+                let b = base as *const f64;
+                let (lo, hi) = (transposed3(b, &idx.a, 0), transposed3(b, &idx.a, 4));
+                std::array::from_fn(|c| Avx2(lo[c], hi[c]))
             }
         }
         #[inline(always)]
@@ -1257,7 +1333,7 @@ mod tests {
         let run = |f: &dyn Fn() -> Vec<u64>| f();
         let cpu = Cpu::<Portable>::detect().unwrap();
         let portable = run(&|| ops(cpu, a, b, &base, &idx));
-        assert_eq!(portable.len(), 8 * 14 + 3 + 3 + 12 + 1 + 8);
+        assert_eq!(portable.len(), 8 * 14 + 3 + 3 + 12 + 1 + 8 + 5 * 8);
         // a few values by hand
         let p = cpu.from_array(a);
         assert_eq!(p.max0().to_array()[3].to_bits(), 0.0f64.to_bits());
@@ -1316,7 +1392,34 @@ mod tests {
                 );
             }
             out.push(x.lt(y) as u64);
+            // whole [f64; 3] and [f64; 2] entries, the last entry (19) too:
+            // the values of one gather per component
+            let v3: Vec<[f64; 3]> = (0..20)
+                .map(|k| [base[k], base[k + 7], base[k + 13]])
+                .collect();
+            let v2: Vec<[f64; 2]> = (0..20).map(|k| [base[k + 3], base[k + 11]]).collect();
             let iv = cpu.load_idx(&uidx);
+            // SAFETY: the indices (below 20) are within both arrays
+            let (g3, g2) = unsafe {
+                (
+                    V::gather_vec(v3.as_ptr(), iv),
+                    V::gather_vec(v2.as_ptr(), iv),
+                )
+            };
+            for (c, g) in g3.iter().chain(g2.iter()).enumerate() {
+                let (m, b, c) = if c < 3 {
+                    (3, v3.as_ptr() as *const f64, c)
+                } else {
+                    (2, v2.as_ptr() as *const f64, c - 3)
+                };
+                // SAFETY: as above
+                let want = unsafe { V::gather_at(b, V::idx_scale(iv, m, c as i32)) };
+                assert_eq!(
+                    g.to_array().map(f64::to_bits),
+                    want.to_array().map(f64::to_bits)
+                );
+                out.extend(g.to_array().map(f64::to_bits));
+            }
             let tags: Vec<i32> = (0..40).map(|k| k * 7 % 5).collect();
             // SAFETY: the indices are within `tags`
             let g = unsafe { V::gather_i32(tags.as_ptr(), iv) };

@@ -637,11 +637,12 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PU
     list: &[u32],
 ) -> ContinuitySums<D> {
     let (xi, vi) = (ctx.x[i], ctx.v[i]);
-    let (xb, vb) = (ctx.x.as_ptr() as *const f64, ctx.v.as_ptr() as *const f64);
+    let (xb, vb) = (ctx.x.as_ptr(), ctx.v.as_ptr());
     let (volb, rhob, tagb) = (ctx.vol.as_ptr(), ctx.rho.as_ptr(), ctx.tag.as_ptr());
     let phi = ctx.tag[i];
     let zero = cpu.splat(0.0);
-    let mut am = [[zero; D]; D];
+    // A_i is symmetric: its upper triangle, row by row (3 or 6 sums)
+    let mut am = [zero; 6];
     let mut gm = [[zero; D]; D];
     let mut dif = zero;
     let mut any_wall = 0u8;
@@ -667,10 +668,10 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PU
         let mut d = [zero; D];
         let mut dv = [zero; D];
         let mut r2 = zero;
+        let (xj, vj) = unsafe { (V::gather_vec(xb, idx), V::gather_vec(vb, idx)) };
         for c in 0..D {
-            let ic = V::idx_scale(idx, D as i32, c as i32);
-            d[c] = cpu.splat(xi[c]).sub(unsafe { V::gather_at(xb, ic) });
-            dv[c] = unsafe { V::gather_at(vb, ic) }.sub(cpu.splat(vi[c]));
+            d[c] = cpu.splat(xi[c]).sub(xj[c]);
+            dv[c] = vj[c].sub(cpu.splat(vi[c]));
             r2 = d[c].mul_add(d[c], r2);
         }
         let (fk, hij) = if LEVELS {
@@ -689,10 +690,14 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PU
         // ∇W_ij = F d, x_j − x_i = −d
         let wf = unsafe { V::gather_at(volb, idx) }.mul(fk).keep(valid);
         let wv = wf.keep(fluid);
+        let mut k = 0;
         for a in 0..D {
             let (da, dva) = (wf.mul(d[a]), wv.mul(dv[a]));
             for b in 0..D {
-                am[a][b] = da.mul_add(d[b], am[a][b]);
+                if b >= a {
+                    am[k] = da.mul_add(d[b], am[k]);
+                    k += 1;
+                }
                 gm[a][b] = dva.mul_add(d[b], gm[a][b]);
             }
         }
@@ -700,8 +705,14 @@ unsafe fn continuity_sums<V: Lanes, const D: usize, const LEVELS: bool, const PU
         dif = drho.mul(wf).mul(hij).keep(same).add(dif);
     });
     let (mut ams, mut gms) = ([[0.0; D]; D], [[0.0; D]; D]);
+    let s6 = crate::simd::sums(&am);
+    let mut k = 0;
     for a in 0..D {
-        ams[a] = crate::simd::sums(&am[a]).map(|x| -x);
+        for b in a..D {
+            ams[a][b] = -s6[k];
+            ams[b][a] = -s6[k];
+            k += 1;
+        }
         gms[a] = crate::simd::sums(&gm[a]);
     }
     ContinuitySums {
