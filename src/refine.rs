@@ -144,11 +144,15 @@ impl<const D: usize> Refiner<D> {
         } else {
             self.ramp(x, l)
         };
-        if self.ramp_inside < 1.0 && l >= 1 {
-            own.min(self.ramp(x, l - 1))
+        // the outer part of the finer level's ramp, where it lies on this
+        // level's particles (below 2^l there; this level's own ramp, at its
+        // region's edge, is 2^l or more)
+        let finer = if self.ramp_inside < 1.0 && l >= 1 {
+            self.ramp(x, l - 1)
         } else {
-            own
-        }
+            s
+        };
+        if finer < s { finer } else { own }
     }
 
     /// The ramp across the edge of level l's region: `2^l (1 + r)`, r from
@@ -445,6 +449,47 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("refinement.ramp_inside"), "{e}");
+    }
+
+    /// Three levels with part of each ramp outside: a particle of the
+    /// middle level takes the finer ramp's outer part next to the finer
+    /// box and its own ramp at its box's edge (it once took the smaller of
+    /// the two everywhere, so it never ramped towards the coarsest level
+    /// and h jumped from 2 to 3.5 across that edge: the coarsest particles
+    /// there paired up at rest, and split into overlapping children once
+    /// the flow carried them into the box).
+    #[test]
+    fn a_middle_level_ramps_both_ways() {
+        let text = CHANNEL
+            .replace(
+                "levels = 2",
+                "levels = 3\ntransition = 1.0\nramp_inside = 0.5",
+            )
+            .replace(
+                "hi = [1.2, 0.5]",
+                "hi = [1.2, 0.2]\n[[refinement.region]]\nlevel = 1\nlo = [0.0, 0.0]\nhi = [1.2, 0.6]",
+            );
+        let c = Case::parse(&text, "c.toml", &[]).unwrap();
+        let r = c.refinement.as_ref().unwrap().refiner::<2>(&c);
+        // h = 0.1; bands T h 2^l: 0.1 at y = 0.2, 0.2 at y = 0.6, half inside
+        for (y, level, s) in [
+            (0.1, 0, 1.0),
+            (0.18, 0, 1.3),
+            (0.22, 1, 1.7),
+            (0.4, 1, 2.0),
+            (0.55, 1, 2.5),
+            (0.62, 2, 3.2),
+            (0.8, 2, 4.0),
+        ] {
+            assert_eq!(r.level_at(&[0.6, y], 0.0), level, "y {y}");
+            let f = r.h_factor(&[0.6, y], level);
+            assert!((f - s).abs() < 1e-12, "y {y}: {f} against {s}");
+        }
+        // continuous across both edges
+        for (y, l) in [(0.2, 0u8), (0.6, 1)] {
+            let (a, b) = (r.h_factor(&[0.6, y], l), r.h_factor(&[0.6, y], l + 1));
+            assert!((a - b).abs() < 1e-12, "y {y}: {a} against {b}");
+        }
     }
 
     /// A particle of any fluid but the gas must lie the h ramp and two

@@ -419,8 +419,16 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
         let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
         let dv: f64 = spacing.iter().product();
         let walls = walls::<D>(c);
-        // layers of wall particles behind each face wall
-        let support = kernel.support;
+        // layers of wall particles behind each face wall, deep enough for
+        // the largest h of the level's particles: 2^(l+1) in the ramp at
+        // the edge of its region where a coarser level follows
+        // (refine::Refiner::h_factor), where a region meets a wall
+        let s_max = if level + 1 < model.levels.count {
+            2.0 * scale
+        } else {
+            scale
+        };
+        let support = model.levels.pair(s_max, s_max).support;
         let layers: [usize; D] =
             std::array::from_fn(|k| (support / spacing[k] - 1e-9).ceil().max(1.0) as usize);
         let mut face_wall = [[None; 2]; D];

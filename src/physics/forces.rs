@@ -102,6 +102,7 @@ pub fn force_pass_with<const D: usize>(
         r0,
         levels: &model.levels,
         hs: &p.hs,
+        level: &p.level,
     };
     // the lane loops read without bounds checks (see simd.rs)
     nl.check_bounds(x.len());
@@ -389,6 +390,8 @@ pub(crate) struct Ctx<'a, const D: usize> {
     /// smoothing-length factor.
     levels: &'a super::levels::Levels,
     hs: &'a [f64],
+    /// Each particle's level (the wall repulsion's r0).
+    level: &'a [u8],
 }
 
 impl<'a, const D: usize> Ctx<'a, D> {
@@ -413,6 +416,7 @@ impl<'a, const D: usize> Ctx<'a, D> {
             r0: model.wall_r0,
             levels: &model.levels,
             hs: &p.hs,
+            level: &p.level,
         }
     }
 }
@@ -604,13 +608,19 @@ pub(crate) fn wall_terms<const D: usize>(
     let (i, phi, np) = (pc.i, pc.phi, ctx.np);
     let d = sub(&ctx.x[i], &ctx.x[j]);
     let r2 = norm2(&d);
-    // the pair's kernel, η² and r0 (with levels, see levels.rs)
+    // the pair's kernel, η² and r0 (with levels, see levels.rs): r0 a
+    // fraction of the pair's mean lattice spacing, not of its h (in a ramp
+    // h is up to twice its level's, and an r0 that grew with it repelled
+    // the lattice's own first row: 300 m/s in one step at a level's edge
+    // on a wall; docs/multi-resolution.md, stop 44)
     let (fk, eta2, r0) = if ctx.levels.multi() {
         let s = 0.5 * (pc.hs + ctx.hs[j]);
+        let sc = &ctx.levels.scale;
+        let spacing = 0.5 * (sc[ctx.level[i] as usize] + sc[ctx.level[j] as usize]);
         (
             ctx.levels.pair(pc.hs, ctx.hs[j]).f_r2(r2),
             ctx.eta2 * s * s,
-            ctx.r0 * s,
+            ctx.r0 * spacing,
         )
     } else {
         (ctx.kernel.f_r2(r2), ctx.eta2, ctx.r0)

@@ -57,7 +57,9 @@
 //!   unit: speeds up to 0.085 c with it, 0.025 c with (5)).
 //! * **The rest** (viscosity (6), walls, shifting) takes the pair kernel
 //!   and each particle's own volume, which those terms already carry per
-//!   particle; η and the wall repulsion's r0 scale with the pair's h, the
+//!   particle; η scales with the pair's h, the wall repulsion's r0 with
+//!   the pair's mean lattice spacing (a ramp's h would repel the lattice's
+//!   own first row), the
 //!   shifting coefficient and cap with the particle's. With the continuity
 //!   density the shifting acts in every direction at the level edges too;
 //!   with the summation density only along them ([`crate::refine`]).
