@@ -16,6 +16,7 @@ pub mod bench;
 pub mod boundary;
 pub mod case;
 pub mod checkpoint;
+pub mod geometry;
 pub mod integrate;
 pub mod kernel;
 pub mod measure;

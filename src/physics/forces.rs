@@ -24,8 +24,8 @@
 //! pressure form reads the own-fluid Shepard pressures of
 //! [`pressure::own_pressure_pass`] in the lanes.
 
+use super::repulsion;
 use super::{Model, pressure, surface, viscosity};
-use crate::boundary::walls;
 use crate::neighbors::NeighborList;
 use crate::particles::{FLUID, MAX_PHASES, PHASE_TAG, Particles, WALL_TAG, is_wall, particle_tags};
 use crate::simd::{Lanes, W};
@@ -384,7 +384,7 @@ pub(crate) struct Ctx<'a, const D: usize> {
     kernel: crate::kernel::Kernel,
     eta2: f64,
     form: pressure::PressureForm,
-    walls: &'a [crate::boundary::walls::WallState],
+    walls: &'a [super::wall_pass::WallState],
     r0: f64,
     /// The resolution levels ([`super::levels`]) and each particle's
     /// smoothing-length factor.
@@ -644,7 +644,7 @@ pub(crate) fn wall_terms<const D: usize>(
     } else {
         [0.0; D]
     };
-    let rep = walls::repulsion(r2, r0, pc.lj_d);
+    let rep = repulsion::repulsion(r2, r0, pc.lj_d);
     WallTerms {
         pressure: std::array::from_fn(|c| sp * d[c]),
         viscous,

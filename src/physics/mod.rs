@@ -2,7 +2,9 @@
 //! [`eos`] (7), [`density`] (4), [`pressure`] (5), [`viscosity`] (6),
 //! [`surface`] (8)–(10) with the three-fluid contact line of [`neumann`];
 //! [`forces`] runs (5), (6) and (10) in one gather pass; [`drag`] sums the
-//! force of the fluid on each obstacle.
+//! force of the fluid on each obstacle; [`wall_pass`] extrapolates the
+//! wall particles' pressure and velocity, [`repulsion`] is Monaghan's wall
+//! repulsion.
 
 pub mod density;
 pub mod drag;
@@ -11,6 +13,7 @@ pub mod forces;
 pub mod levels;
 pub mod neumann;
 pub mod pressure;
+pub mod repulsion;
 pub mod shifting;
 pub mod surface;
 pub mod viscosity;
@@ -63,7 +66,7 @@ pub struct Model {
     pub rigid: [bool; MAX_PHASES],
     /// The walls at the current time (index = particle kind − 1), see
     /// [`crate::boundary::walls`].
-    pub walls: Vec<crate::boundary::walls::WallState>,
+    pub walls: Vec<wall_pass::WallState>,
     /// Cut-off distance r0 of the wall repulsion [m].
     pub wall_r0: f64,
     /// Strength s of the wall repulsion (D = s c²).

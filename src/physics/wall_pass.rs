@@ -4,14 +4,26 @@
 //! walls' geometry, motion, wetting and the choices behind this pass are
 //! documented in [`crate::boundary::walls`]; the pair terms that use its
 //! values are in [`super::forces`]. It is a pass over the particles with
-//! the model, so it lives with the other passes and the boundary module
-//! needs no physics.
+//! the model, so it lives with the other passes; [`WallState`], what it
+//! and the pair terms read of a wall, is made by the boundary module
+//! (above the physics) from a wall's spec.
 
 use super::Model;
+use crate::geometry::WallGeometry;
 use crate::neighbors::NeighborList;
 use crate::particles::{MAX_PHASES, Particles, is_wall};
 use crate::vector::{norm2, sub};
 use rayon::prelude::*;
+
+/// What the physics passes need of a wall at the current time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallState {
+    pub velocity: [f64; 3],
+    pub slip: bool,
+    /// The geometry in three components (a 2D case's padded), for the
+    /// side of an obstacle a wall particle extrapolates from.
+    pub geometry: WallGeometry<3>,
+}
 
 /// The wall pass: extrapolated pressure and velocity of every owned wall
 /// particle from the fluid (and buffer) particles around it (Adami et al.
