@@ -913,4 +913,78 @@ mod tests {
             r / rho0
         );
     }
+    /// The continuity sums with every lane implementation this CPU runs
+    /// give the portable lanes' bits: a jittered 3D cloud of two fluids and walls, two
+    /// levels, every list length from 0 to 3 W + 5 (full blocks and tails).
+    #[test]
+    fn continuity_sums_agree_bit_for_bit_on_every_lane_implementation() {
+        let dx = 0.1;
+        let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 3);
+        let levels = super::super::levels::Levels::new(&k, 2, 2.0);
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 64;
+        let x: Vec<[f64; 3]> = (0..n)
+            .map(|_| [0.3 * rnd(), 0.3 * rnd(), 0.3 * rnd()])
+            .collect();
+        let v: Vec<[f64; 3]> = (0..n).map(|_| [rnd() - 0.5, rnd() - 0.5, rnd()]).collect();
+        let vol: Vec<f64> = (0..n).map(|_| 1e-3 * (1.0 + rnd())).collect();
+        let rho: Vec<f64> = (0..n).map(|_| 1.0 + 0.1 * rnd()).collect();
+        let hs: Vec<f64> = (0..n).map(|_| 1.0 + rnd()).collect();
+        let level = vec![0u8; n];
+        let tag: Vec<i32> = (0..n as i32)
+            .map(|j| match j % 5 {
+                0 => WALL_TAG,
+                1 => 1,
+                _ => 0,
+            })
+            .collect();
+        let ctx = ContinuityCtx {
+            x: &x,
+            v: &v,
+            vol: &vol,
+            rho: &rho,
+            hs: &hs,
+            level: &level,
+            tag: &tag,
+            kernel: &k,
+            levels: &levels,
+        };
+        let i = 2;
+        let all: Vec<u32> = (0..n as u32).filter(|&j| j != i as u32).collect();
+        let bits = |s: &ContinuitySums<3>| {
+            let mut b: Vec<u64> = s.am.iter().flatten().map(|f| f.to_bits()).collect();
+            b.extend(s.gm.iter().flatten().map(|f| f.to_bits()));
+            b.push(s.dif.to_bits());
+            b.push(s.any_wall as u64);
+            b.push(s.interface as u64);
+            b
+        };
+        for len in 0..=(3 * crate::simd::W + 5) {
+            let list = &all[..len];
+            let mut want = None;
+            for lanes in crate::simd::Impl::all_available() {
+                // SAFETY: `lanes` is available; the list indexes the arrays
+                let got = unsafe {
+                    [
+                        bits(&continuity_sums_with::<3, true, false>(
+                            lanes, &ctx, i, list,
+                        )),
+                        bits(&continuity_sums_with::<3, false, false>(
+                            lanes, &ctx, i, list,
+                        )),
+                    ]
+                };
+                match &want {
+                    None => want = Some(got),
+                    Some(w) => assert_eq!(w, &got, "{} entries, {}", len, lanes.name()),
+                }
+            }
+        }
+    }
 }
