@@ -73,8 +73,8 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
         /// Seconds of wall time between the plain progress lines (t, step,
-        /// steps/s, ETA, dt, max |v|, mass error) written when stderr is not
-        /// a terminal; 0: none.
+        /// steps/s, steps per list rebuild, ETA, dt, max |v|, mass error)
+        /// written when stderr is not a terminal; 0: none.
         #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
         log_interval: f64,
     },

@@ -36,9 +36,17 @@
 //!   too fast, with the full one −1.4 % (both at zero background pressure,
 //!   transition 4 h; docs/multi-resolution.md).
 //!
-//! This runs where the neighbour list is rebuilt (as the open boundaries'
-//! creations do), so a particle crossing an edge keeps its level for at
-//! most the few steps until then.
+//! * **When.** This runs where the neighbour list is rebuilt (as the open
+//!   boundaries' creations do), with the thresholds above lowered by a
+//!   lead of half the new list's skin (at most half the spacing): no
+//!   particle moves farther before the next rebuild, so none lies past a
+//!   split threshold before it is split, and the step's check
+//!   ([`Refiner::due`], the split thresholds without the lead) forces a
+//!   rebuild only where the lead was capped; merges wait for the next
+//!   rebuild. Before, a particle of the stream crossed a threshold (or a
+//!   merge cell filled) almost every step and every such step rebuilt the
+//!   list: 53 % of the three-level 12-per-d0 drop's time after the load
+//!   was the scan (docs/multi-resolution.md, stop 45).
 
 use crate::particles::{FLUID, Particles};
 
@@ -205,11 +213,11 @@ impl<const D: usize> Refiner<D> {
     /// Splits and merges the owned fluid particles that crossed an edge
     /// and re-sets every fluid particle's h factor (halo entries must have
     /// been cleared). New particles take ids from `next_id`.
-    pub fn apply(&self, p: &mut Particles<D>, next_id: &mut u32) -> Changes {
+    pub fn apply(&self, p: &mut Particles<D>, next_id: &mut u32, lead: f64) -> Changes {
         let mut ch = Changes::default();
         if self.adapt {
-            ch.split = self.split(p, next_id);
-            ch.merged = self.merge(p);
+            ch.split = self.split(p, next_id, lead);
+            ch.merged = self.merge(p, lead);
         }
         self.set_h(p);
         for i in 0..p.n_owned {
@@ -252,18 +260,28 @@ impl<const D: usize> Refiner<D> {
         best.1
     }
 
-    /// Whether particle i is to be split.
-    fn splits(&self, p: &Particles<D>, i: usize) -> bool {
+    /// Whether particle i is to be split: it lies deeper than one spacing
+    /// of the finer level, less `lead` (at most half that spacing), inside
+    /// a finer box.
+    fn splits(&self, p: &Particles<D>, i: usize, lead: f64) -> bool {
         let l = p.level[i] as usize;
-        p.kind[i] == FLUID && l > 0 && (self.level_at(&p.x[i], -self.spacing(l - 1)) as usize) < l
+        if p.kind[i] != FLUID || l == 0 {
+            return false;
+        }
+        let s = self.spacing(l - 1);
+        (self.level_at(&p.x[i], lead.min(0.5 * s) - s) as usize) < l
     }
 
-    /// Whether particle i is to be merged (once 2^D are in its cell).
-    fn merges(&self, p: &Particles<D>, i: usize) -> bool {
+    /// Whether particle i is to be merged (once 2^D are in its cell): it
+    /// lies farther than one spacing of its level, less `lead` (at most
+    /// half of it), outside every box of its level or finer.
+    fn merges(&self, p: &Particles<D>, i: usize, lead: f64) -> bool {
         let l = p.level[i] as usize;
-        p.kind[i] == FLUID
-            && l + 1 < self.levels
-            && (self.level_at(&p.x[i], self.spacing(l)) as usize) > l
+        if p.kind[i] != FLUID || l + 1 >= self.levels {
+            return false;
+        }
+        let s = self.spacing(l);
+        (self.level_at(&p.x[i], s - lead.min(0.5 * s)) as usize) > l
     }
 
     /// Re-sets every owned fluid particle's h factor from its position
@@ -277,29 +295,28 @@ impl<const D: usize> Refiner<D> {
         }
     }
 
-    /// Whether [`Self::apply`] would split or merge anything now: checked
-    /// every step, so that particles change level within a step of
-    /// crossing an edge (the children's and merged particles' positions
-    /// then keep the lattices' phase; at the list rebuilds only, the
-    /// crossings drifted by up to half the skin and the stencils left gaps
-    /// and clumps).
+    /// Whether a particle lies past a split threshold without lead:
+    /// checked every step, so that no coarse particle lies deeper in a
+    /// finer box than a step past its threshold (at the list rebuilds only
+    /// and without the lead, the crossings drifted by up to half the skin
+    /// and the stencils left gaps and clumps). Merges wait for the next
+    /// rebuild: a cell of the stream filled to 2^D from its neighbours'
+    /// leftovers almost every step, and forcing those rebuilds cost 1.4×
+    /// the drop's wall time (docs/multi-resolution.md, stop 45); a fine
+    /// particle a little past its region is only finer than needed.
     pub fn due(&self, p: &Particles<D>) -> bool {
         if !self.adapt {
             return false;
         }
         let n = p.n_owned;
-        if (0..n).any(|i| self.splits(p, i)) {
-            return true;
-        }
-        let cand = self.merge_candidates(p);
-        cells(&cand).any(|c| c.len() >= 1 << D)
+        (0..n).any(|i| self.splits(p, i, 0.0))
     }
 
     /// The merge candidates: (level, cell of the next level's lattice,
     /// id, index), sorted.
-    fn merge_candidates(&self, p: &Particles<D>) -> Vec<Candidate<D>> {
+    fn merge_candidates(&self, p: &Particles<D>, lead: f64) -> Vec<Candidate<D>> {
         let mut cand: Vec<Candidate<D>> = (0..p.n_owned)
-            .filter(|&i| self.merges(p, i))
+            .filter(|&i| self.merges(p, i, lead))
             .map(|i| {
                 let cs = self.spacing(p.level[i] as usize + 1);
                 let cell =
@@ -311,12 +328,12 @@ impl<const D: usize> Refiner<D> {
         cand
     }
 
-    fn split(&self, p: &mut Particles<D>, next_id: &mut u32) -> usize {
+    fn split(&self, p: &mut Particles<D>, next_id: &mut u32, lead: f64) -> usize {
         let n = p.n_owned;
         let children = 1usize << D;
         let mut count = 0;
         for i in 0..n {
-            if !self.splits(p, i) {
+            if !self.splits(p, i, lead) {
                 continue;
             }
             let l = p.level[i] as usize;
@@ -345,10 +362,10 @@ impl<const D: usize> Refiner<D> {
         count
     }
 
-    fn merge(&self, p: &mut Particles<D>) -> usize {
+    fn merge(&self, p: &mut Particles<D>, lead: f64) -> usize {
         let n = p.n_owned;
         let group = 1usize << D;
-        let cand = self.merge_candidates(p);
+        let cand = self.merge_candidates(p, lead);
         let mut keep = vec![true; n];
         let mut count = 0;
         for cell in cells(&cand) {
@@ -541,7 +558,7 @@ mod tests {
         );
         p.level[0] = 1;
         let mut next = 10;
-        let ch = r.apply(&mut p, &mut next);
+        let ch = r.apply(&mut p, &mut next, 0.0);
         assert_eq!((ch.split, ch.merged, p.n_owned, next), (1, 0, 4, 13));
         let mass: f64 = p.m.iter().sum();
         let mom: [f64; 2] = std::array::from_fn(|k| (0..4).map(|i| p.m[i] * p.v[i][k]).sum());
@@ -555,7 +572,7 @@ mod tests {
         for i in 0..4 {
             p.x[i][1] += 0.5;
         }
-        let ch = r.apply(&mut p, &mut next);
+        let ch = r.apply(&mut p, &mut next, 0.0);
         assert_eq!((ch.split, ch.merged, p.n_owned), (0, 1, 1));
         assert_eq!(p.m[0], 0.01);
         assert!((p.v[0][0] - 0.7).abs() < 1e-15 && (p.v[0][1] + 0.3).abs() < 1e-15);

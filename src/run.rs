@@ -1116,6 +1116,8 @@ struct ProgressLog {
     interval: f64,
     last: std::time::Instant,
     start: (std::time::Instant, u64, f64),
+    /// The step and the neighbour-list rebuilds at the last line.
+    counts: (u64, u64),
     mass_ref: f64,
 }
 
@@ -1131,6 +1133,7 @@ impl ProgressLog {
             interval,
             last: now,
             start: (now, sim.step, sim.t),
+            counts: (sim.step, sim.search.rebuilds),
             mass_ref,
         }
     }
@@ -1164,12 +1167,17 @@ impl ProgressLog {
             let s = s.max(0.0).round() as u64;
             format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
         };
+        // steps per neighbour-list rebuild since the last line
+        let per =
+            (sim.step - self.counts.0) as f64 / (sim.search.rebuilds - self.counts.1).max(1) as f64;
+        self.counts = (sim.step, sim.search.rebuilds);
         eprintln!(
-            "t = {:.4e} s ({:.1} %), step {}, {:.1} steps/s, ETA {}, dt {:.3e} s, max |v| {:.4e} m/s, mass error {:.1e}",
+            "t = {:.4e} s ({:.1} %), step {}, {:.1} steps/s, {:.1} steps per list rebuild, ETA {}, dt {:.3e} s, max |v| {:.4e} m/s, mass error {:.1e}",
             sim.t,
             100.0 * sim.t / t_end,
             sim.step,
             steps_s,
+            per,
             hms(eta),
             sim.dt_last(),
             max_v,

@@ -231,7 +231,11 @@ impl<const D: usize> Simulation<D> {
             self.open
                 .apply_pending(&mut self.p, &self.model, self.t + dt);
             if let Some(r) = &self.refiner {
-                let c = r.apply(&mut self.p, &mut self.open.next_id);
+                // ahead by the new list's half skin: no particle moves
+                // farther before the next rebuild, so none comes deeper
+                // than the thresholds of `due`, which then rarely forces
+                // one (see refine.rs)
+                let c = r.apply(&mut self.p, &mut self.open.next_id, 0.5 * skin);
                 self.refined.split += c.split;
                 self.refined.merged += c.merged;
                 if let Some((i, depth)) = r.outside_fine(&self.p) {

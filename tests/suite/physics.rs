@@ -67,7 +67,7 @@ fn static_drop_2d_levels_ratio1() {
     // Two resolution levels (issue 20): the drop at 30 per diameter in a
     // box of level 0, the gas outside at 15 (the continuity density in the
     // gas, (4) in the drop): Laplace jump σ/R within 2 % as uniform
-    // (measured −1.40 %, uniform −0.76 %; Ca 2.9e-3 against 1.4e-3).
+    // (measured −1.03 %, uniform −0.76 %; Ca 1.4e-3).
     assert_checks(&cases::static_drop_levels(2, 30.0, 1.0, 0.02));
 }
 

@@ -673,7 +673,15 @@ fn a_log_gets_progress_lines_and_quiet_prints_nothing() {
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("t = ")).collect();
     assert!(!lines.is_empty(), "no progress line: {err}");
     for l in &lines {
-        for part in ["step ", "steps/s", "ETA ", "dt ", "max |v| ", "mass error "] {
+        for part in [
+            "step ",
+            "steps/s",
+            "steps per list rebuild",
+            "ETA ",
+            "dt ",
+            "max |v| ",
+            "mass error ",
+        ] {
             assert!(l.contains(part), "{l}");
         }
     }
