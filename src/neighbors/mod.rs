@@ -347,13 +347,7 @@ mod tests {
     fn list_matches_brute_force_with_periodic_images() {
         // pseudo-random points in a periodic unit square
         let n = 500;
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::verify::cases::unit_random(12345);
         let x: Vec<[f64; 2]> = (0..n).map(|_| [rnd(), rnd()]).collect();
         let mut p = Particles::new(
             1,

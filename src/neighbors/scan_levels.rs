@@ -288,13 +288,7 @@ mod tests {
     #[test]
     fn the_list_with_levels_holds_every_pair_within_its_radius() {
         let n = 3000;
-        let mut st = 987654321u64;
-        let mut rnd = || {
-            st = st
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (st >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::verify::cases::unit_random(987654321);
         let x: Vec<[f64; 3]> = (0..n).map(|_| [rnd(), rnd(), 0.5 * rnd()]).collect();
         // h factor from 1 near x = 0 to 5 at x = 1: groups 0, 1 and 2
         let hs: Vec<f64> = x.iter().map(|p| 1.0 + 4.0 * p[0] * p[0]).collect();

@@ -921,13 +921,7 @@ mod tests {
         let dx = 0.1;
         let k = Kernel::new(KernelKind::Wendland, 2.0 * dx, 3);
         let levels = super::super::levels::Levels::new(&k, 2, 2.0);
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::verify::cases::unit_random(12345);
         let n = 64;
         let x: Vec<[f64; 3]> = (0..n)
             .map(|_| [0.3 * rnd(), 0.3 * rnd(), 0.3 * rnd()])

@@ -1060,17 +1060,23 @@ fn taylor_green_checks(text: &str, case: String, end_time: f64, tol: f64) -> Vec
     ]
 }
 
-/// A fixed pseudo-random sequence, uniform in [−1/2, 1/2) (a linear
-/// congruential generator, so that the verification cases are
+/// A fixed pseudo-random sequence, uniform in [0, 1) (a linear
+/// congruential generator, so that the verification cases and tests are
 /// reproducible bit for bit).
-fn uniform(seed: u64) -> impl FnMut() -> f64 {
+pub fn unit_random(seed: u64) -> impl FnMut() -> f64 {
     let mut s = seed;
     move || {
         s = s
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        (s >> 11) as f64 / (1u64 << 53) as f64
     }
+}
+
+/// [`unit_random`] shifted to [−1/2, 1/2).
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut u = unit_random(seed);
+    move || u() - 0.5
 }
 
 /// A liquid fragment of `size` particles in gas (density ratio 83, σ = 1,
