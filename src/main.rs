@@ -6,7 +6,7 @@
 //! once with the same status).
 
 use clap::{Parser, Subcommand};
-use dropsph::case::Case;
+use dropsph::case::{Case, Resolved};
 use dropsph::run::{Ending, RunError, RunOptions, Start};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -540,7 +540,7 @@ struct Talk {
     log_interval: f64,
 }
 
-fn execute(case: &Case, file: &str, out: PathBuf, talk: Talk, start: Start) -> i32 {
+fn execute(case: &Resolved, file: &str, out: PathBuf, talk: Talk, start: Start) -> i32 {
     let quiet = talk.quiet;
     install_signal_handlers();
     if quiet {

@@ -24,7 +24,7 @@
 //! checkpoints are left as they are, and [`RunError::Unstable`] says what,
 //! where and when.
 
-use crate::case::{Case, build};
+use crate::case::{Resolved, build};
 use crate::checkpoint::{self, CheckpointError, Decoder, Encoder};
 use crate::measure::droplet::DropletMonitor;
 use crate::output::{csv::HistoryWriter, pvd::PvdWriter, vtu};
@@ -165,7 +165,7 @@ fn lock_folder(out: &Path) -> Result<std::fs::File> {
 }
 
 /// Runs a resolved case into `opts.out`.
-pub fn run_case(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
+pub fn run_case(case: &Resolved, file: &str, opts: &RunOptions) -> Result<RunSummary> {
     let r = match case.case.dim {
         2 => run_d::<2>(case, file, opts),
         3 => run_d::<3>(case, file, opts),
@@ -196,7 +196,7 @@ pub fn run_case(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary
 }
 
 /// Column names of history.csv after `t` and `step`.
-pub fn history_columns(case: &Case) -> Vec<String> {
+pub fn history_columns(case: &Resolved) -> Vec<String> {
     let mut c: Vec<String> = [
         "step",
         "dt",
@@ -223,9 +223,9 @@ pub fn history_columns(case: &Case) -> Vec<String> {
         c.push(format!("{}_removed", f.name));
     }
     // the force on each obstacle: total, pressure and viscous parts
-    for (i, w) in case.wall.iter().enumerate() {
+    for (w, wd) in case.wall.iter().zip(&case.walls) {
         if w.face.is_none() {
-            let name = w.name.clone().unwrap_or_else(|| format!("wall{i}"));
+            let name = &wd.name;
             for part in ["f", "fp", "fv"] {
                 for ax in ["x", "y", "z"] {
                     c.push(format!("{name}_{part}{ax}"));
@@ -692,7 +692,7 @@ impl Outputs {
 /// or mismatched one is skipped with a warning), with its state; None,
 /// with a warning, where none can.
 fn newest_usable<const D: usize>(
-    case: &Case,
+    case: &Resolved,
     file: &str,
     columns: &[String],
     outs: (&Path, u64, usize, bool),
@@ -717,7 +717,7 @@ fn newest_usable<const D: usize>(
 /// Builds the simulation from the checkpoint at `path` and reopens the
 /// outputs where it left them.
 fn resume_from<const D: usize>(
-    case: &Case,
+    case: &Resolved,
     file: &str,
     path: &Path,
     columns: &[String],
@@ -839,15 +839,15 @@ struct Intervals {
 }
 
 impl Intervals {
-    fn of(case: &Case) -> Self {
-        let t_end = case.case.end_time;
+    fn of(case: &Resolved) -> Self {
+        let o = &case.output;
         Intervals {
-            t_end,
-            hist: case.case.history_interval.unwrap_or(t_end / 200.0),
-            frame: case.case.frame_interval.unwrap_or(t_end / 20.0),
-            ckpt: case.case.checkpoint_interval.unwrap_or(t_end / 10.0),
-            wall_ckpt: case.case.checkpoint_wall_interval.unwrap_or(600.0),
-            keep: case.case.checkpoints_kept.unwrap_or(3) as usize,
+            t_end: case.case.end_time,
+            hist: o.history_interval,
+            frame: o.frame_interval,
+            ckpt: o.checkpoint_interval,
+            wall_ckpt: o.checkpoint_wall_interval,
+            keep: o.checkpoints_kept,
         }
     }
 }
@@ -855,7 +855,7 @@ impl Intervals {
 /// A new run: the simulation built from the case, history.csv created,
 /// the first row, frame and checkpoint written.
 fn start_fresh<const D: usize>(
-    case: &Case,
+    case: &Resolved,
     file: &str,
     out: &Path,
     columns: &[String],
@@ -901,7 +901,7 @@ fn start_fresh<const D: usize>(
 /// from the last good checkpoint.
 fn diverged<const D: usize>(
     sim: &Simulation<D>,
-    case: &Case,
+    case: &Resolved,
     file: &str,
     out: &Path,
     e: crate::sim::SimError,
@@ -986,7 +986,7 @@ impl Bar {
     }
 }
 
-fn run_d<const D: usize>(case: &Case, file: &str, opts: &RunOptions) -> Result<RunSummary> {
+fn run_d<const D: usize>(case: &Resolved, file: &str, opts: &RunOptions) -> Result<RunSummary> {
     let wall = std::time::Instant::now();
     let out = &opts.out;
     let comm = crate::parallel::world();

@@ -1,5 +1,5 @@
 //! Builds the initial particle set, the physics model and the simulation
-//! from a validated, resolved [`Case`].
+//! from a validated [`Resolved`] case (the defaults are chosen there).
 //!
 //! Particles start on a regular lattice (spacing dx, cell-centred, the
 //! spacing stretched by less than half a cell per axis so that periodic
@@ -11,7 +11,7 @@
 //! and keeps breathing acoustically at ±20 % of the jump), or the
 //! Taylor–Green pressure.
 
-use super::{Case, CaseError, Shape, VelocityField, defaults};
+use super::{Case, CaseError, Resolved, Shape, VelocityField};
 use crate::boundary::{OpenBoundaries, OpenKind, OpenSpec, WallGeometry, WallSpec, Walls};
 use crate::integrate::DtControl;
 use crate::kernel::Kernel;
@@ -61,21 +61,17 @@ pub fn inside(shape: &Shape, x: &[f64]) -> bool {
 }
 
 /// The model (fluids, σ, kernel, numerics) of a resolved case.
-pub fn model(c: &Case) -> Model {
-    let n = &c.numerics;
+pub fn model(r: &Resolved) -> Model {
+    let n = &r.numerics;
+    let c: &Case = r;
     let dx = c.dx();
-    let h = n.h_over_dx.unwrap_or(c.kernel().default_h_over_dx()) * dx;
-    let kernel = Kernel::new(c.kernel(), h, c.case.dim);
+    let h = n.h_over_dx * dx;
+    let kernel = Kernel::new(n.kernel, h, c.case.dim);
     let eos = c
         .fluid
         .iter()
-        .map(|f| {
-            Tait::new(
-                f.density,
-                f.sound_speed.unwrap_or(1.0),
-                f.gamma.unwrap_or(defaults::GAMMA),
-            )
-        })
+        .zip(&r.fluids)
+        .map(|(f, law)| Tait::new(f.density, law.sound_speed, law.gamma))
         .collect();
     let mu = c.fluid.iter().map(|f| f.viscosity).collect();
     let mut sigma = [[0.0; MAX_PHASES]; MAX_PHASES];
@@ -87,11 +83,7 @@ pub fn model(c: &Case) -> Model {
             }
         }
     }
-    let phase_sigma = phase_sigma(c, &sigma);
-    let mut body_force = [0.0; 3];
-    if let Some(g) = &n.body_force {
-        body_force[..g.len()].copy_from_slice(g);
-    }
+    let phase_sigma = phase_sigma(r, &sigma);
     Model {
         levels: crate::physics::levels::Levels::new(
             &kernel,
@@ -103,65 +95,46 @@ pub fn model(c: &Case) -> Model {
         mu,
         surface_tension: sigma.iter().flatten().any(|s| *s > 0.0),
         sigma,
-        p_background: n.background_pressure.unwrap_or(0.0),
-        continuity: c.continuity_density().then(|| {
+        p_background: n.background_pressure,
+        continuity: n.density.continuity().then(|| {
             // continuity-gas: (4) in every fluid but the gas
-            let gas = c.fluid_index(&c.initial.fluid).unwrap_or(0);
-            let mixed = c.density_form() == crate::physics::DensityForm::ContinuityGas;
+            let mixed = n.density == crate::physics::DensityForm::ContinuityGas;
             crate::physics::density::Continuity {
-                delta: n.density_diffusion.unwrap_or(defaults::DENSITY_DIFFUSION),
-                summed: std::array::from_fn(|k| mixed && k != gas),
-                interface_corrected: n.interface_diffusion.unwrap_or(false),
+                delta: n.density_diffusion,
+                summed: std::array::from_fn(|k| mixed && k != r.gas),
+                interface_corrected: n.interface_diffusion,
                 // B = Σ W V0 on the lattice, V0 = dx^D (a continued fluid's)
-                interface_relaxation: n
-                    .interface_relaxation
-                    .or(c
-                        .interface_relaxation_applies()
-                        .then_some(defaults::INTERFACE_RELAXATION))
-                    .filter(|&k| k > 0.0)
-                    .map(|k| {
-                        let v_lat = match c.case.dim {
-                            2 => lattice_volume::<2>(&kernel, &[dx; 2]),
-                            _ => lattice_volume::<3>(&kernel, &[dx; 3]),
-                        };
-                        (k, dx.powi(c.case.dim as i32) / v_lat)
-                    }),
+                interface_relaxation: Some(n.interface_relaxation).filter(|&k| k > 0.0).map(|k| {
+                    let v_lat = match c.case.dim {
+                        2 => lattice_volume::<2>(&kernel, &[dx; 2]),
+                        _ => lattice_volume::<3>(&kernel, &[dx; 3]),
+                    };
+                    (k, dx.powi(c.case.dim as i32) / v_lat)
+                }),
             }
         }),
         eta2: 0.01 * dx * dx,
-        visc_mean: n.viscosity_mean.unwrap_or(defaults::VISCOSITY_MEAN),
-        body_force,
-        shifting: n.shifting.unwrap_or(defaults::SHIFTING),
-        interface_shifting: n.interface_shifting.unwrap_or_default(),
-        partition: n.interface_density
-            == Some(crate::physics::density::InterfaceDensity::Partition),
+        visc_mean: n.viscosity_mean,
+        body_force: n.body_force,
+        shifting: n.shifting,
+        interface_shifting: n.interface_shifting,
+        partition: n.interface_density == crate::physics::density::InterfaceDensity::Partition,
         rigid: std::array::from_fn(|k| c.fluid.get(k).is_some_and(|f| f.rigid == Some(true))),
         walls: Vec::new(),
-        wall_r0: n
-            .wall_repulsion_distance
-            .unwrap_or(defaults::WALL_REPULSION_DISTANCE)
-            * dx,
-        wall_strength: n
-            .wall_repulsion_strength
-            .unwrap_or(defaults::WALL_REPULSION_STRENGTH),
+        wall_r0: n.wall_repulsion_distance * dx,
+        wall_strength: n.wall_repulsion_strength,
         wetting: wetting(c),
         wetting_band: dx,
-        contact_line: Box::new(contact_line(c, &sigma, phase_sigma.is_some())),
+        contact_line: Box::new(contact_line(r, &sigma, phase_sigma.is_some())),
         phase_sigma,
         csf_balance: {
-            let on = c.numerics.csf_balance.unwrap_or(defaults::CSF_BALANCE) && c.fluid.len() == 2;
+            let on = n.csf_balance && c.fluid.len() == 2;
             let sym = c.symmetry_faces();
             std::array::from_fn(|k| on && k < c.case.dim && !sym.iter().any(|&(a, _)| a == k))
         },
         plane_table: crate::kernel::plane_fraction_table(&kernel, 256),
-        distance_correction: n
-            .curvature_distance_correction
-            .unwrap_or(defaults::CURVATURE_DISTANCE_CORRECTION),
-        pressure_form: n.pressure_form.unwrap_or(if c.refinement.is_some() {
-            crate::physics::PressureForm::Colagrossi
-        } else {
-            defaults::PRESSURE_FORM
-        }),
+        distance_correction: n.curvature_distance_correction,
+        pressure_form: n.pressure_form,
     }
 }
 
@@ -169,8 +142,8 @@ pub fn model(c: &Case) -> Model {
 /// all pair tensions set (σ_ab = σ_a + σ_b); None otherwise or when
 /// `numerics.surface_form = "pairwise"`. One of them is negative when a
 /// fluid spreads (no Neumann triangle).
-fn phase_sigma(c: &Case, sigma: &[[f64; MAX_PHASES]; MAX_PHASES]) -> Option<[f64; MAX_PHASES]> {
-    let pairwise = c.numerics.surface_form == Some(crate::physics::surface::SurfaceForm::Pairwise);
+fn phase_sigma(c: &Resolved, sigma: &[[f64; MAX_PHASES]; MAX_PHASES]) -> Option<[f64; MAX_PHASES]> {
+    let pairwise = c.numerics.surface_form == crate::physics::surface::SurfaceForm::Pairwise;
     if c.fluid.len() != 3 || pairwise {
         return None;
     }
@@ -188,12 +161,12 @@ fn phase_sigma(c: &Case, sigma: &[[f64; MAX_PHASES]; MAX_PHASES]) -> Option<[f64
 /// tensions set (NaN elsewhere, or everywhere when the correction is off;
 /// with `per_fluid`, NaN also for a triple without a Neumann triangle).
 fn contact_line(
-    c: &Case,
+    c: &Resolved,
     sigma: &[[f64; MAX_PHASES]; MAX_PHASES],
     per_fluid: bool,
 ) -> [[[f64; MAX_PHASES]; MAX_PHASES]; MAX_PHASES] {
     let mut t = [[[f64::NAN; MAX_PHASES]; MAX_PHASES]; MAX_PHASES];
-    if !c.numerics.contact_line.unwrap_or(defaults::CONTACT_LINE) {
+    if !c.numerics.contact_line {
         return t;
     }
     // in the per-fluid form a spreading triple (no triangle) gets no
@@ -247,7 +220,7 @@ pub fn wetting(c: &Case) -> Vec<[[f64; MAX_PHASES]; MAX_PHASES]> {
 }
 
 /// The walls of a resolved case.
-pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
+pub fn walls<const D: usize>(c: &Resolved) -> Walls<D> {
     let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
         std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
     };
@@ -278,11 +251,11 @@ pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
                 },
             };
             WallSpec {
-                name: w.name.clone().unwrap_or_else(|| format!("wall{i}")),
+                name: c.walls[i].name.clone(),
                 geometry,
                 velocity: arr(&w.velocity),
                 change: w.change_time.map(|t| (t, arr(&w.change_velocity))),
-                slip: w.slip.unwrap_or(false),
+                slip: c.walls[i].slip,
             }
         })
         .collect();
@@ -290,7 +263,7 @@ pub fn walls<const D: usize>(c: &Case) -> Walls<D> {
 }
 
 /// The open boundaries of a resolved case.
-pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<D>> {
+pub fn open_boundaries<const D: usize>(c: &Resolved, model: &Model) -> Vec<OpenSpec<D>> {
     let dx = c.dx();
     let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
@@ -314,22 +287,17 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
     let arr = |v: &Option<Vec<f64>>| -> [f64; D] {
         std::array::from_fn(|k| v.as_ref().map_or(0.0, |v| v[k]))
     };
-    let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
     c.open
         .iter()
-        .enumerate()
-        .map(|(i, o)| {
+        .zip(&c.opens)
+        .map(|(o, od)| {
             let (axis, upper) = super::parse_face(&o.face).unwrap_or((0, false));
             let layers = (kernel.support / spacing[axis] - 1e-9).ceil().max(1.0) + 1.0;
-            let fluid = o
-                .fluid
-                .as_deref()
-                .and_then(|f| c.fluid_index(f))
-                .unwrap_or(bg);
+            let fluid = od.fluid;
             let mut marker_n = counts;
             marker_n[axis] = 1;
             OpenSpec {
-                name: o.name.clone().unwrap_or_else(|| format!("open{i}")),
+                name: od.name.clone(),
                 kind: match o.kind {
                     super::OpenCaseKind::Inlet => OpenKind::Inlet,
                     super::OpenCaseKind::Outlet => OpenKind::Outlet,
@@ -339,7 +307,7 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
                 plane: if upper { hi[axis] } else { lo[axis] },
                 depth: layers * spacing[axis],
                 fluid: fluid as u8,
-                velocity: arr(&o.velocity),
+                velocity: std::array::from_fn(|k| od.velocity[k]),
                 change: o.change_time.map(|t| (t, arr(&o.change_velocity))),
                 ramp: o.ramp_time.unwrap_or(0.0),
                 profile: if o.profile == Some(super::OpenProfile::Parabolic) {
@@ -351,7 +319,7 @@ pub fn open_boundaries<const D: usize>(c: &Case, model: &Model) -> Vec<OpenSpec<
                 } else {
                     Vec::new()
                 },
-                pressure: model.p_background + o.pressure.unwrap_or(0.0),
+                pressure: model.p_background + od.pressure,
                 mass: model.eos[fluid].rho0 * v_lat(fluid),
                 marker_lo: lo,
                 marker_dx: spacing,
@@ -393,7 +361,8 @@ pub fn lattice_volume<const D: usize>(kernel: &Kernel, spacing: &[f64; D]) -> f6
 /// The initial particles of a resolved case (fluid and wall particles).
 /// `model` supplies the kernel and the equations of state (for initial
 /// pressure fields).
-pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Domain<D>) {
+pub fn particles<const D: usize>(r: &Resolved, model: &Model) -> (Particles<D>, Domain<D>) {
+    let c: &Case = r;
     let dx = c.dx();
     let lo: [f64; D] = std::array::from_fn(|k| c.domain.lo[k]);
     let hi: [f64; D] = std::array::from_fn(|k| c.domain.hi[k]);
@@ -418,7 +387,7 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
             std::array::from_fn(|k| (((hi[k] - lo[k]) / (dx * scale)).round() as usize).max(1));
         let spacing: [f64; D] = std::array::from_fn(|k| (hi[k] - lo[k]) / counts[k] as f64);
         let dv: f64 = spacing.iter().product();
-        let walls = walls::<D>(c);
+        let walls = walls::<D>(r);
         // layers of wall particles behind each face wall, deep enough for
         // the largest h of the level's particles: 2^(l+1) in the ramp at
         // the edge of its region where a coarser level follows
@@ -469,8 +438,8 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
                 )
             })
             .collect();
-        let bg = c.fluid_index(&c.initial.fluid).unwrap_or(0);
-        let u0: Vec<f64> = c.initial.velocity.clone().unwrap_or_else(|| vec![0.0; D]);
+        let bg = r.gas;
+        let u0: Vec<f64> = r.initial_velocity.clone();
         let total: usize = counts_ext.iter().product();
         // exact-volume spheres: the lattice points (linear index) nearest the
         // centre, as many as fill the sphere's volume (halved by each symmetry
@@ -541,7 +510,7 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
         // hydrostatic pressure: height s = x·e against g, from the domain's top
         let g: [f64; D] = std::array::from_fn(|k| model.body_force[k]);
         let gmag = crate::vector::norm2(&g).sqrt();
-        let hydro = c.initial.hydrostatic.unwrap_or(false) && gmag > 0.0;
+        let hydro = r.hydrostatic && gmag > 0.0;
         let up: [f64; D] = std::array::from_fn(|k| if gmag > 0.0 { -g[k] / gmag } else { 0.0 });
         let s_top: f64 = (0..D)
             .map(|k| {
@@ -592,13 +561,7 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
             {
                 let o = &c.open[b];
                 let (fluid, vel) = match o.kind {
-                    super::OpenCaseKind::Inlet => (
-                        o.fluid
-                            .as_deref()
-                            .and_then(|f| c.fluid_index(f))
-                            .unwrap_or(bg),
-                        o.velocity.clone().unwrap_or_else(|| vec![0.0; D]),
-                    ),
+                    super::OpenCaseKind::Inlet => (r.opens[b].fluid, r.opens[b].velocity.clone()),
                     super::OpenCaseKind::Outlet => (bg, u0.clone()),
                 };
                 let r0 = eos[fluid].rho0;
@@ -689,7 +652,7 @@ pub fn particles<const D: usize>(c: &Case, model: &Model) -> (Particles<D>, Doma
 
 /// Builds the simulation of a resolved case, refusing a case in which two
 /// fluids touch without a σ for their pair. `file` names the case in errors.
-pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>, CaseError> {
+pub fn simulation<const D: usize>(c: &Resolved, file: &str) -> Result<Simulation<D>, CaseError> {
     let err = |msg: String| CaseError {
         line: None,
         file: file.to_string(),
@@ -774,16 +737,16 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         p.retain_owned(&keep);
     }
     let ctl = DtControl {
-        cfl: c.numerics.cfl.unwrap_or(defaults::CFL),
-        max_dt: c.numerics.max_dt.unwrap_or(f64::INFINITY),
+        cfl: c.numerics.cfl,
+        max_dt: c.numerics.max_dt,
         fixed_dt: c.numerics.fixed_dt,
     };
-    let skin = c.numerics.skin.unwrap_or(defaults::SKIN) * model.kernel.support;
+    let skin = c.numerics.skin * model.kernel.support;
     let open = open_boundaries::<D>(c, &model);
     let load = match (c.initial.load_time, &c.initial.load_velocity) {
         (Some(time), Some(v)) => Some(crate::sim::Load {
             time,
-            phase: c.fluid_index(&c.initial.fluid).unwrap_or(0) as u8,
+            phase: c.gas as u8,
             velocity: std::array::from_fn(|k| v[k]),
             below_ke: c.initial.load_below_ke,
             ke_peak: 0.0,
@@ -797,7 +760,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         dom,
         ctl,
         skin,
-        c.numerics.adaptive_skin.unwrap_or(defaults::ADAPTIVE_SKIN),
+        c.numerics.adaptive_skin,
         walls::<D>(c),
         OpenBoundaries::new(open, next_id),
     )
@@ -821,7 +784,7 @@ pub fn simulation<const D: usize>(c: &Case, file: &str) -> Result<Simulation<D>,
         }
         sim.refiner = Some(refiner);
     }
-    sim.density_bound = c.numerics.density_bound.unwrap_or(defaults::DENSITY_BOUND);
-    sim.dt_floor = sim.dt * c.numerics.dt_floor.unwrap_or(defaults::DT_FLOOR);
+    sim.density_bound = c.numerics.density_bound;
+    sim.dt_floor = sim.dt * c.numerics.dt_floor;
     Ok(sim)
 }

@@ -53,16 +53,19 @@ pub mod build;
 pub mod droplet;
 pub mod locate;
 pub mod refinement;
+pub mod resolved;
 pub mod sound;
 
 use crate::kernel::KernelKind;
 use crate::physics::ViscosityMean;
 
+pub use resolved::Resolved;
+
 /// The defaults of `[numerics]` and of the fluids that do not depend on
-/// the case, in one place: [`Case::resolve`] writes them into the case, and
-/// the builders read the resolved values (their fallbacks are these same
-/// constants). The kernel's h/dx is [`KernelKind::default_h_over_dx`]; the
-/// sound speeds and the background pressure come from [`sound`].
+/// the case; [`resolved`] applies them (the only reader besides the
+/// validation's estimates). The kernel's h/dx is
+/// [`KernelKind::default_h_over_dx`]; the sound speeds and the background
+/// pressure come from [`sound`].
 pub mod defaults {
     use crate::physics::{PressureForm, ViscosityMean};
     pub const CFL: f64 = 0.25;
@@ -1624,10 +1627,7 @@ impl Case {
                 dmin / dx
             ));
         }
-        let hf = self
-            .numerics
-            .h_over_dx
-            .unwrap_or(self.kernel().default_h_over_dx());
+        let hf = self.h_over_dx();
         let support = self.kernel().support_factor() * hf * dx;
         for k in 0..d {
             let l = self.domain.hi[k] - self.domain.lo[k];
@@ -1763,11 +1763,7 @@ impl Case {
             .iter()
             .filter_map(|f| f.sound_speed)
             .fold(0.0, f64::max);
-        let h = dx
-            * self
-                .numerics
-                .h_over_dx
-                .unwrap_or(self.kernel().default_h_over_dx());
+        let h = dx * self.h_over_dx();
         let cfl = self.numerics.cfl.unwrap_or(defaults::CFL);
         if c > 0.0 {
             let dt = cfl * h / c;
@@ -1904,122 +1900,16 @@ impl Case {
         }
     }
 
-    /// A copy with every default filled in (the sound speeds and background
-    /// pressure by the rule of [`sound`]).
-    pub fn resolve(&self) -> Case {
-        let mut c = self.clone();
-        let d = c.case.dim;
-        let dx = c.dx();
-        c.resolution = Resolution {
-            dx: Some(dx),
-            particles_per_diameter: None,
-        };
-        c.case.frame_interval.get_or_insert(c.case.end_time / 20.0);
-        c.case
-            .history_interval
-            .get_or_insert(c.case.end_time / 200.0);
-        c.case
-            .checkpoint_interval
-            .get_or_insert(c.case.end_time / 10.0);
-        c.case.checkpoint_wall_interval.get_or_insert(600.0);
-        c.case.checkpoints_kept.get_or_insert(3);
-        let periodic = c.periodic();
-        c.domain.periodic.get_or_insert(periodic);
-        for (i, w) in c.wall.iter_mut().enumerate() {
-            w.name.get_or_insert(format!("wall{i}"));
-            w.velocity.get_or_insert(vec![0.0; d]);
-            w.slip.get_or_insert(false);
-        }
-        c.initial.hydrostatic.get_or_insert(false);
-        let bg = c.initial.fluid.clone();
-        for (i, o) in c.open.iter_mut().enumerate() {
-            match o.kind {
-                OpenCaseKind::Inlet => {
-                    o.name.get_or_insert(format!("inlet{i}"));
-                    o.fluid.get_or_insert(bg.clone());
-                    o.velocity.get_or_insert(vec![0.0; d]);
-                }
-                OpenCaseKind::Outlet => {
-                    o.name.get_or_insert(format!("outlet{i}"));
-                    o.pressure.get_or_insert(0.0);
-                }
-            }
-        }
-        let kind = c.kernel();
-        let levels = c.refinement.is_some();
-        let n = &mut c.numerics;
-        n.kernel = Some(kind);
-        n.h_over_dx.get_or_insert(kind.default_h_over_dx());
-        n.cfl.get_or_insert(defaults::CFL);
-        n.shifting.get_or_insert(defaults::SHIFTING);
-        n.skin.get_or_insert(defaults::SKIN);
-        n.adaptive_skin.get_or_insert(defaults::ADAPTIVE_SKIN);
-        n.viscosity_mean.get_or_insert(defaults::VISCOSITY_MEAN);
-        // levels, or 3D with more than one fluid: the continuity density,
-        // in the gas only with more than one fluid (physics::density);
-        // written out, so that case.toml says it (the summation default
-        // stays implicit, as in the case files written before stop 29)
-        let form = c.density_form();
-        if form != crate::physics::DensityForm::Summation {
-            c.numerics.density.get_or_insert(form);
-        }
-        // written out where it applies, so that case.toml says it (a
-        // case.toml without it was written before stop 38)
-        if c.csf_balance_applies() {
-            c.numerics.csf_balance.get_or_insert(defaults::CSF_BALANCE);
-        }
-        // the same (a case.toml without it was written before stop 43,
-        // which always corrected)
-        if c.has_surface_tension() {
-            c.numerics
-                .curvature_distance_correction
-                .get_or_insert(defaults::CURVATURE_DISTANCE_CORRECTION);
-        }
-        // the same (a case.toml without it was written before stop 41)
-        if c.interface_relaxation_applies() {
-            c.numerics
-                .interface_relaxation
-                .get_or_insert(defaults::INTERFACE_RELAXATION);
-        }
-        let n = &mut c.numerics;
-        if n.density.is_some_and(|d| d.continuity()) {
-            n.density_diffusion
-                .get_or_insert(defaults::DENSITY_DIFFUSION);
-        }
-        // one fluid with levels: (5), as measured there
-        // (docs/multi-resolution.md); with more, the split form in its
-        // levels variant (pressure::weighted_levels_of)
-        let one_fluid = c.fluid.len() == 1;
-        let n = &mut c.numerics;
-        n.pressure_form.get_or_insert(if levels && one_fluid {
-            crate::physics::PressureForm::Colagrossi
-        } else {
-            defaults::PRESSURE_FORM
-        });
-        n.body_force.get_or_insert(vec![0.0; d]);
-        n.wall_repulsion_distance
-            .get_or_insert(defaults::WALL_REPULSION_DISTANCE);
-        n.wall_repulsion_strength
-            .get_or_insert(defaults::WALL_REPULSION_STRENGTH);
-        n.contact_line.get_or_insert(defaults::CONTACT_LINE);
-        n.density_bound.get_or_insert(defaults::DENSITY_BOUND);
-        n.dt_floor.get_or_insert(defaults::DT_FLOOR);
-        n.surface_form
-            .get_or_insert(crate::physics::surface::SurfaceForm::PerFluid);
-        for f in c.fluid.iter_mut() {
-            f.gamma.get_or_insert(defaults::GAMMA);
-        }
-        c.initial.velocity.get_or_insert(vec![0.0; d]);
-        let scales = sound::Scales::of(&c);
-        c.numerics.velocity_scale.get_or_insert(scales.velocity);
-        c.numerics
-            .background_pressure
-            .get_or_insert(scales.background_pressure());
-        for (a, f) in c.fluid.iter_mut().enumerate() {
-            f.sound_speed
-                .get_or_insert(scales.sound_speed(a, f.density));
-        }
-        c
+    /// The case with every default applied ([`resolved`]).
+    pub fn resolve(&self) -> Resolved {
+        Resolved::of(self)
+    }
+
+    /// h / dx: as asked, else the kernel's.
+    pub fn h_over_dx(&self) -> f64 {
+        self.numerics
+            .h_over_dx
+            .unwrap_or(self.kernel().default_h_over_dx())
     }
 
     /// The resolved case as TOML text.

@@ -86,11 +86,7 @@ impl Refinement {
     /// The regions of a resolved case of dimension D, for the build and
     /// the run (see [`crate::refine`]).
     pub fn refiner<const D: usize>(&self, c: &Case) -> crate::refine::Refiner<D> {
-        let h = c
-            .numerics
-            .h_over_dx
-            .unwrap_or(c.kernel().default_h_over_dx())
-            * c.dx();
+        let h = c.h_over_dx() * c.dx();
         crate::refine::Refiner {
             levels: self.levels,
             boxes: self
@@ -187,10 +183,7 @@ impl Refinement {
             // an open face lies in the coarsest level, two of its kernel
             // supports from any finer box (its markers average the fluid
             // within one support)
-            let hf = c
-                .numerics
-                .h_over_dx
-                .unwrap_or(c.kernel().default_h_over_dx());
+            let hf = c.h_over_dx();
             let gap = open_gap(c.kernel(), hf, coarse);
             for o in &c.open {
                 let Some((axis, upper)) = super::parse_face(&o.face) else {
@@ -368,10 +361,10 @@ hi = [1.2, 0.5]
             .unwrap()
             .resolve()
             .numerics;
-        assert_eq!(n.density, Some(crate::physics::DensityForm::Continuity));
+        assert_eq!(n.density, crate::physics::DensityForm::Continuity);
         assert_eq!(
             n.density_diffusion,
-            Some(crate::case::defaults::DENSITY_DIFFUSION)
+            crate::case::defaults::DENSITY_DIFFUSION
         );
     }
 

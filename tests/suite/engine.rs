@@ -1,10 +1,10 @@
 //! Conservation, determinism, case validation and output of the engine.
 
-use dropsph::case::{Case, build};
+use dropsph::case::{Case, Resolved, build};
 use dropsph::run::{RunOptions, run_case};
 use dropsph::verify::cases;
 
-fn drop_case(end: f64) -> Case {
+fn drop_case(end: f64) -> Resolved {
     let text = cases::drop_case_text("drop", 2, 16.0, 10.0, 1.8, 0.1, end, None);
     Case::parse(&text, "drop", &[]).unwrap().resolve()
 }
@@ -221,7 +221,7 @@ fn built_in_default_case_is_valid() {
     // sound-speed rule: ρc² ≥ 100 P in every fluid; the air (which flows at
     // u0 after the load) has c ≥ 10 u0, and P ≥ ρ_air u0² (the drop's
     // speed is bounded by sqrt(P/ρ_fuel), so c_fuel ≥ 10 times it)
-    let p = case.numerics.background_pressure.unwrap();
+    let p = case.numerics.background_pressure;
     let u0 = case.droplet.as_ref().unwrap().u0;
     for f in &case.fluid {
         let c = f.sound_speed.unwrap();
