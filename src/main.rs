@@ -28,7 +28,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Cmd {
     /// Run a case file (without CASE: the built-in default, cases/default.toml: a 2D fuel
-    /// droplet in a 22.5 m/s air stream, We ≈ 10, about a minute on 2 cores). Writes
+    /// droplet in a 22.5 m/s air stream, We ≈ 10, about 1.5 minutes on 2 cores). Writes
     /// case.toml, history.csv, frames/ and frames.pvd, checkpoints/, and for a droplet
     /// case summary.json, plots/deformation.png and report.md. Ctrl-C (SIGINT) or
     /// SIGTERM writes a checkpoint and the current frame, then exits (130 / 143);

@@ -1,10 +1,18 @@
 //! The droplet channels that the restart and MPI tests drive through the
 //! `dropsph run` command line, written once.
 
-/// The default case's 2D channel at 8 particles per diameter, 8 d0 long
-/// (2960 particles; the default has 12 d0; the 3 MB disk of the full-disk
-/// tests holds two checkpoints of it).
-pub const CHANNEL_2D: &[&str] = &["--resolution", "8", "--set", "droplet.channel_length=8"];
+/// The default case's 2D channel at 8 particles per diameter, 4 d0 across
+/// and 8 d0 long (2960 particles; the default has 8 × 12 d0; the 3 MB disk
+/// of the full-disk tests holds two checkpoints of it). These tests run
+/// the machinery, not the drop, and stop before the blockage matters.
+pub const CHANNEL_2D: &[&str] = &[
+    "--resolution",
+    "8",
+    "--set",
+    "droplet.channel_length=8",
+    "--set",
+    "droplet.channel_height=4",
+];
 
 /// The channel in 3D: a quarter (symmetry planes y- and z-), shortened,
 /// walls, inlet, outlet, the load at 2e-6 s (6698 particles).
