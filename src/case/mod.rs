@@ -1749,6 +1749,19 @@ impl Case {
                 }
             }
         }
+        // a planar drop at We ≈ 10 flattens to about 3 d0 across: in a
+        // channel 4 d0 across the early drag was a third too high and the
+        // air in the gaps cavitated (6 d0: +6 %; docs/verification.md,
+        // stop 46)
+        if let Some(dr) = &self.droplet
+            && self.case.dim == 2
+            && dr.height() < 6.0
+        {
+            w.push(format!(
+                "`droplet.channel_height` = {} d0: a planar drop near We 10 flattens to about 3 d0 across, and in a channel under 6 d0 the blockage raises its drag (by a third at 4 d0) and the air squeezed past it may cavitate and stop the run; 8 d0 is the default",
+                dr.height()
+            ));
+        }
         let dx = self.dx();
         if let Some(d) = self.smallest_diameter() {
             let ppd = d / dx;

@@ -213,6 +213,24 @@ fn walls_are_filled_to_the_kernel_support() {
     }
 }
 
+/// A 2D droplet channel narrower than 6 d0 is warned about (the drop
+/// blocks it: docs/verification.md, stop 46); the default's 8 d0 is not.
+#[test]
+fn a_narrow_2d_droplet_channel_is_warned_about() {
+    let text = include_str!("../../cases/default.toml");
+    let warned = |sets: &[String]| {
+        Case::parse(text, "default.toml", sets)
+            .unwrap()
+            .resolve()
+            .warnings()
+            .iter()
+            .any(|w| w.contains("droplet.channel_height") && w.contains("blockage"))
+    };
+    assert!(!warned(&[]));
+    assert!(warned(&["droplet.channel_height=4".into()]));
+    assert!(!warned(&["droplet.channel_height=6".into()]));
+}
+
 #[test]
 fn built_in_default_case_is_valid() {
     let text = include_str!("../../cases/default.toml");
