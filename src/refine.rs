@@ -47,6 +47,15 @@
 //!   merge cell filled) almost every step and every such step rebuilt the
 //!   list: 53 % of the three-level 12-per-d0 drop's time after the load
 //!   was the scan (docs/multi-resolution.md, stop 45).
+//! * **Following** (`refinement.follow`): the boxes move with the
+//!   mass-weighted centroid of the fluids other than the gas along the
+//!   named axes, continuously: [`Refiner::follow`] sets them at each step
+//!   after the drift, before the h factors, from the state then, so a
+//!   resumed run recomputes them from its checkpoint and stays bit-exact.
+//!   A box may not come within two coarsest supports of an open face or a
+//!   wall along a followed axis (the run stops and says so); boxes that
+//!   reach a wall across the followed axes are refused by the case
+//!   (its wall particles keep the level they were laid at).
 
 use crate::particles::{FLUID, Particles};
 
@@ -88,6 +97,30 @@ pub struct Refiner<const D: usize> {
     /// gas); every other fluid stays [`Self::fine_margin`] inside a box of
     /// level 0.
     pub gas_phase: u8,
+    /// Boxes that follow the other fluids (None: fixed boxes).
+    pub follow: Option<Follow<D>>,
+}
+
+/// What boxes that follow the fluids other than the gas need.
+#[derive(Clone, Debug)]
+pub struct Follow<const D: usize> {
+    /// The axes along which the boxes move.
+    pub axes: [bool; D],
+    /// The boxes as the case gives them, about [`Self::origin`].
+    pub base: Vec<LevelBox<D>>,
+    /// The followed fluids' centroid at the build.
+    pub origin: [f64; D],
+    /// No box face may pass these along a followed axis.
+    pub lo_limit: [f64; D],
+    pub hi_limit: [f64; D],
+}
+
+/// A following box that reached its limit (see [`Refiner::follow`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AtLimit {
+    pub level: usize,
+    pub axis: usize,
+    pub upper: bool,
 }
 
 /// What one [`Refiner::apply`] did.
@@ -282,6 +315,59 @@ impl<const D: usize> Refiner<D> {
         }
         let s = self.spacing(l);
         (self.level_at(&p.x[i], s - lead.min(0.5 * s)) as usize) > l
+    }
+
+    /// The mass-weighted centroid of the owned fluid particles other than
+    /// the gas (zero without any).
+    pub fn centroid(&self, p: &Particles<D>) -> [f64; D] {
+        let (mut m, mut c) = (0.0, [0.0; D]);
+        for i in 0..p.n_owned {
+            if p.kind[i] == FLUID && p.phase[i] != self.gas_phase {
+                m += p.m[i];
+                for (ck, xk) in c.iter_mut().zip(&p.x[i]) {
+                    *ck += p.m[i] * xk;
+                }
+            }
+        }
+        if m > 0.0 {
+            c.iter_mut().for_each(|ck| *ck /= m);
+        }
+        c
+    }
+
+    /// With [`Follow`]: moves every box by the followed fluids' centroid's
+    /// displacement from its origin along the followed axes; Err where a
+    /// box passed its limit (the boxes are moved all the same).
+    pub fn follow(&mut self, p: &Particles<D>) -> Result<(), AtLimit> {
+        let Some(f) = &self.follow else {
+            return Ok(());
+        };
+        let c = self.centroid(p);
+        let shift: [f64; D] =
+            std::array::from_fn(|k| if f.axes[k] { c[k] - f.origin[k] } else { 0.0 });
+        for (b, base) in self.boxes.iter_mut().zip(&f.base) {
+            for k in 0..D {
+                b.lo[k] = base.lo[k] + shift[k];
+                b.hi[k] = base.hi[k] + shift[k];
+            }
+        }
+        for b in &self.boxes {
+            for k in (0..D).filter(|&k| f.axes[k]) {
+                for (upper, past) in [
+                    (false, b.lo[k] < f.lo_limit[k]),
+                    (true, b.hi[k] > f.hi_limit[k]),
+                ] {
+                    if past {
+                        return Err(AtLimit {
+                            level: b.level,
+                            axis: k,
+                            upper,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Re-sets every owned fluid particle's h factor from its position

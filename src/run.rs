@@ -927,6 +927,8 @@ fn diverged<const D: usize>(
     // cannot change them
     let next = if matches!(e, crate::sim::SimError::LeftFineLevel { .. }) {
         "run the case again with a larger region of level 0 (`droplet.fine_region` or `refinement.region`)".to_string()
+    } else if matches!(e, crate::sim::SimError::RegionAtLimit { .. }) {
+        "run the case again with a longer channel (`droplet.channel_length`), the drop farther from that face (`droplet.position`) or a smaller region".to_string()
     } else {
         format!(
             "to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",

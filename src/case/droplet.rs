@@ -38,6 +38,9 @@
 //!   takes the continuity density and the liquid keeps (4)
 //!   (`numerics.density = "continuity-gas"`, the default with levels and
 //!   two fluids, and for every 3D drop; `physics::density`).
+//!   `follow = true` moves the boxes with the drop along the stream
+//!   (`refinement.follow = "x"`, [`crate::refine`]); a box that reaches
+//!   the channel's walls cannot, and the case says so.
 //!
 //! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
 //! `[initial]`, `[refinement]` and `case.end_time` given explicitly is kept
@@ -110,6 +113,10 @@ pub struct DropletSpec {
     /// `refinement.transition`).
     #[serde(default)]
     pub transition: Option<f64>,
+    /// With levels: the boxes follow the drop along the stream (default
+    /// false; written as `refinement.follow = "x"`, see [`crate::refine`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follow: Option<bool>,
 }
 
 /// Default `droplet.fine_region`: the drop flattens against the flow (its
@@ -262,6 +269,11 @@ impl DropletSpec {
                 crate::physics::levels::MAX_LEVELS,
                 self.levels()
             ));
+        }
+        if self.follow == Some(true) && self.levels() == 1 {
+            return Err(
+                "key `droplet.follow`: only used with `droplet.levels` of 2 or more".into(),
+            );
         }
         if let Some(f) = &self.fine_region {
             if f.len() != 3 || f.iter().any(|v| !(v.is_finite() && *v >= 0.5)) {
@@ -666,10 +678,16 @@ fn refinement_table(
             ("hi", arr(&bhi)),
         ]));
     }
-    Ok(table(vec![
+    let mut t = table(vec![
         ("levels", toml::Value::Integer(levels as i64)),
         ("transition", toml::Value::Float(tr)),
         ("ramp_inside", toml::Value::Float(inside)),
         ("region", toml::Value::Array(regions)),
-    ]))
+    ]);
+    if spec.follow == Some(true)
+        && let toml::Value::Table(m) = &mut t
+    {
+        m.insert("follow".into(), toml::Value::String("x".into()));
+    }
+    Ok(t)
 }

@@ -24,7 +24,9 @@
 //! experiment). An obstacle should
 //! lie inside one level's box (its wall particles take the lattice of the
 //! level where they are); an inlet or outlet face lies in the coarsest
-//! level, two of its kernel supports from every finer box.
+//! level, two of its kernel supports from every finer box. `follow = "x"`
+//! moves every box with the centroid of the fluids other than the gas along
+//! x ([`crate::refine`], "Following"; validated by `validate_follow`).
 
 use super::Case;
 use crate::physics::levels::MAX_LEVELS;
@@ -53,6 +55,11 @@ pub struct Refinement {
     /// keeps every particle's level from the start.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adapt: Option<bool>,
+    /// The axes along which the boxes follow the centroid of the fluids
+    /// other than `initial.fluid`, e.g. "x" (default: none, fixed boxes;
+    /// see [`crate::refine`], "Following").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub follow: Option<String>,
 }
 
 /// Default width of the transition band, in smoothing lengths of the finer
@@ -106,7 +113,110 @@ impl Refinement {
             dom_hi: std::array::from_fn(|k| c.domain.hi[k]),
             adapt: self.adapt.unwrap_or(true),
             gas_phase: c.fluid_index(&c.initial.fluid).unwrap_or(0) as u8,
+            follow: None,
         }
+    }
+
+    /// The followed axes (`follow`) as flags.
+    pub fn follow_axes<const D: usize>(&self) -> Option<[bool; D]> {
+        self.follow
+            .as_deref()
+            .map(|s| std::array::from_fn(|k| s.contains(["x", "y", "z"][k])))
+    }
+
+    /// How far a following box keeps from the domain's faces along a
+    /// followed axis: two coarsest supports, as from an open face
+    /// ([`open_gap`]).
+    pub fn follow_gap(&self, c: &Case) -> f64 {
+        let coarse = c.dx() * (1u32 << (self.levels - 1)) as f64;
+        open_gap(c.kernel(), c.h_over_dx(), coarse)
+    }
+
+    /// `follow`: known axes once each, not periodic or mirrored, the gas
+    /// by the continuity density (its particles' edge normals are laid at
+    /// the build, which only the summation density reads), no obstacle,
+    /// every box two coarsest supports from the domain's faces along a
+    /// followed axis and its outer ramp and one coarsest support from
+    /// every face wall across them.
+    fn validate_follow(&self, c: &Case) -> Result<(), String> {
+        let Some(f) = self.follow.as_deref() else {
+            return Ok(());
+        };
+        let d = c.case.dim;
+        let names = &["x", "y", "z"][..d];
+        let bad = f.is_empty()
+            || f.chars()
+                .any(|ch| !names.contains(&ch.to_string().as_str()))
+            || (0..d).any(|k| f.matches(names[k]).count() > 1);
+        if bad {
+            return Err(format!(
+                "key `refinement.follow`: the axes to follow, each once, from {} (got \"{f}\")",
+                names.join(", ")
+            ));
+        }
+        let axes: Vec<usize> = (0..d).filter(|&k| f.contains(names[k])).collect();
+        let periodic = c.periodic();
+        let sym = c.symmetry_faces();
+        for &k in &axes {
+            if periodic[k] || sym.iter().any(|&(a, _)| a == k) {
+                return Err(format!(
+                    "key `refinement.follow`: axis {} is periodic or has a symmetry plane; the boxes can follow only along a bounded axis",
+                    names[k]
+                ));
+            }
+        }
+        // continuity and continuity-gas both continue the gas
+        if !c.continuity_density() {
+            return Err(
+                "key `refinement.follow`: following boxes need the continuity density in the gas (`numerics.density` = \"continuity\" or \"continuity-gas\", the defaults with levels)"
+                    .into(),
+            );
+        }
+        if c.wall.iter().any(|w| w.face.is_none()) {
+            return Err(
+                "key `refinement.follow`: not with an obstacle (`[[wall]]` without `face`): its wall particles keep the level they were laid at"
+                    .into(),
+            );
+        }
+        let gap_along = self.follow_gap(c);
+        // across the followed axes a box keeps its outer ramp and one
+        // coarsest support from a wall, so that only coarsest particles
+        // meet it, as its wall particles are
+        let h = c.h_over_dx() * c.dx();
+        let support = c.kernel().support_factor() * h * (1u32 << (self.levels - 1)) as f64;
+        let outer = (1.0 - self.ramp_inside.unwrap_or(RAMP_INSIDE))
+            * self.transition.unwrap_or(TRANSITION)
+            * h;
+        for (i, r) in self.region.iter().enumerate() {
+            let wall_gap = outer * (1u32 << r.level) as f64 + support;
+            for k in 0..d {
+                for (upper, dist) in [
+                    (false, r.lo[k] - c.domain.lo[k]),
+                    (true, c.domain.hi[k] - r.hi[k]),
+                ] {
+                    let wall = c.wall.iter().any(|w| w.face() == Some((k, upper)));
+                    let gap = if axes.contains(&k) {
+                        gap_along
+                    } else {
+                        wall_gap
+                    };
+                    if (axes.contains(&k) || wall) && dist < gap * (1.0 - 1e-9) {
+                        return Err(format!(
+                            "key `refinement.follow`: the box `refinement.region[{i}]` (level {}) lies {dist:.3e} m from the face {}{}, closer than {gap:.3e} m{}; narrow the region (`droplet.fine_region`), widen or lengthen the domain, or use fewer levels",
+                            r.level,
+                            names[k],
+                            if upper { "+" } else { "-" },
+                            if axes.contains(&k) {
+                                " (two coarsest supports)"
+                            } else {
+                                " (its outer ramp and a coarsest support): a box cannot slide along a wall, whose particles keep the level they were laid at"
+                            }
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     pub(super) fn validate(&self, c: &Case) -> Result<(), String> {
@@ -203,7 +313,7 @@ impl Refinement {
                 }
             }
         }
-        Ok(())
+        self.validate_follow(c)
     }
 }
 

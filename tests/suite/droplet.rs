@@ -564,6 +564,88 @@ fn sweep_stops_on_sigint_and_continues() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `droplet.follow`: the boxes move with the liquid's centroid along the
+/// stream (exactly its displacement, nothing across it), and the run stops
+/// where a box would come within two coarsest supports of the outlet; a box
+/// that reaches the channel's walls cannot follow (issue 20).
+#[test]
+fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
+    let text = fuel_drop_2d_text(10.0, 12.0, 2e-5, 1.0);
+    let sets = |extra: &[&str]| -> Vec<String> {
+        [
+            "droplet.channel_height=8.3",
+            "droplet.channel_length=20.0",
+            "droplet.position=9.0",
+        ]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let case = Case::parse(
+        &text,
+        "d.toml",
+        &sets(&["droplet.levels=2", "droplet.follow=true"]),
+    )
+    .unwrap()
+    .resolve();
+    assert_eq!(
+        case.refinement.as_ref().unwrap().follow.as_deref(),
+        Some("x")
+    );
+    assert!(case.to_toml().contains("follow = \"x\""));
+    let mut sim = build::simulation::<2>(&case, "d.toml").unwrap();
+    let d0 = 57e-6;
+    let r = sim.refiner.as_mut().unwrap();
+    let base = r.boxes[0].clone();
+    // the liquid moved by 0.3 d0 along and 0.1 d0 across the stream
+    let mut p = sim.p.clone();
+    for i in 0..p.n_owned {
+        if p.phase[i] == 1 {
+            p.x[i][0] += 0.3 * d0;
+            p.x[i][1] += 0.1 * d0;
+        }
+    }
+    r.follow(&p).unwrap();
+    let b = &r.boxes[0];
+    for (moved, was, by) in [
+        (b.lo[0], base.lo[0], 0.3 * d0),
+        (b.hi[0], base.hi[0], 0.3 * d0),
+        (b.lo[1], base.lo[1], 0.0),
+        (b.hi[1], base.hi[1], 0.0),
+    ] {
+        assert!(
+            (moved - was - by).abs() < 1e-9 * d0,
+            "{moved} against {was} + {by}"
+        );
+    }
+    // 9 d0 on, the box passes the outlet's gap
+    for i in 0..p.n_owned {
+        if p.phase[i] == 1 {
+            p.x[i][0] += 9.0 * d0;
+        }
+    }
+    let at = r.follow(&p).unwrap_err();
+    assert_eq!((at.level, at.axis, at.upper), (0, 0, true));
+    // three levels: the box of level 1 reaches the walls
+    let e = refusal(
+        &text,
+        &sets(&["droplet.levels=3", "droplet.follow=true"])
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>(),
+    );
+    assert!(e.contains("refinement.follow") && e.contains("wall"), "{e}");
+    let e = refusal(
+        &text,
+        &sets(&["droplet.follow=true"])
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>(),
+    );
+    assert!(e.contains("droplet.follow"), "{e}");
+}
+
 #[test]
 fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
     // issue 20: `droplet.levels` writes the [refinement] table. 2D, 12 per

@@ -352,6 +352,72 @@ hi = [1.5, 0.5]
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// A run whose boxes follow a moving drop resumes bit for bit: the boxes
+/// are set from the particles at each step, so the checkpoint needs no
+/// more (issue 20, `refinement.follow`).
+#[test]
+fn interrupted_and_resumed_run_with_following_levels_is_byte_identical() {
+    let dir = tmp("follow-case");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("follow.toml");
+    std::fs::write(
+        &case,
+        r#"[case]
+name = "follow"
+dim = 2
+end_time = 0.5
+frame_interval = 0.25
+history_interval = 0.005
+checkpoint_interval = 0.05
+checkpoints_kept = 10
+[domain]
+lo = [0.0, 0.0]
+hi = [2.2, 1.5]
+[resolution]
+dx = 0.025
+[numerics]
+velocity_scale = 1.0
+[[fluid]]
+name = "air"
+density = 1.0
+viscosity = 0.01
+[[fluid]]
+name = "oil"
+density = 10.0
+viscosity = 0.05
+[surface_tension]
+"air-oil" = 0.01
+[initial]
+fluid = "air"
+[[region]]
+fluid = "oil"
+shape = "sphere"
+center = [1.05, 0.75]
+radius = 0.1
+velocity = [0.2, 0.0]
+[[wall]]
+face = "x-"
+[[wall]]
+face = "x+"
+[[wall]]
+face = "y-"
+[[wall]]
+face = "y+"
+[refinement]
+levels = 2
+transition = 2.0
+follow = "x"
+[[refinement.region]]
+level = 0
+lo = [0.45, 0.25]
+hi = [1.65, 1.25]
+"#,
+    )
+    .unwrap();
+    interrupt_and_resume(&[case.display().to_string()], "follow");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// xorshift64* for the kill moments (deterministic).
 fn rng(s: &mut u64) -> u64 {
     *s ^= *s >> 12;
