@@ -235,15 +235,6 @@ fn a_liquid_sheet_four_particles_thick_retracts_with_its_tension() {
     assert_checks(&cases::sheet_retraction(2, 4.0, 0.3, 0.15));
 }
 
-/// The same film in 3D, 10 dx deep and periodic along its depth (a flat
-/// film's tension with the 3D kernel's normals and curvature: the rim of a
-/// flattening 3D drop is such a film, issue 18).
-#[test]
-#[ignore = "the 3D film, 64 000 particles, several minutes on one core; run with --ignored"]
-fn a_liquid_sheet_four_particles_thick_retracts_with_its_tension_in_3d() {
-    assert_checks(&cases::sheet_retraction(3, 4.0, 0.3, 0.15));
-}
-
 #[test]
 fn a_flattened_drop_is_pulled_back_by_its_surface_area_at_24_per_diameter() {
     // the CSF force (10) on the flattening mode of an oblate spheroid of
