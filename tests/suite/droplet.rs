@@ -564,6 +564,20 @@ fn sweep_stops_on_sigint_and_continues() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The 2D fuel channel of the level tests, 8.3 d0 high and 20 long with
+/// the drop at 9 d0, with `extra` settings.
+fn long_channel(extra: &[&str]) -> Vec<String> {
+    [
+        "droplet.channel_height=8.3",
+        "droplet.channel_length=20.0",
+        "droplet.position=9.0",
+    ]
+    .iter()
+    .chain(extra)
+    .map(|s| s.to_string())
+    .collect()
+}
+
 /// `droplet.follow`: the boxes move with the liquid's centroid along the
 /// stream (exactly its displacement, nothing across it), and the run stops
 /// where a box would come within two coarsest supports of the outlet; a box
@@ -571,17 +585,7 @@ fn sweep_stops_on_sigint_and_continues() {
 #[test]
 fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
     let text = fuel_drop_2d_text(10.0, 12.0, 2e-5, 1.0);
-    let sets = |extra: &[&str]| -> Vec<String> {
-        [
-            "droplet.channel_height=8.3",
-            "droplet.channel_length=20.0",
-            "droplet.position=9.0",
-        ]
-        .iter()
-        .chain(extra)
-        .map(|s| s.to_string())
-        .collect()
-    };
+    let sets = long_channel;
     let case = Case::parse(
         &text,
         "d.toml",
@@ -652,17 +656,7 @@ fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
     // d0 (h = d0/6), a channel 8.3 d0 high and 20 long, the drop at 9 d0
     // (the box of level 1 reaches 5.7 d0 upstream of it).
     let text = fuel_drop_2d_text(10.0, 12.0, 2e-5, 1.0);
-    let sets = |extra: &[&str]| -> Vec<String> {
-        [
-            "droplet.channel_height=8.3",
-            "droplet.channel_length=20.0",
-            "droplet.position=9.0",
-        ]
-        .iter()
-        .chain(extra)
-        .map(|s| s.to_string())
-        .collect()
-    };
+    let sets = long_channel;
     let case = Case::parse(&text, "d.toml", &sets(&["droplet.levels=3"]))
         .unwrap()
         .resolve();
