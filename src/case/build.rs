@@ -774,16 +774,7 @@ pub fn simulation<const D: usize>(c: &Resolved, file: &str) -> Result<Simulation
             ));
         }
         let mut refiner = r.refiner::<D>(c);
-        if let Some(axes) = r.follow_axes::<D>() {
-            let gap = r.follow_gap(c);
-            refiner.follow = Some(crate::refine::Follow {
-                axes,
-                base: refiner.boxes.clone(),
-                origin: refiner.centroid(&sim.p),
-                lo_limit: std::array::from_fn(|k| c.domain.lo[k] + gap),
-                hi_limit: std::array::from_fn(|k| c.domain.hi[k] - gap),
-            });
-        }
+        refiner.follow = r.follower(c, &refiner, refiner.centroid(&sim.p));
         if let Some((i, depth)) = refiner.outside_fine(&sim.p) {
             let name = &c.fluid[sim.p.phase[i] as usize].name;
             return Err(err(format!(

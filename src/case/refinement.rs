@@ -117,17 +117,30 @@ impl Refinement {
         }
     }
 
-    /// The followed axes (`follow`) as flags.
-    pub fn follow_axes<const D: usize>(&self) -> Option<[bool; D]> {
-        self.follow
-            .as_deref()
-            .map(|s| std::array::from_fn(|k| s.contains(["x", "y", "z"][k])))
+    /// With `follow`: what `refiner`'s boxes need to follow the other
+    /// fluids from their centroid `origin`, each box kept two coarsest
+    /// supports from the domain's faces along a followed axis, as from an
+    /// open face ([`open_gap`]).
+    pub fn follower<const D: usize>(
+        &self,
+        c: &Case,
+        refiner: &crate::refine::Refiner<D>,
+        origin: [f64; D],
+    ) -> Option<crate::refine::Follow<D>> {
+        let axes = self.follow.as_deref()?;
+        let gap = self.face_gap(c);
+        Some(crate::refine::Follow {
+            axes: std::array::from_fn(|k| axes.contains(["x", "y", "z"][k])),
+            base: refiner.boxes.clone(),
+            origin,
+            lo_limit: std::array::from_fn(|k| c.domain.lo[k] + gap),
+            hi_limit: std::array::from_fn(|k| c.domain.hi[k] - gap),
+        })
     }
 
-    /// How far a following box keeps from the domain's faces along a
-    /// followed axis: two coarsest supports, as from an open face
-    /// ([`open_gap`]).
-    pub fn follow_gap(&self, c: &Case) -> f64 {
+    /// How far a finer box keeps from an open face, and a following one
+    /// from the domain's faces along a followed axis: [`open_gap`].
+    fn face_gap(&self, c: &Case) -> f64 {
         let coarse = c.dx() * (1u32 << (self.levels - 1)) as f64;
         open_gap(c.kernel(), c.h_over_dx(), coarse)
     }
@@ -178,7 +191,7 @@ impl Refinement {
                     .into(),
             );
         }
-        let gap_along = self.follow_gap(c);
+        let gap_along = self.face_gap(c);
         // across the followed axes a box keeps its outer ramp and one
         // coarsest support from a wall, so that only coarsest particles
         // meet it, as its wall particles are
@@ -293,8 +306,7 @@ impl Refinement {
             // an open face lies in the coarsest level, two of its kernel
             // supports from any finer box (its markers average the fluid
             // within one support)
-            let hf = c.h_over_dx();
-            let gap = open_gap(c.kernel(), hf, coarse);
+            let gap = self.face_gap(c);
             for o in &c.open {
                 let Some((axis, upper)) = super::parse_face(&o.face) else {
                     continue;

@@ -186,17 +186,16 @@ impl Resolved {
             f.gamma.get_or_insert(defaults::GAMMA);
         }
         let initial_velocity = c.initial.velocity.get_or_insert(vec![0.0; d]).clone();
-        let numerics = Numerics::of(&c);
+        let (numerics, sound_speeds) = Numerics::of(&c);
         let fluids: Vec<FluidLaw> = c
             .fluid
             .iter()
             .enumerate()
             .map(|(a, f)| FluidLaw {
-                sound_speed: f.sound_speed.unwrap_or(numerics.sound_speeds[a]),
+                sound_speed: f.sound_speed.unwrap_or(sound_speeds[a]),
                 gamma: f.gamma.unwrap_or(defaults::GAMMA),
             })
             .collect();
-        let numerics = numerics.values;
         numerics.write_into(&mut c);
         for (f, law) in c.fluid.iter_mut().zip(&fluids) {
             f.sound_speed = Some(law.sound_speed);
@@ -215,16 +214,11 @@ impl Resolved {
     }
 }
 
-/// [`Numerics`] and the derived sound speeds.
-struct Derived {
-    values: Numerics,
-    sound_speeds: Vec<f64>,
-}
-
 impl Numerics {
     /// The defaults of a case (one whose non-numerics keys are filled: the
-    /// sound-speed rule reads the initial and inlet velocities).
-    fn of(c: &Case) -> Derived {
+    /// sound-speed rule reads the initial and inlet velocities), and each
+    /// fluid's sound speed by that rule.
+    fn of(c: &Case) -> (Numerics, Vec<f64>) {
         let n = &c.numerics;
         let kind = c.kernel();
         let levels = c.refinement.is_some();
@@ -292,10 +286,7 @@ impl Numerics {
             .enumerate()
             .map(|(a, f)| scales.sound_speed(a, f.density))
             .collect();
-        Derived {
-            values,
-            sound_speeds,
-        }
+        (values, sound_speeds)
     }
 
     /// Writes the values into the case's optional keys, for case.toml.

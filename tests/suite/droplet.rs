@@ -7,7 +7,11 @@ use dropsph::verify::droplet::{fuel_drop_2d_text, run_droplet_2d};
 
 fn refusal(text: &str, sets: &[&str]) -> String {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    match Case::parse(text, "d.toml", &sets) {
+    refusal_of(text, &sets)
+}
+
+fn refusal_of(text: &str, sets: &[String]) -> String {
+    match Case::parse(text, "d.toml", sets) {
         Ok(_) => panic!("accepted {sets:?}"),
         Err(e) => e.to_string(),
     }
@@ -632,21 +636,9 @@ fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
     let at = r.follow(&p).unwrap_err();
     assert_eq!((at.level, at.axis, at.upper), (0, 0, true));
     // three levels: the box of level 1 reaches the walls
-    let e = refusal(
-        &text,
-        &sets(&["droplet.levels=3", "droplet.follow=true"])
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>(),
-    );
+    let e = refusal_of(&text, &sets(&["droplet.levels=3", "droplet.follow=true"]));
     assert!(e.contains("refinement.follow") && e.contains("wall"), "{e}");
-    let e = refusal(
-        &text,
-        &sets(&["droplet.follow=true"])
-            .iter()
-            .map(|s| s.as_str())
-            .collect::<Vec<_>>(),
-    );
+    let e = refusal_of(&text, &sets(&["droplet.follow=true"]));
     assert!(e.contains("droplet.follow"), "{e}");
 }
 
@@ -692,11 +684,7 @@ fn droplet_levels_write_nested_boxes_that_hold_the_drop() {
     );
     assert!((0..sim.p.n_owned).all(|i| sim.p.phase[i] == 0 || sim.p.level[i] == 0));
     // the drop at 3 d0: the boxes come too close to the inlet
-    let refused = |extra: &[&str]| {
-        let all = sets(extra);
-        let all: Vec<&str> = all.iter().map(|s| s.as_str()).collect();
-        refusal(&text, &all)
-    };
+    let refused = |extra: &[&str]| refusal_of(&text, &sets(extra));
     let e = refused(&["droplet.levels=3", "droplet.position=3.0"]);
     assert!(
         e.contains("droplet.fine_region") && e.contains("inlet"),
