@@ -52,10 +52,13 @@
 //!   named axes, continuously: [`Refiner::follow`] sets them at each step
 //!   after the drift, before the h factors, from the state then, so a
 //!   resumed run recomputes them from its checkpoint and stays bit-exact.
-//!   A box may not come within two coarsest supports of an open face or a
-//!   wall along a followed axis (the run stops and says so); boxes that
-//!   reach a wall across the followed axes are refused by the case
-//!   (its wall particles keep the level they were laid at).
+//!   A box that reaches a wall across the followed axes stays where it is
+//!   (the wall's particles keep the level they were laid at), and the
+//!   finer boxes inside it follow within it, keeping its nesting gap
+//!   ([`crate::case::refinement::nest_gap`]); the others keep two coarsest
+//!   supports from the domain's faces along a followed axis. A box at its
+//!   limit waits there; should the drop then leave level 0's margin, the
+//!   run stops as with fixed boxes ([`Refiner::outside_fine`]).
 
 use crate::particles::{FLUID, Particles};
 
@@ -110,17 +113,14 @@ pub struct Follow<const D: usize> {
     pub base: Vec<LevelBox<D>>,
     /// The followed fluids' centroid at the build.
     pub origin: [f64; D],
-    /// No box face may pass these along a followed axis.
-    pub lo_limit: [f64; D],
-    pub hi_limit: [f64; D],
-}
-
-/// A following box that reached its limit (see [`Refiner::follow`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AtLimit {
-    pub level: usize,
-    pub axis: usize,
-    pub upper: bool,
+    /// Per box: whether it moves (a box that reaches a wall across the
+    /// followed axes stays, its wall particles keeping their level).
+    pub moves: Vec<bool>,
+    /// Per box: its faces may not pass these along a followed axis (the
+    /// domain's faces less two coarsest supports, or a fixed coarser box's
+    /// faces less its nesting gap).
+    pub lo_limit: Vec<[f64; D]>,
+    pub hi_limit: Vec<[f64; D]>,
 }
 
 /// What one [`Refiner::apply`] did.
@@ -335,39 +335,27 @@ impl<const D: usize> Refiner<D> {
         c
     }
 
-    /// With [`Follow`]: moves every box by the followed fluids' centroid's
-    /// displacement from its origin along the followed axes; Err where a
-    /// box passed its limit (the boxes are moved all the same).
-    pub fn follow(&mut self, p: &Particles<D>) -> Result<(), AtLimit> {
+    /// With [`Follow`]: moves every box that follows by the followed
+    /// fluids' centroid's displacement from its origin along the followed
+    /// axes, each held within its limits (a box at its limit waits there;
+    /// the liquid's margin inside level 0 is checked at every rebuild,
+    /// [`Self::outside_fine`]).
+    pub fn follow(&mut self, p: &Particles<D>) {
         let Some(f) = &self.follow else {
-            return Ok(());
+            return;
         };
         let c = self.centroid(p);
-        let shift: [f64; D] =
-            std::array::from_fn(|k| if f.axes[k] { c[k] - f.origin[k] } else { 0.0 });
-        for (b, base) in self.boxes.iter_mut().zip(&f.base) {
-            for k in 0..D {
-                b.lo[k] = base.lo[k] + shift[k];
-                b.hi[k] = base.hi[k] + shift[k];
+        for (i, (b, base)) in self.boxes.iter_mut().zip(&f.base).enumerate() {
+            if !f.moves[i] {
+                continue;
             }
-        }
-        for b in &self.boxes {
             for k in (0..D).filter(|&k| f.axes[k]) {
-                for (upper, past) in [
-                    (false, b.lo[k] < f.lo_limit[k]),
-                    (true, b.hi[k] > f.hi_limit[k]),
-                ] {
-                    if past {
-                        return Err(AtLimit {
-                            level: b.level,
-                            axis: k,
-                            upper,
-                        });
-                    }
-                }
+                let room = (f.lo_limit[i][k] - base.lo[k], f.hi_limit[i][k] - base.hi[k]);
+                let shift = (c[k] - f.origin[k]).clamp(room.0.min(0.0), room.1.max(0.0));
+                b.lo[k] = base.lo[k] + shift;
+                b.hi[k] = base.hi[k] + shift;
             }
         }
-        Ok(())
     }
 
     /// Re-sets every owned fluid particle's h factor from its position

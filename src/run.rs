@@ -926,9 +926,7 @@ fn diverged<const D: usize>(
     // the regions of the levels are not `case.*` or `numerics.*`: a resume
     // cannot change them
     let next = if matches!(e, crate::sim::SimError::LeftFineLevel { .. }) {
-        "run the case again with a larger region of level 0 (`droplet.fine_region` or `refinement.region`)".to_string()
-    } else if matches!(e, crate::sim::SimError::RegionAtLimit { .. }) {
-        "run the case again with a longer channel (`droplet.channel_length`), the drop farther from that face (`droplet.position`) or a smaller region".to_string()
+        "run the case again with a larger region of level 0 (`droplet.fine_region` or `refinement.region`; with following boxes, a longer channel, the drop farther from the outlet or more room in the fixed box, `droplet.drift`)".to_string()
     } else {
         format!(
             "to continue from it with other numerics: dropsph run --resume {} --set numerics.cfl=<smaller>",

@@ -56,15 +56,6 @@ pub enum SimError {
         depth: f64,
         margin: f64,
     },
-    #[error(
-        "the box of level {level}, following the drop (`refinement.follow`), came within two coarsest supports of the domain's face {face} at t = {t:e} (step {step}): the inlet, outlet or wall there would meet a finer level"
-    )]
-    RegionAtLimit {
-        t: f64,
-        step: u64,
-        level: usize,
-        face: String,
-    },
 }
 
 /// Whole-system diagnostics, one sample.
@@ -226,18 +217,7 @@ impl<const D: usize> Simulation<D> {
         }
         self.open.transfer(&mut self.p, self.t + dt, dt);
         if let Some(r) = &mut self.refiner {
-            if let Err(at) = r.follow(&self.p) {
-                return Err(SimError::RegionAtLimit {
-                    t: self.t + dt,
-                    step: self.step,
-                    level: at.level,
-                    face: format!(
-                        "{}{}",
-                        ["x", "y", "z"][at.axis],
-                        if at.upper { "+" } else { "-" }
-                    ),
-                });
-            }
+            r.follow(&self.p);
             r.set_h(&mut self.p);
         }
         let mut decision = self.search.check(&self.p, dt);

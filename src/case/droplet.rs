@@ -39,8 +39,10 @@
 //!   (`numerics.density = "continuity-gas"`, the default with levels and
 //!   two fluids, and for every 3D drop; `physics::density`).
 //!   `follow = true` moves the boxes with the drop along the stream
-//!   (`refinement.follow = "x"`, [`crate::refine`]); a box that reaches
-//!   the channel's walls cannot, and the case says so.
+//!   (`refinement.follow = "x"`, [`crate::refine`]; `fine_region` then
+//!   defaults to [`FOLLOW_FINE_REGION`]); a box that reaches the channel's
+//!   walls stays fixed, lengthened downstream by `drift`, and the finer
+//!   ones follow inside it.
 //!
 //! Any of `[domain]`, `[[wall]]`, `[[open]]`, `[[region]]`, `[resolution]`,
 //! `[initial]`, `[refinement]` and `case.end_time` given explicitly is kept
@@ -117,6 +119,11 @@ pub struct DropletSpec {
     /// false; written as `refinement.follow = "x"`, see [`crate::refine`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub follow: Option<bool>,
+    /// With `follow`: how far downstream, in d0, the following boxes may
+    /// move inside the boxes that reach the channel's walls (those stay
+    /// fixed and are lengthened by it; default [`DRIFT`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift: Option<f64>,
 }
 
 /// Default `droplet.fine_region`: the drop flattens against the flow (its
@@ -125,6 +132,15 @@ pub struct DropletSpec {
 /// `docs/results/3d-fuel-we10-convergence`), and widens to a cross-stream
 /// extent of about 2 d0 before its rim tears.
 pub const FINE_REGION: [f64; 3] = [0.6, 1.6, 1.2];
+
+/// Default `droplet.fine_region` with `follow`: the box moves with the
+/// drop's centroid, so downstream it needs only the drop's rear half
+/// (d_str/2 ≤ 0.5 d0) and room for the particles its rim sheds.
+pub const FOLLOW_FINE_REGION: [f64; 3] = [0.6, 0.8, 1.2];
+
+/// Default `droplet.drift`: the drift of [`FINE_REGION`], 1.4 d0 in 1.6
+/// t* (We 10, fuel).
+pub const DRIFT: f64 = 1.4;
 
 /// A second liquid inside the drop.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -167,6 +183,7 @@ impl DropletSpec {
     pub fn fine_region(&self) -> [f64; 3] {
         match self.fine_region.as_deref() {
             Some([a, b, c]) => [*a, *b, *c],
+            _ if self.follow == Some(true) => FOLLOW_FINE_REGION,
             _ => FINE_REGION,
         }
     }
@@ -274,6 +291,16 @@ impl DropletSpec {
             return Err(
                 "key `droplet.follow`: only used with `droplet.levels` of 2 or more".into(),
             );
+        }
+        if let Some(v) = self.drift {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "key `droplet.drift`: how far downstream the following boxes may move, in d0, at least 0 (got {v})"
+                ));
+            }
+            if self.follow != Some(true) {
+                return Err("key `droplet.drift`: only used with `droplet.follow = true`".into());
+            }
         }
         if let Some(f) = &self.fine_region {
             if f.len() != 3 || f.iter().any(|v| !(v.is_finite() && *v >= 0.5)) {
@@ -626,7 +653,10 @@ fn channel(spec: &DropletSpec, mirrored: &[usize]) -> (f64, f64) {
 /// 2^(l−1)`, and its own inner ramp and two of its supports, `(f T + 4) h
 /// 2^l`; every face is rounded outwards to the coarsest lattice and kept
 /// two coarsest supports from the inlet and the outlet. Faces beyond the channel's
-/// walls or symmetry planes lie on them.
+/// walls or symmetry planes lie on them. With `follow`, the first box that
+/// reaches a wall stays fixed ([`super::refinement::wall_gap`]) and is
+/// lengthened downstream by `drift`, for the finer boxes to follow the drop
+/// inside it.
 fn refinement_table(
     spec: &DropletSpec,
     dim: usize,
@@ -643,39 +673,76 @@ fn refinement_table(
     let inside = spec.ramp_inside.unwrap_or(super::refinement::RAMP_INSIDE);
     let [up, down, across] = spec.fine_region().map(|v| v * spec.d0);
     let gap = super::refinement::open_gap(crate::kernel::KernelKind::Wendland, h_over_dx, coarse);
-    let mut blo: Vec<f64> = (0..dim)
-        .map(|k| centre[k] - if k == 0 { up } else { across })
-        .collect();
-    let mut bhi: Vec<f64> = (0..dim)
-        .map(|k| centre[k] + if k == 0 { down } else { across })
-        .collect();
+    // the boxes, finest first, each grown from the one before by its
+    // nesting gap and snapped outwards; the box of level `drift_at` also
+    // lengthened downstream by `drift`
+    let lay = |drift_at: Option<usize>| -> Vec<super::refinement::LevelRegion> {
+        let mut blo: Vec<f64> = (0..dim)
+            .map(|k| centre[k] - if k == 0 { up } else { across })
+            .collect();
+        let mut bhi: Vec<f64> = (0..dim)
+            .map(|k| centre[k] + if k == 0 { down } else { across })
+            .collect();
+        let mut out = Vec::new();
+        for level in 0..levels - 1 {
+            let grow = super::refinement::nest_gap(tr, inside, h, level);
+            let extra = if drift_at == Some(level) {
+                spec.drift.unwrap_or(DRIFT) * spec.d0
+            } else {
+                0.0
+            };
+            for k in 0..dim {
+                let more = if k == 0 { extra } else { 0.0 };
+                let snap_lo = ((blo[k] - grow - lo[k]) / coarse).floor() * coarse + lo[k];
+                let snap_hi = ((bhi[k] + grow + more - lo[k]) / coarse).ceil() * coarse + lo[k];
+                blo[k] = snap_lo.max(lo[k]);
+                bhi[k] = snap_hi.min(hi[k]);
+            }
+            out.push(super::refinement::LevelRegion {
+                level,
+                lo: blo.clone(),
+                hi: bhi.clone(),
+            });
+        }
+        out
+    };
+    let mut boxes = lay(None);
+    if spec.follow == Some(true) {
+        // the finest box that stays fixed (it reaches a wall) holds the
+        // drift of the finer ones, which follow the drop inside it
+        let mirrored = spec.mirrored_axes(dim);
+        let walls: Vec<(usize, bool)> = (1..dim)
+            .flat_map(|k| [(k, false), (k, true)])
+            .filter(|&(k, upper)| upper || !mirrored.contains(&k))
+            .collect();
+        let fixed = super::refinement::fixed_boxes(&boxes, &walls, lo, hi, levels, |l, wl| {
+            super::refinement::wall_gap(crate::kernel::KernelKind::Wendland, h, tr, inside, l, wl)
+        });
+        if let Some(l) = (0..boxes.len()).find(|&i| fixed[i]) {
+            boxes = lay(Some(boxes[l].level));
+        }
+    }
     let mut regions = Vec::new();
-    for level in 0..levels - 1 {
-        // this level's inner ramp and two supports, and the outer part of
-        // the finer level's ramp
-        let mut grow = crate::refine::reach(inside * tr, h) * (1u32 << level) as f64;
-        if level >= 1 {
-            grow += (1.0 - inside) * tr * h * (1u32 << (level - 1)) as f64;
-        }
-        for k in 0..dim {
-            let snap_lo = ((blo[k] - grow - lo[k]) / coarse).floor() * coarse + lo[k];
-            let snap_hi = ((bhi[k] + grow - lo[k]) / coarse).ceil() * coarse + lo[k];
-            blo[k] = snap_lo.max(lo[k]);
-            bhi[k] = snap_hi.min(hi[k]);
-        }
+    for b in &boxes {
         let (x_lo, x_hi) = (lo[0] + gap, hi[0] - gap);
-        if blo[0] < x_lo - 1e-9 * coarse || bhi[0] > x_hi + 1e-9 * coarse {
+        if b.lo[0] < x_lo - 1e-9 * coarse || b.hi[0] > x_hi + 1e-9 * coarse {
             return Err(format!(
-                "key `droplet.fine_region`: the box of level {level} ({:.2} to {:.2} d0 along the channel) comes within two supports of the coarsest level ({:.2} d0) of the inlet or the outlet; lengthen the channel (`droplet.channel_length`), move the drop (`droplet.position`) or narrow the region",
-                blo[0] / spec.d0,
-                bhi[0] / spec.d0,
-                gap / spec.d0
+                "key `droplet.fine_region`: the box of level {} ({:.2} to {:.2} d0 along the channel) comes within two supports of the coarsest level ({:.2} d0) of the inlet or the outlet; lengthen the channel (`droplet.channel_length`), move the drop (`droplet.position`){} or narrow the region",
+                b.level,
+                b.lo[0] / spec.d0,
+                b.hi[0] / spec.d0,
+                gap / spec.d0,
+                if spec.follow == Some(true) {
+                    ", give the following boxes less room (`droplet.drift`)"
+                } else {
+                    ""
+                }
             ));
         }
         regions.push(table(vec![
-            ("level", toml::Value::Integer(level as i64)),
-            ("lo", arr(&blo)),
-            ("hi", arr(&bhi)),
+            ("level", toml::Value::Integer(b.level as i64)),
+            ("lo", arr(&b.lo)),
+            ("hi", arr(&b.hi)),
         ]));
     }
     let mut t = table(vec![

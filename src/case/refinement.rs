@@ -25,8 +25,10 @@
 //! lie inside one level's box (its wall particles take the lattice of the
 //! level where they are); an inlet or outlet face lies in the coarsest
 //! level, two of its kernel supports from every finer box. `follow = "x"`
-//! moves every box with the centroid of the fluids other than the gas along
-//! x ([`crate::refine`], "Following"; validated by `validate_follow`).
+//! moves the boxes with the centroid of the fluids other than the gas
+//! along x; a box that reaches a wall across stays fixed and the finer
+//! ones follow inside it ([`crate::refine`], "Following"; planned and
+//! validated by `follow_plan`).
 
 use super::Case;
 use crate::physics::levels::MAX_LEVELS;
@@ -79,6 +81,86 @@ pub fn open_gap(kernel: crate::kernel::KernelKind, h_over_dx: f64, coarse: f64) 
     2.0 * kernel.support_factor() * h_over_dx * coarse
 }
 
+/// How far the box of level `level` reaches beyond what it holds: its
+/// inner ramp and two of its supports, `(f T + 4) h 2^l`, and, from level 1
+/// on, the outer part of the finer level's ramp, `(1 − f) T h 2^(l−1)`
+/// (T = `transition`, f = `ramp_inside`, h level 0's). Level 0's is the
+/// liquid's margin ([`crate::refine::Refiner::fine_margin`]); the droplet
+/// nests its boxes by it, and a box that follows keeps it inside a fixed
+/// coarser one.
+pub fn nest_gap(transition: f64, ramp_inside: f64, h: f64, level: usize) -> f64 {
+    let mut g = crate::refine::reach(ramp_inside * transition, h) * (1u32 << level) as f64;
+    if level >= 1 {
+        g += (1.0 - ramp_inside) * transition * h * (1u32 << (level - 1)) as f64;
+    }
+    g
+}
+
+/// How far a box of `level` keeps from a face wall across the followed
+/// axes if it is to follow: its outer ramp, `(1 − f) T h 2^l`, and one
+/// kernel support at the level of the wall's particles there,
+/// `wall_level`, so that only particles of that level meet the wall (its
+/// particles keep the level they were laid at); a box closer stays fixed.
+pub fn wall_gap(
+    kernel: crate::kernel::KernelKind,
+    h: f64,
+    transition: f64,
+    ramp_inside: f64,
+    level: usize,
+    wall_level: usize,
+) -> f64 {
+    let support = kernel.support_factor() * h * (1u32 << wall_level) as f64;
+    (1.0 - ramp_inside) * transition * h * (1u32 << level) as f64 + support
+}
+
+/// Which boxes stay fixed when the others follow: from the coarsest level
+/// to the finest, a box within `gap(level, wall_level)` ([`wall_gap`]) of
+/// one of `walls` (axis, upper face), where `wall_level` is the finest
+/// fixed coarser box overlapping it (the wall's particles under it are of
+/// that level) or the coarsest level, `levels − 1`.
+pub fn fixed_boxes(
+    regions: &[LevelRegion],
+    walls: &[(usize, bool)],
+    dom_lo: &[f64],
+    dom_hi: &[f64],
+    levels: usize,
+    gap: impl Fn(usize, usize) -> f64,
+) -> Vec<bool> {
+    let mut order: Vec<usize> = (0..regions.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(regions[i].level));
+    let mut fixed = vec![false; regions.len()];
+    for &i in &order {
+        let r = &regions[i];
+        let wall_level = (0..regions.len())
+            .filter(|&j| fixed[j] && regions[j].level > r.level && overlap(r, &regions[j]))
+            .map(|j| regions[j].level)
+            .min()
+            .unwrap_or(levels - 1);
+        let g = gap(r.level, wall_level) * (1.0 - 1e-9);
+        fixed[i] = walls.iter().any(|&(k, upper)| {
+            if upper {
+                dom_hi[k] - r.hi[k] < g
+            } else {
+                r.lo[k] - dom_lo[k] < g
+            }
+        });
+    }
+    fixed
+}
+
+/// Whether two boxes overlap (open intervals along every axis).
+fn overlap(a: &LevelRegion, b: &LevelRegion) -> bool {
+    (0..a.lo.len()).all(|k| a.lo[k] < b.hi[k] && b.lo[k] < a.hi[k])
+}
+
+/// Which boxes follow and how far ([`Refinement::follow_plan`]).
+struct FollowPlan {
+    axes: Vec<usize>,
+    /// Per box: None where it stays fixed, else the interval its faces
+    /// keep to along each axis.
+    boxes: Vec<Option<Vec<(f64, f64)>>>,
+}
+
 /// A box of one finer level.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -118,23 +200,38 @@ impl Refinement {
     }
 
     /// With `follow`: what `refiner`'s boxes need to follow the other
-    /// fluids from their centroid `origin`, each box kept two coarsest
-    /// supports from the domain's faces along a followed axis, as from an
-    /// open face ([`open_gap`]).
+    /// fluids from their centroid `origin` ([`Self::follow_plan`]).
     pub fn follower<const D: usize>(
         &self,
         c: &Case,
         refiner: &crate::refine::Refiner<D>,
         origin: [f64; D],
     ) -> Option<crate::refine::Follow<D>> {
-        let axes = self.follow.as_deref()?;
-        let gap = self.face_gap(c);
+        let plan = self.follow_plan(c).ok()??;
+        let limit = |lims: &[(f64, f64)], upper: bool| -> [f64; D] {
+            std::array::from_fn(|k| {
+                let (lo, hi) = lims[k];
+                if upper { hi } else { lo }
+            })
+        };
         Some(crate::refine::Follow {
-            axes: std::array::from_fn(|k| axes.contains(["x", "y", "z"][k])),
+            axes: std::array::from_fn(|k| plan.axes.contains(&k)),
             base: refiner.boxes.clone(),
             origin,
-            lo_limit: std::array::from_fn(|k| c.domain.lo[k] + gap),
-            hi_limit: std::array::from_fn(|k| c.domain.hi[k] - gap),
+            moves: plan.boxes.iter().map(|b| b.is_some()).collect(),
+            lo_limit: plan
+                .boxes
+                .iter()
+                .map(|b| {
+                    b.as_ref()
+                        .map_or([f64::NEG_INFINITY; D], |l| limit(l, false))
+                })
+                .collect(),
+            hi_limit: plan
+                .boxes
+                .iter()
+                .map(|b| b.as_ref().map_or([f64::INFINITY; D], |l| limit(l, true)))
+                .collect(),
         })
     }
 
@@ -145,15 +242,30 @@ impl Refinement {
         open_gap(c.kernel(), c.h_over_dx(), coarse)
     }
 
-    /// `follow`: known axes once each, not periodic or mirrored, the gas
-    /// by the continuity density (its particles' edge normals are laid at
-    /// the build, which only the summation density reads), no obstacle,
-    /// every box two coarsest supports from the domain's faces along a
-    /// followed axis and its outer ramp and one coarsest support from
-    /// every face wall across them.
-    fn validate_follow(&self, c: &Case) -> Result<(), String> {
+    /// [`wall_gap`] of this table's box of `level` at a wall of
+    /// `wall_level`.
+    fn wall_gap(&self, c: &Case, level: usize, wall_level: usize) -> f64 {
+        wall_gap(
+            c.kernel(),
+            c.h_over_dx() * c.dx(),
+            self.transition.unwrap_or(TRANSITION),
+            self.ramp_inside.unwrap_or(RAMP_INSIDE),
+            level,
+            wall_level,
+        )
+    }
+
+    /// `follow`'s plan: the followed axes and, per box, None where it stays
+    /// fixed ([`fixed_boxes`] with the face walls across the followed
+    /// axes) or the interval along each axis its faces must keep
+    /// to: [`Self::face_gap`] from the domain's faces and [`nest_gap`]
+    /// inside every fixed box of a coarser level that overlaps it (which
+    /// then bounds how far it may follow). Err names the key where the axes
+    /// are malformed, a moving box holds a fixed one, no box can move, or a
+    /// box lies past its limits at the start. Ok(None) without `follow`.
+    fn follow_plan(&self, c: &Case) -> Result<Option<FollowPlan>, String> {
         let Some(f) = self.follow.as_deref() else {
-            return Ok(());
+            return Ok(None);
         };
         let d = c.case.dim;
         let names = &["x", "y", "z"][..d];
@@ -168,9 +280,106 @@ impl Refinement {
             ));
         }
         let axes: Vec<usize> = (0..d).filter(|&k| f.contains(names[k])).collect();
+        let walls: Vec<(usize, bool)> = c
+            .wall
+            .iter()
+            .filter_map(|w| w.face())
+            .filter(|(k, _)| !axes.contains(k))
+            .collect();
+        let fixed = fixed_boxes(
+            &self.region,
+            &walls,
+            &c.domain.lo,
+            &c.domain.hi,
+            self.levels,
+            |l, wl| self.wall_gap(c, l, wl),
+        );
+        if fixed.iter().all(|&x| x) {
+            return Err(format!(
+                "key `refinement.follow`: every box of `refinement.region` lies within its outer ramp and one kernel support of a wall across the followed axes (at the level of the wall's particles there: {:.3e} m for level 0 at the coarsest), where it stays fixed (the wall's particles keep the level they were laid at), so none can follow; narrow the regions (`droplet.fine_region`) or widen the domain",
+                self.wall_gap(c, 0, self.levels - 1)
+            ));
+        }
+        let tr = self.transition.unwrap_or(TRANSITION);
+        let inside = self.ramp_inside.unwrap_or(RAMP_INSIDE);
+        let h = c.h_over_dx() * c.dx();
+        let gap_along = self.face_gap(c);
+        let mut boxes = Vec::new();
+        for (i, r) in self.region.iter().enumerate() {
+            if fixed[i] {
+                boxes.push(None);
+                continue;
+            }
+            let mut limits: Vec<(f64, f64)> = (0..d)
+                .map(|k| (c.domain.lo[k] + gap_along, c.domain.hi[k] - gap_along))
+                .collect();
+            let mut by = vec![[None, None]; d];
+            for (j, o) in self
+                .region
+                .iter()
+                .enumerate()
+                .filter(|&(j, o)| j != i && overlap(r, o))
+            {
+                if !fixed[j] {
+                    continue;
+                }
+                if o.level <= r.level {
+                    return Err(format!(
+                        "key `refinement.follow`: the box `refinement.region[{i}]` (level {}) would follow, but it overlaps the box `refinement.region[{j}]` (level {}), which reaches a wall and stays fixed; a box that follows cannot hold a fixed finer one",
+                        r.level, o.level
+                    ));
+                }
+                let g = nest_gap(tr, inside, h, o.level);
+                for &k in &axes {
+                    if o.lo[k] + g > limits[k].0 {
+                        limits[k].0 = o.lo[k] + g;
+                        by[k][0] = Some(o.level);
+                    }
+                    if o.hi[k] - g < limits[k].1 {
+                        limits[k].1 = o.hi[k] - g;
+                        by[k][1] = Some(o.level);
+                    }
+                }
+            }
+            for &k in &axes {
+                let tol = 1e-9 * gap_along;
+                for (upper, past) in [
+                    (false, r.lo[k] < limits[k].0 - tol),
+                    (true, r.hi[k] > limits[k].1 + tol),
+                ] {
+                    if past {
+                        let face = format!("{}{}", names[k], if upper { "+" } else { "-" });
+                        return Err(match by[k][usize::from(upper)] {
+                            None => format!(
+                                "key `refinement.follow`: the box `refinement.region[{i}]` (level {}) lies closer to the face {face} than two coarsest supports ({gap_along:.3e} m); narrow the region (`droplet.fine_region`), widen or lengthen the domain, or use fewer levels",
+                                r.level
+                            ),
+                            Some(l) => format!(
+                                "key `refinement.follow`: the box `refinement.region[{i}]` (level {}) would follow inside the fixed box of level {l} (it reaches a wall), but its face {face} lies closer to that box's than its ramps and two supports ({:.3e} m); enlarge the fixed box (`droplet.drift`) or narrow the finer one",
+                                r.level,
+                                nest_gap(tr, inside, h, l)
+                            ),
+                        });
+                    }
+                }
+            }
+            boxes.push(Some(limits));
+        }
+        Ok(Some(FollowPlan { axes, boxes }))
+    }
+
+    /// `follow`: known axes once each, not periodic or mirrored, the gas
+    /// by the continuity density (its particles' edge normals are laid at
+    /// the build, which only the summation density reads), no obstacle,
+    /// and the boxes' plan ([`Self::follow_plan`]) consistent.
+    fn validate_follow(&self, c: &Case) -> Result<(), String> {
+        let Some(plan) = self.follow_plan(c)? else {
+            return Ok(());
+        };
+        let names = ["x", "y", "z"];
         let periodic = c.periodic();
         let sym = c.symmetry_faces();
-        for &k in &axes {
+        for &k in &plan.axes {
             if periodic[k] || sym.iter().any(|&(a, _)| a == k) {
                 return Err(format!(
                     "key `refinement.follow`: axis {} is periodic or has a symmetry plane; the boxes can follow only along a bounded axis",
@@ -190,44 +399,6 @@ impl Refinement {
                 "key `refinement.follow`: not with an obstacle (`[[wall]]` without `face`): its wall particles keep the level they were laid at"
                     .into(),
             );
-        }
-        let gap_along = self.face_gap(c);
-        // across the followed axes a box keeps its outer ramp and one
-        // coarsest support from a wall, so that only coarsest particles
-        // meet it, as its wall particles are
-        let h = c.h_over_dx() * c.dx();
-        let support = c.kernel().support_factor() * h * (1u32 << (self.levels - 1)) as f64;
-        let outer = (1.0 - self.ramp_inside.unwrap_or(RAMP_INSIDE))
-            * self.transition.unwrap_or(TRANSITION)
-            * h;
-        for (i, r) in self.region.iter().enumerate() {
-            let wall_gap = outer * (1u32 << r.level) as f64 + support;
-            for k in 0..d {
-                for (upper, dist) in [
-                    (false, r.lo[k] - c.domain.lo[k]),
-                    (true, c.domain.hi[k] - r.hi[k]),
-                ] {
-                    let wall = c.wall.iter().any(|w| w.face() == Some((k, upper)));
-                    let gap = if axes.contains(&k) {
-                        gap_along
-                    } else {
-                        wall_gap
-                    };
-                    if (axes.contains(&k) || wall) && dist < gap * (1.0 - 1e-9) {
-                        return Err(format!(
-                            "key `refinement.follow`: the box `refinement.region[{i}]` (level {}) lies {dist:.3e} m from the face {}{}, closer than {gap:.3e} m{}; narrow the region (`droplet.fine_region`), widen or lengthen the domain, or use fewer levels",
-                            r.level,
-                            names[k],
-                            if upper { "+" } else { "-" },
-                            if axes.contains(&k) {
-                                " (two coarsest supports)"
-                            } else {
-                                " (its outer ramp and a coarsest support): a box cannot slide along a wall, whose particles keep the level they were laid at"
-                            }
-                        ));
-                    }
-                }
-            }
         }
         Ok(())
     }

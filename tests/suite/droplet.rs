@@ -583,13 +583,24 @@ fn long_channel(extra: &[&str]) -> Vec<String> {
 }
 
 /// `droplet.follow`: the boxes move with the liquid's centroid along the
-/// stream (exactly its displacement, nothing across it), and the run stops
-/// where a box would come within two coarsest supports of the outlet; a box
-/// that reaches the channel's walls cannot follow (issue 20).
+/// stream (exactly its displacement, nothing across it) and wait at two
+/// coarsest supports from the outlet; with three levels the box of level 1
+/// reaches the channel's walls, stays fixed, is lengthened by
+/// `droplet.drift`, and the box of level 0 follows inside it, keeping its
+/// nesting gap (issue 20).
 #[test]
 fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
     let text = fuel_drop_2d_text(10.0, 12.0, 2e-5, 1.0);
     let sets = long_channel;
+    let d0 = 57e-6;
+    let moved = |p: &mut dropsph::particles::Particles<2>, along: f64, across: f64| {
+        for i in 0..p.n_owned {
+            if p.phase[i] == 1 {
+                p.x[i][0] += along * d0;
+                p.x[i][1] += across * d0;
+            }
+        }
+    };
     let case = Case::parse(
         &text,
         "d.toml",
@@ -603,43 +614,90 @@ fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
     );
     assert!(case.to_toml().contains("follow = \"x\""));
     let mut sim = build::simulation::<2>(&case, "d.toml").unwrap();
-    let d0 = 57e-6;
     let r = sim.refiner.as_mut().unwrap();
     let base = r.boxes[0].clone();
     // the liquid moved by 0.3 d0 along and 0.1 d0 across the stream
     let mut p = sim.p.clone();
-    for i in 0..p.n_owned {
-        if p.phase[i] == 1 {
-            p.x[i][0] += 0.3 * d0;
-            p.x[i][1] += 0.1 * d0;
-        }
-    }
-    r.follow(&p).unwrap();
+    moved(&mut p, 0.3, 0.1);
+    r.follow(&p);
     let b = &r.boxes[0];
-    for (moved, was, by) in [
+    for (now, was, by) in [
         (b.lo[0], base.lo[0], 0.3 * d0),
         (b.hi[0], base.hi[0], 0.3 * d0),
         (b.lo[1], base.lo[1], 0.0),
         (b.hi[1], base.hi[1], 0.0),
     ] {
         assert!(
-            (moved - was - by).abs() < 1e-9 * d0,
-            "{moved} against {was} + {by}"
+            (now - was - by).abs() < 1e-9 * d0,
+            "{now} against {was} + {by}"
         );
     }
-    // 9 d0 on, the box passes the outlet's gap
-    for i in 0..p.n_owned {
-        if p.phase[i] == 1 {
-            p.x[i][0] += 9.0 * d0;
-        }
-    }
-    let at = r.follow(&p).unwrap_err();
-    assert_eq!((at.level, at.axis, at.upper), (0, 0, true));
-    // three levels: the box of level 1 reaches the walls
-    let e = refusal_of(&text, &sets(&["droplet.levels=3", "droplet.follow=true"]));
-    assert!(e.contains("refinement.follow") && e.contains("wall"), "{e}");
+    // 9 d0 on, the box waits two coarsest supports (2 × 4 dx at 2 dx =
+    // 4/3 d0) from the outlet
+    moved(&mut p, 9.0, 0.0);
+    r.follow(&p);
+    let outlet = case.domain.hi[0];
+    assert!(
+        ((outlet - r.boxes[0].hi[0]) / d0 - 4.0 / 3.0).abs() < 1e-9,
+        "{}",
+        (outlet - r.boxes[0].hi[0]) / d0
+    );
+    // three levels: level 1 reaches the walls (8.3 d0 across), stays and
+    // holds level 0's drift of 1.4 d0 (droplet.drift's default)
+    let three = |extra: &[&str]| {
+        let mut s = vec!["droplet.levels=3", "droplet.follow=true"];
+        s.extend(extra);
+        Case::parse(&text, "d.toml", &sets(&s)).unwrap().resolve()
+    };
+    let (c3, c3_less) = (three(&[]), three(&["droplet.drift=0.4"]));
+    let (r3, r3_less) = (
+        c3.refinement.as_ref().unwrap(),
+        c3_less.refinement.as_ref().unwrap(),
+    );
+    assert_eq!(r3.region[0].hi[0], r3_less.region[0].hi[0]);
+    let shorter = (r3.region[1].hi[0] - r3_less.region[1].hi[0]) / d0;
+    // 1 d0 less: three spacings of the coarsest lattice (d0/3)
+    assert!((shorter - 1.0).abs() < 1e-9, "{shorter}");
+    let mut sim = build::simulation::<2>(&c3, "d.toml").unwrap();
+    let r = sim.refiner.as_mut().unwrap();
+    let (base0, base1) = (r.boxes[0].clone(), r.boxes[1].clone());
+    let mut p = sim.p.clone();
+    moved(&mut p, 0.5, 0.0);
+    r.follow(&p);
+    assert!((r.boxes[0].lo[0] - base0.lo[0] - 0.5 * d0).abs() < 1e-9 * d0);
+    assert_eq!((r.boxes[1].lo, r.boxes[1].hi), (base1.lo, base1.hi));
+    // far on, level 0 waits at level 1's nesting gap: (4 + 6) h at level
+    // 1's spacing and level 0's outer ramp (none with ramp_inside = 1)
+    moved(&mut p, 5.0, 0.0);
+    r.follow(&p);
+    let gap = (r.boxes[1].hi[0] - r.boxes[0].hi[0]) / d0;
+    assert!((gap - 20.0 / 6.0).abs() < 1e-9, "{gap}");
+    // a channel where level 0 reaches the walls too: nothing can follow
+    let e = refusal_of(
+        &text,
+        &sets(&[
+            "droplet.levels=2",
+            "droplet.follow=true",
+            "droplet.channel_height=3.0",
+        ]),
+    );
+    assert!(
+        e.contains("refinement.follow") && e.contains("none can follow"),
+        "{e}"
+    );
     let e = refusal_of(&text, &sets(&["droplet.follow=true"]));
     assert!(e.contains("droplet.follow"), "{e}");
+    let e = refusal_of(&text, &sets(&["droplet.levels=2", "droplet.drift=1.0"]));
+    assert!(e.contains("droplet.drift") && e.contains("follow"), "{e}");
+    let e = refusal_of(
+        &text,
+        &sets(&[
+            "droplet.levels=2",
+            "droplet.follow=true",
+            "droplet.drift=-1",
+        ]),
+    );
+    assert!(e.contains("droplet.drift"), "{e}");
 }
 
 #[test]
