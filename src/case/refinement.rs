@@ -365,6 +365,28 @@ impl Refinement {
             }
             boxes.push(Some(limits));
         }
+        // a box at its limit waits while a finer one inside it may go on:
+        // each following box's room is at most that of every following
+        // coarser box that overlaps it (coarsest first, so it passes down)
+        let mut order: Vec<usize> = (0..self.region.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(self.region[i].level));
+        for &i in &order {
+            for j in 0..self.region.len() {
+                let (ri, rj) = (&self.region[i], &self.region[j]);
+                if rj.level <= ri.level || !overlap(ri, rj) {
+                    continue;
+                }
+                let (Some(li), Some(lj)) = (&boxes[i], &boxes[j]) else {
+                    continue;
+                };
+                let mut li = li.clone();
+                for &k in &axes {
+                    li[k].0 = li[k].0.max(ri.lo[k] + (lj[k].0 - rj.lo[k]));
+                    li[k].1 = li[k].1.min(ri.hi[k] + (lj[k].1 - rj.hi[k]));
+                }
+                boxes[i] = Some(li);
+            }
+        }
         Ok(Some(FollowPlan { axes, boxes }))
     }
 

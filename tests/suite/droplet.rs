@@ -672,6 +672,25 @@ fn droplet_levels_that_follow_the_drop_move_with_its_centroid() {
     r.follow(&p);
     let gap = (r.boxes[1].hi[0] - r.boxes[0].hi[0]) / d0;
     assert!((gap - 20.0 / 6.0).abs() < 1e-9, "{gap}");
+    // a channel wide enough that level 1 follows too: at the outlet it
+    // waits and level 0 waits with it, keeping its nesting gap
+    let wide = three(&["droplet.channel_height=16.0"]);
+    let mut sim = build::simulation::<2>(&wide, "d.toml").unwrap();
+    let r = sim.refiner.as_mut().unwrap();
+    let gap0 = r.boxes[1].hi[0] - r.boxes[0].hi[0];
+    let mut p = sim.p.clone();
+    moved(&mut p, 1.0, 0.0);
+    r.follow(&p);
+    assert!(
+        (r.boxes[1].lo[0] - wide.refinement.as_ref().unwrap().region[1].lo[0] - d0).abs()
+            < 1e-9 * d0
+    );
+    moved(&mut p, 10.0, 0.0);
+    r.follow(&p);
+    let outlet_gap = (wide.domain.hi[0] - r.boxes[1].hi[0]) / d0;
+    assert!((outlet_gap - 8.0 / 3.0).abs() < 1e-9, "{outlet_gap}");
+    let gap = r.boxes[1].hi[0] - r.boxes[0].hi[0];
+    assert!((gap - gap0).abs() < 1e-9 * d0, "{gap} against {gap0}");
     // a channel where level 0 reaches the walls too: nothing can follow
     let e = refusal_of(
         &text,
