@@ -707,6 +707,7 @@ fn refinement_table(
         out
     };
     let mut boxes = lay(None);
+    let mut drift_at = None;
     if spec.follow == Some(true) {
         // the finest box that stays fixed (it reaches a wall) holds the
         // drift of the finer ones, which follow the drop inside it
@@ -719,7 +720,8 @@ fn refinement_table(
             super::refinement::wall_gap(crate::kernel::KernelKind::Wendland, h, tr, inside, l, wl)
         });
         if let Some(l) = (0..boxes.len()).find(|&i| fixed[i]) {
-            boxes = lay(Some(boxes[l].level));
+            drift_at = Some(boxes[l].level);
+            boxes = lay(drift_at);
         }
     }
     let mut regions = Vec::new();
@@ -732,7 +734,7 @@ fn refinement_table(
                 b.lo[0] / spec.d0,
                 b.hi[0] / spec.d0,
                 gap / spec.d0,
-                if spec.follow == Some(true) {
+                if drift_at.is_some_and(|l| b.level >= l) {
                     ", give the following boxes less room (`droplet.drift`)"
                 } else {
                     ""
