@@ -36,7 +36,8 @@ def cd(r, a, b):
 
 def at(r, t, key):
     x = min(r, key=lambda x: abs(x["t_over_tstar"] - t))
-    return x[key] if abs(x["t_over_tstar"] - t) < 0.02 else float("nan")
+    # a column a run's history lacks (older runs have no moment columns) reads as nan
+    return x.get(key, float("nan")) if abs(x["t_over_tstar"] - t) < 0.02 else float("nan")
 
 
 def first_extreme(r, key, sign):
