@@ -556,19 +556,16 @@ pub fn expand(t: &mut toml::Table) -> Result<(), String> {
         table(p)
     };
     if !t.contains_key("wall") {
-        let mut walls = Vec::new();
-        for a in 1..dim {
-            for up in [false, true] {
-                if !up && mirrored.contains(&a) {
-                    continue;
-                }
+        let walls = channel_walls(dim, &mirrored)
+            .into_iter()
+            .map(|(a, up)| {
                 let face = format!("{}{}", ["x", "y", "z"][a], if up { '+' } else { '-' });
-                walls.push(moving(
+                moving(
                     &format!("wall {face}"),
                     vec![("face", toml::Value::String(face.clone()))],
-                ));
-            }
-        }
+                )
+            })
+            .collect();
         t.insert("wall".into(), toml::Value::Array(walls));
     }
     if !t.contains_key("open") {
@@ -645,6 +642,16 @@ fn channel(spec: &DropletSpec, mirrored: &[usize]) -> (f64, f64) {
     (round(part * h) / part, round(l))
 }
 
+/// The channel's walls, (axis, upper face): both faces of every axis
+/// across the stream but the lower face of a mirrored one (a symmetry
+/// plane).
+fn channel_walls(dim: usize, mirrored: &[usize]) -> Vec<(usize, bool)> {
+    (1..dim)
+        .flat_map(|k| [(k, false), (k, true)])
+        .filter(|&(k, upper)| upper || !mirrored.contains(&k))
+        .collect()
+}
+
 /// The `[refinement]` of `droplet.levels`: the box of level 0 holds the
 /// liquid's region (`droplet.fine_region` from the drop's centre) by the
 /// liquid's margin, `(f T + 4) h` ([`crate::refine::Refiner::fine_margin`];
@@ -711,11 +718,7 @@ fn refinement_table(
     if spec.follow == Some(true) {
         // the finest box that stays fixed (it reaches a wall) holds the
         // drift of the finer ones, which follow the drop inside it
-        let mirrored = spec.mirrored_axes(dim);
-        let walls: Vec<(usize, bool)> = (1..dim)
-            .flat_map(|k| [(k, false), (k, true)])
-            .filter(|&(k, upper)| upper || !mirrored.contains(&k))
-            .collect();
+        let walls = channel_walls(dim, &spec.mirrored_axes(dim));
         let fixed = super::refinement::fixed_boxes(&boxes, &walls, lo, hi, levels, |l, wl| {
             super::refinement::wall_gap(crate::kernel::KernelKind::Wendland, h, tr, inside, l, wl)
         });

@@ -307,15 +307,25 @@ fn a_frame_interval_shortened_on_resume_applies_at_once() {
     let _ = std::fs::remove_dir_all(a);
 }
 
+/// Writes `text` as `file` in a fresh folder `stem`, runs
+/// [`interrupt_and_resume`] on it with `tag`, and removes the folder.
+fn resume_case_text(stem: &str, file: &str, tag: &str, text: &str) {
+    let dir = tmp(stem);
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join(file);
+    std::fs::write(&case, text).unwrap();
+    interrupt_and_resume(&[case.display().to_string()], tag);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 /// A run with resolution levels resumes bit for bit: the continuity
 /// density is state, carried by the checkpoint (issue 20).
 #[test]
 fn interrupted_and_resumed_run_with_levels_is_byte_identical() {
-    let dir = tmp("levels-case");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("band.toml");
-    std::fs::write(
-        &case,
+    resume_case_text(
+        "levels-case",
+        "band.toml",
+        "levels",
         r#"[case]
 name = "band"
 dim = 2
@@ -346,10 +356,7 @@ level = 0
 lo = [0.5, 0.0]
 hi = [1.5, 0.5]
 "#,
-    )
-    .unwrap();
-    interrupt_and_resume(&[case.display().to_string()], "levels");
-    let _ = std::fs::remove_dir_all(dir);
+    );
 }
 
 /// A run whose boxes follow a moving drop resumes bit for bit: the boxes
@@ -357,11 +364,10 @@ hi = [1.5, 0.5]
 /// more (issue 20, `refinement.follow`).
 #[test]
 fn interrupted_and_resumed_run_with_following_levels_is_byte_identical() {
-    let dir = tmp("follow-case");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("follow.toml");
-    std::fs::write(
-        &case,
+    resume_case_text(
+        "follow-case",
+        "follow.toml",
+        "follow",
         r#"[case]
 name = "follow"
 dim = 2
@@ -412,10 +418,7 @@ level = 0
 lo = [0.45, 0.25]
 hi = [1.65, 1.25]
 "#,
-    )
-    .unwrap();
-    interrupt_and_resume(&[case.display().to_string()], "follow");
-    let _ = std::fs::remove_dir_all(dir);
+    );
 }
 
 /// xorshift64* for the kill moments (deterministic).
