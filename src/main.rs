@@ -8,7 +8,7 @@
 use clap::{Parser, Subcommand};
 use dropsph::case::{Case, Resolved};
 use dropsph::run::{Ending, RunError, RunOptions, Start};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The built-in default case (cases/default.toml).
@@ -96,10 +96,13 @@ enum Cmd {
         set: Vec<String>,
     },
     /// Redraw the plots and report.md of a finished droplet run, or the figures of a
-    /// sweep folder (one holding sweep.csv), from the files they left.
+    /// sweep folder (one holding sweep.csv), from the files they left; with several
+    /// run folders and --out, figures and a table that compare them.
     Report {
-        /// A run folder or a sweep folder.
-        dir: PathBuf,
+        /// A run folder or a sweep folder; or several finished run folders to compare
+        /// (e.g. one case at several resolutions), with --out.
+        #[arg(required = true, num_args = 1..)]
+        dir: Vec<PathBuf>,
         /// A CSV of reference curves drawn as markers on the figures: a header row,
         /// the first column the x quantity (t_over_tstar, t_over_T or we), the others
         /// y quantities (against time: d_str_over_d0, d_cross_over_d0,
@@ -107,6 +110,12 @@ enum Cmd {
         /// empty cells are gaps.
         #[arg(long, value_name = "FILE")]
         reference: Option<PathBuf>,
+        /// The folder for the comparison of several runs: compare_cross.png,
+        /// compare_str.png, compare_uc.png (d_cross,y, d_str by the second moments and
+        /// u_c over t/t*, each with an SVG) and compare.md (early Cd, extrema, and both
+        /// diameters every 0.1 t* with the change from run to run).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Run the verification cases against their analytic values and print a table;
     /// exits with status 3 if any case fails.
@@ -206,11 +215,50 @@ fn main() {
             run(case, out, pre, dry_run, talk, start)
         }
         Cmd::Verify { quick } => verify(quick),
-        Cmd::Report { dir, .. } if !dir.is_dir() => {
-            eprintln!("error: report: {}: no such folder", dir.display());
+        Cmd::Report { dir, .. } if dir.iter().any(|d| !d.is_dir()) => {
+            let d = dir.iter().find(|d| !d.is_dir()).expect("a missing folder");
+            eprintln!("error: report: {}: no such folder", d.display());
             1
         }
-        Cmd::Report { dir, reference } => match reference
+        Cmd::Report { dir, out: None, .. } if dir.len() > 1 => {
+            eprintln!(
+                "error: report: {} run folders given: comparing them needs --out DIR (the folder for compare.md and the figures); one folder redraws its own report",
+                dir.len()
+            );
+            1
+        }
+        Cmd::Report {
+            reference: Some(_),
+            out: Some(_),
+            ..
+        } => {
+            eprintln!(
+                "error: report: --reference draws on one run's or one sweep's figures, not on a comparison (--out); redraw one run with it"
+            );
+            1
+        }
+        Cmd::Report {
+            dir,
+            out: Some(out),
+            ..
+        } => {
+            let dirs: Vec<&Path> = dir.iter().map(PathBuf::as_path).collect();
+            match dropsph::report::compare_report(&dirs, &out) {
+                Ok(()) => {
+                    eprintln!(
+                        "report: {} runs → {}",
+                        dirs.len(),
+                        out.join("compare.md").display()
+                    );
+                    0
+                }
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    1
+                }
+            }
+        }
+        Cmd::Report { dir, reference, .. } => match reference
             .as_deref()
             .map(dropsph::output::reference::Reference::load)
             .transpose()
@@ -221,13 +269,14 @@ fn main() {
             }
             Ok(reference) => {
                 let reference = reference.as_ref();
+                let dir = &dir[0];
                 // a run folder has its history.csv; a sweep folder (finished
                 // or still running) has the cases' folders
                 let r = if dir.join("sweep.csv").is_file() || !dir.join("history.csv").is_file() {
-                    dropsph::report::sweep_report(&dir, reference)
+                    dropsph::report::sweep_report(dir, reference)
                         .map(|n| eprintln!("report: {n} cases → {}", dir.join("plots").display()))
                 } else {
-                    dropsph::report::run_report(&dir, reference)
+                    dropsph::report::run_report(dir, reference)
                         .map(|()| eprintln!("report: {}", dir.join("report.md").display()))
                 };
                 match r {

@@ -12,6 +12,10 @@
 //!   (d_str/d0 and d_cross,y/d0 over time, every case at the lowest inflow
 //!   velocity) and `fig12…` for the next velocity.
 //!
+//! * several runs (`dropsph report A B … --out DIR`, [`compare_report`]):
+//!   `compare_cross.png`, `compare_str.png`, `compare_uc.png` and
+//!   `compare.md` (a resolution study at a glance).
+//!
 //! Every figure is written as PNG and as SVG beside it; reference curves
 //! from a user's CSV ([`crate::output::reference`]) are drawn as markers
 //! on the figures whose quantities they name.
@@ -276,6 +280,217 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
             .unwrap_or_default(),
     );
     crate::output::atomic::write_atomic(&dir.join("report.md"), md.as_bytes())?;
+    Ok(())
+}
+
+/// The value of a curve at `t` by linear interpolation between its
+/// samples (NaN outside it).
+fn interpolate(curve: &[(f64, f64)], t: f64) -> f64 {
+    curve
+        .windows(2)
+        .find(|w| w[0].0 <= t && t <= w[1].0)
+        .map_or(f64::NAN, |w| {
+            let (a, b) = (w[0], w[1]);
+            if b.0 > a.0 {
+                a.1 + (b.1 - a.1) * (t - a.0) / (b.0 - a.0)
+            } else {
+                a.1
+            }
+        })
+}
+
+/// Compares finished droplet runs (e.g. one case at several resolutions):
+/// writes `compare_cross.png`, `compare_str.png` and `compare_uc.png` (each
+/// with an SVG beside it) to `out`: d_cross,y/d0, d_str/d0 and u_c/u0 over
+/// t/t* of every run, the diameters by the liquid's second moments where
+/// every run has them (else the extents; the axis says which), Hsiang &
+/// Faeth's extrema (11) dashed for each We; and `compare.md`: one row per
+/// run (resolution, early Cd and its window, the extrema and their times,
+/// the first sample not whole) and the d_cross and d_str of each run every
+/// 0.1 t* with the change from the run before, so that a resolution study
+/// reads as a table.
+pub fn compare_report(dirs: &[&Path], out: &Path) -> Result<()> {
+    let runs: Vec<RunData> = dirs
+        .iter()
+        .map(|d| RunData::load(d))
+        .collect::<Result<_>>()?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot make the folder {}", out.display()))?;
+    let moments = runs
+        .iter()
+        .all(|r| r.col("d_cross_y_moment_over_d0").is_some());
+    let (cross, stream, by) = if moments {
+        (
+            "d_cross_y_moment_over_d0",
+            "d_str_moment_over_d0",
+            "by the second moments",
+        )
+    } else {
+        ("d_cross_y_over_d0", "d_str_over_d0", "extent")
+    };
+    let label = |r: &RunData| format!("{} ({} per d0)", r.name, r.num("particles_per_diameter"));
+    let tmax = runs
+        .iter()
+        .filter_map(|r| r.curve("t_over_tstar", cross).last().map(|p| p.0))
+        .fold(0.0, f64::max);
+    let mut wes: Vec<f64> = runs.iter().map(|r| r.num("we")).collect();
+    wes.retain(|w| w.is_finite());
+    wes.sort_by(f64::total_cmp);
+    wes.dedup_by(|a, b| (*a - *b).abs() < 1e-6 * b.abs());
+    let x_label = "t / t* after the load,  t* = (d0/u0) √(ρl/ρg)  [–]";
+    for (file, col, y_label, extreme) in [
+        (
+            "compare_cross.png",
+            cross,
+            format!("d_cross,y / d0 ({by})  [–]"),
+            Some(numbers::hsiang_faeth_cross_max as fn(f64) -> f64),
+        ),
+        (
+            "compare_str.png",
+            stream,
+            format!("d_str / d0 ({by})  [–]"),
+            Some(numbers::hsiang_faeth_str_min as fn(f64) -> f64),
+        ),
+        (
+            "compare_uc.png",
+            "u_c_over_u0",
+            "u_c / u0  [–]".into(),
+            None,
+        ),
+    ] {
+        let mut series: Vec<Series> = runs
+            .iter()
+            .enumerate()
+            .map(|(k, r)| Series {
+                label: label(r),
+                points: r.curve("t_over_tstar", col),
+                colour: PALETTE[k % PALETTE.len()],
+                style: Style::Line,
+            })
+            .collect();
+        if let Some(f) = extreme {
+            for we in &wes {
+                series.push(hline(
+                    &format!("Hsiang & Faeth (11), We {we:.2}"),
+                    f(*we),
+                    0.0,
+                    tmax,
+                    BLACK_LINE,
+                ));
+            }
+        }
+        Chart {
+            title: format!("{} runs compared", runs.len()),
+            x_label: x_label.into(),
+            y_label,
+            series,
+        }
+        .save(&out.join(file))?;
+    }
+    let f = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.4}")
+        } else {
+            "–".into()
+        }
+    };
+    let mut md = format!(
+        "# {} runs compared\n\n![d_cross](compare_cross.png)\n![d_str](compare_str.png)\n![u_c](compare_uc.png)\n\n\
+         | run | dim | We | Oh | per d0 | early Cd (window, t/t*) | d_cross,max / d0 {by} (t/t*) | d_str,min / d0 {by} (t/t*) | first sample < 95 % in one body (t/t*) | last sample (t/t*) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+        runs.len()
+    );
+    for r in &runs {
+        let last = r
+            .curve("t_over_tstar", cross)
+            .last()
+            .map_or(f64::NAN, |p| p.0);
+        let window = r
+            .summary
+            .get("early_drag_window_tstar")
+            .and_then(|v| v.as_array())
+            .map(|a| {
+                a.iter()
+                    .filter_map(|x| x.as_f64())
+                    .map(|x| format!("{x}"))
+                    .collect::<Vec<_>>()
+                    .join("–")
+            })
+            .unwrap_or_else(|| "–".into());
+        // an extreme at the last sample is no extreme yet
+        let extreme = |v: &str, t: &str| {
+            let (v, t) = (r.num(v), r.num(t));
+            if !v.is_finite() {
+                "–".into()
+            } else if (t - last).abs() < 1e-9 {
+                format!("{} (the last sample: none yet)", f(v))
+            } else {
+                format!("{} ({})", f(v), f(t))
+            }
+        };
+        let (cmax, smin) = if moments {
+            (
+                extreme(
+                    "d_cross_moment_max_over_d0",
+                    "t_cross_moment_max_over_tstar",
+                ),
+                extreme("d_str_moment_min_over_d0", "t_str_moment_min_over_tstar"),
+            )
+        } else {
+            (
+                extreme("d_cross_max_over_d0", "t_cross_max_over_tstar"),
+                extreme("d_str_min_over_d0", "t_str_min_over_tstar"),
+            )
+        };
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {} ({window}) | {cmax} | {smin} | {} | {} |\n",
+            r.name,
+            r.num("dim"),
+            f(r.num("we")),
+            f(r.num("oh")),
+            r.num("particles_per_diameter"),
+            f(r.num("drag_coefficient_early")),
+            f(r.num("t_first_not_whole_over_tstar")),
+            f(last),
+        );
+    }
+    for we in &wes {
+        md += &format!(
+            "| Hsiang & Faeth (11) | | {} | | | | {} | {} | | |\n",
+            f(*we),
+            f(numbers::hsiang_faeth_cross_max(*we)),
+            f(numbers::hsiang_faeth_str_min(*we))
+        );
+    }
+    let steps = (tmax / 0.1 + 1e-9).floor() as usize;
+    for (what, col) in [("d_cross,y / d0", cross), ("d_str / d0", stream)] {
+        md += &format!(
+            "\n{what} {by} every 0.1 t* (in brackets the change from the run to the left)\n\n| t/t* |"
+        );
+        for r in &runs {
+            md += &format!(" {} |", r.name);
+        }
+        md += "\n|---|";
+        md += &"---|".repeat(runs.len());
+        md += "\n";
+        let curves: Vec<_> = runs.iter().map(|r| r.curve("t_over_tstar", col)).collect();
+        for k in 1..=steps {
+            let t = 0.1 * k as f64;
+            md += &format!("| {t:.1} |");
+            let mut before = f64::NAN;
+            for c in &curves {
+                let v = interpolate(c, t);
+                if before.is_finite() && v.is_finite() {
+                    md += &format!(" {} ({:+.4}) |", f(v), v - before);
+                } else {
+                    md += &format!(" {} |", f(v));
+                }
+                before = v;
+            }
+            md += "\n";
+        }
+    }
+    crate::output::atomic::write_atomic(&out.join("compare.md"), md.as_bytes())?;
     Ok(())
 }
 

@@ -565,6 +565,29 @@ fn sweep_stops_on_sigint_and_continues() {
     for c in ["a", "b"] {
         assert!(out.join(c).join("summary.json").exists(), "{c} finished");
     }
+    // the two finished cases compared: without --out refused by name,
+    // with it the table holds both
+    let compare = |extra: &[&std::ffi::OsStr]| {
+        let o = std::process::Command::new(exe)
+            .arg("report")
+            .arg(out.join("a"))
+            .arg(out.join("b"))
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (code, err) = compare(&[]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("--out DIR"), "{err}");
+    let cmp = dir.join("cmp");
+    let (code, err) = compare(&["--out".as_ref(), cmp.as_os_str()]);
+    assert_eq!(code, Some(0), "{err}");
+    let md = std::fs::read_to_string(cmp.join("compare.md")).unwrap();
+    assert!(md.contains("| a | 2 |") && md.contains("| b | 2 |"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -182,3 +182,69 @@ fn history_csv_roundtrip_exact() {
     assert!(text.contains(",-0e0,1e-300\n"), "{text}");
     assert!(text.ends_with(",inf,-inf,nan\n"), "{text}");
 }
+
+/// `dropsph report A B --out DIR` on two made-up finished runs whose
+/// moment diameters grow linearly (1 + 0.5 t/t* and 1 + 0.6 t/t*): the
+/// table reads each curve at every 0.1 t* with the change between them,
+/// each run's early Cd from its summary, an extreme at the last sample
+/// as none yet, and the figures carry both runs.
+#[test]
+fn report_compares_runs_value_by_value() {
+    let dir = scratch("compare");
+    let mut dirs = Vec::new();
+    for (name, ppd, slope, cd) in [("r12", 12.0, 0.5, 1.25), ("r16", 16.0, 0.6, 1.5)] {
+        let run = dir.join(name);
+        std::fs::create_dir_all(&run).unwrap();
+        let mut csv = String::from(
+            "t,t_over_tstar,d_str_over_d0,d_cross_y_over_d0,u_c_over_u0,volume_ratio,d_str_moment_over_d0,d_cross_y_moment_over_d0\n",
+        );
+        for k in -2..=10 {
+            let t = 0.05 * k as f64;
+            let g = 1.0 + slope * t.max(0.0);
+            csv += &format!(
+                "{},{t},{},{g},{},1,{},{g}\n",
+                1e-6 * (k + 2) as f64,
+                1.0 / g,
+                0.1 * t,
+                1.0 / g
+            );
+        }
+        std::fs::write(run.join("history.csv"), csv).unwrap();
+        let summary = serde_json::json!({
+            "dim": 3, "we": 10.0, "oh": 0.08, "particles_per_diameter": ppd,
+            "drag_coefficient_early": cd, "early_drag_window_tstar": [0.1, 0.5],
+            "d_cross_moment_max_over_d0": 1.0 + slope * 0.5, "t_cross_moment_max_over_tstar": 0.5,
+            "d_str_moment_min_over_d0": 1.0 / (1.0 + slope * 0.5), "t_str_moment_min_over_tstar": 0.5,
+            "t_first_not_whole_over_tstar": null,
+        });
+        std::fs::write(run.join("summary.json"), summary.to_string()).unwrap();
+        dirs.push(run);
+    }
+    let out = dir.join("cmp");
+    let paths: Vec<&std::path::Path> = dirs.iter().map(|d| d.as_path()).collect();
+    dropsph::report::compare_report(&paths, &out).unwrap();
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    for want in [
+        "| r12 | 3 | 10.0000 | 0.0800 | 12 | 1.2500 (0.1–0.5) | 1.2500 (the last sample: none yet) |",
+        "| r16 | 3 | 10.0000 | 0.0800 | 16 | 1.5000 (0.1–0.5) | 1.3000 (the last sample: none yet) |",
+        "| 0.3 | 1.1500 | 1.1800 (+0.0300) |",
+        "| 0.5 | 1.2500 | 1.3000 (+0.0500) |",
+        "| 0.2 | 0.9091 | 0.8929 (-0.0162) |",
+    ] {
+        assert!(md.contains(want), "compare.md lacks {want:?}:\n{md}");
+    }
+    // Hsiang & Faeth (11) at We 10: 1 + 0.19 We^0.5 = 1.6008 across
+    assert!(
+        md.contains("| Hsiang & Faeth (11) | | 10.0000 | | | | 1.6008 |"),
+        "{md}"
+    );
+    for f in ["compare_cross", "compare_str", "compare_uc"] {
+        let svg = std::fs::read_to_string(out.join(format!("{f}.svg"))).unwrap();
+        assert!(
+            svg.contains("r12 (12 per d0)") && svg.contains("r16 (16 per d0)"),
+            "{f}"
+        );
+        assert!(out.join(format!("{f}.png")).is_file());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
