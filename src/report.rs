@@ -102,6 +102,23 @@ impl RunData {
             .map(|r| (r[i], r[j]))
             .collect()
     }
+    /// The early drag's fit window in t* ("0.1–0.5"; shorter where the
+    /// drop broke up or the run ended inside it), "–" where not given.
+    fn early_window(&self) -> String {
+        self.summary
+            .get("early_drag_window_tstar")
+            .and_then(|v| v.as_array())
+            .map_or("–".to_string(), |a| {
+                a.iter()
+                    .filter_map(|x| x.as_f64())
+                    .map(|x| {
+                        let t = format!("{x:.3}");
+                        t.trim_end_matches('0').trim_end_matches('.').to_string()
+                    })
+                    .collect::<Vec<_>>()
+                    .join("–")
+            })
+    }
     fn num(&self, k: &str) -> f64 {
         self.summary
             .get(k)
@@ -230,7 +247,7 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
          | d_cross,max / d0 over the whole run (largest body) | {cmo} (at t/t* = {tcmo}) |\n| first sample with < 95 % of the drop in one body | {tnw} |\n\
          | d_str,min / d0 | {sm} (at t/t* = {tsm}, t/T = {tsmT}) |\n| Hsiang & Faeth (11) | {hfs} (deviation {dsd}) |\n\
          | moment diameters while whole: d_cross,max / d0 | {mcm} (at t/t* = {tmcm}) |\n| moment diameters while whole: d_str,min / d0 | {msm} (at t/t* = {tmsm}) |\n\
-         | drag coefficient (first t*) | {cd} |\n| drag coefficient, early (fit of u_c over 0.1–0.5 t*) | {cde} |\n\n{note}\n",
+         | drag coefficient (first t*) | {cd} |\n| drag coefficient, early (fit of u_c over {win} t*) | {cde} |\n\n{note}\n",
         name = r.name,
         we = f("we"),
         oh = f("oh"),
@@ -273,6 +290,7 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
         tmsm = f("t_str_moment_min_over_tstar"),
         cd = f("drag_coefficient"),
         cde = f("drag_coefficient_early"),
+        win = r.early_window(),
         note = r
             .summary
             .get("note")
@@ -405,18 +423,7 @@ pub fn compare_report(dirs: &[&Path], out: &Path) -> Result<()> {
             .curve("t_over_tstar", cross)
             .last()
             .map_or(f64::NAN, |p| p.0);
-        let window = r
-            .summary
-            .get("early_drag_window_tstar")
-            .and_then(|v| v.as_array())
-            .map(|a| {
-                a.iter()
-                    .filter_map(|x| x.as_f64())
-                    .map(|x| format!("{x}"))
-                    .collect::<Vec<_>>()
-                    .join("–")
-            })
-            .unwrap_or_else(|| "–".into());
+        let window = r.early_window();
         // an extreme at the last sample is no extreme yet
         let extreme = |v: &str, t: &str| {
             let (v, t) = (r.num(v), r.num(t));

@@ -621,7 +621,30 @@ impl DropletMonitor {
             std::f64::consts::PI * self.rho_l * self.d0 * a / (2.0 * self.rho_g * u_rel * u_rel)
         };
         let (aspect, vol) = self.at_load.unwrap_or((f64::NAN, f64::NAN));
-        let window = EARLY_DRAG_WINDOW;
+        // the fit takes the samples while the drop is whole: where it broke
+        // up or the run ended inside the window, the window says so
+        let broke = self.not_whole_at.map(|t| t / n.tstar);
+        let ended = loaded.then_some(self.last_t / n.tstar);
+        let end = [broke, ended]
+            .into_iter()
+            .flatten()
+            .fold(EARLY_DRAG_WINDOW[1], f64::min);
+        let cut = (end < EARLY_DRAG_WINDOW[1] && end > EARLY_DRAG_WINDOW[0]).then(|| {
+            let why = if broke == Some(end) {
+                "where less than 95 % of the drop was left in one body"
+            } else {
+                "where the run ended"
+            };
+            format!(
+                "the early drag's fit ends at {end:.3} t*, {why}, not at {} t*",
+                EARLY_DRAG_WINDOW[1]
+            )
+        });
+        let window = if cut.is_some() {
+            [EARLY_DRAG_WINDOW[0], end]
+        } else {
+            EARLY_DRAG_WINDOW
+        };
         let samples: Vec<(f64, f64)> = self
             .early
             .iter()
@@ -670,10 +693,13 @@ impl DropletMonitor {
             cross_max_is_interior: loaded && tc < self.last_t * 0.98,
             note: if !loaded {
                 "the run ended before the load: no extrema, times or drag".into()
-            } else if self.dim == 2 {
-                "2D: a planar drop is a liquid cylinder; Hsiang & Faeth (11) is a 3D law and is given for reference only".into()
             } else {
-                String::new()
+                let dim2 = (self.dim == 2).then(|| "2D: a planar drop is a liquid cylinder; Hsiang & Faeth (11) is a 3D law and is given for reference only".to_string());
+                [dim2, cut]
+                    .into_iter()
+                    .flatten()
+                    .collect::<Vec<_>>()
+                    .join("; ")
             },
         }
     }
@@ -751,6 +777,60 @@ impl DropletMonitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The early drag's fit window ends where the drop stopped being
+    /// whole, or where the run ended, inside 0.1–0.5 t*, and the note says
+    /// so; a drop whole past 0.5 t* keeps the whole window. The samples:
+    /// u_c / u0 = 0.1 t/t* while whole, so `Cd = (4/3) √(ρl/ρg) 0.1 /
+    /// (1 − ū)²` with ū the window's mean.
+    #[test]
+    fn early_drag_window_ends_where_the_drop_broke_or_the_run_ended() {
+        let case = Case::parse(
+            include_str!("../../cases/default.toml"),
+            "default.toml",
+            &["case.dim=3".into()],
+        )
+        .unwrap()
+        .resolve();
+        let base = DropletMonitor::new(&case).unwrap();
+        let ts = base.numbers.tstar;
+        let with = |broke: Option<f64>, last: f64| {
+            let mut m = base.clone();
+            m.cross_max = (1.2 * m.d0, 0.2 * ts);
+            m.str_min = (0.8 * m.d0, 0.2 * ts);
+            m.not_whole_at = broke.map(|t| t * ts);
+            m.last_t = last * ts;
+            let whole_to = broke.unwrap_or(last);
+            m.early = (0..=100)
+                .map(|k| 0.01 * k as f64)
+                .filter(|&t| t < whole_to && t <= last)
+                .map(|t| (t * ts, 0.1 * t * m.u0))
+                .collect();
+            m.summary()
+        };
+        let cd = |a: f64, b: f64| {
+            let mean = 0.1 * 0.5 * (a + b);
+            4.0 / 3.0 * (base.rho_l / base.rho_g).sqrt() * 0.1 / (1.0 - mean).powi(2)
+        };
+        let whole = with(None, 0.8);
+        assert_eq!(whole.early_drag_window_tstar, [0.1, 0.5]);
+        assert!(!whole.note.contains("fit ends"), "{}", whole.note);
+        assert!((whole.drag_coefficient_early / cd(0.1, 0.5) - 1.0).abs() < 1e-9);
+        let broke = with(Some(0.3), 0.8);
+        assert_eq!(broke.early_drag_window_tstar, [0.1, 0.3]);
+        assert!(
+            broke
+                .note
+                .contains("ends at 0.300 t*, where less than 95 %"),
+            "{}",
+            broke.note
+        );
+        // the samples before 0.3 t*: 0.10 … 0.29
+        assert!((broke.drag_coefficient_early / cd(0.1, 0.29) - 1.0).abs() < 1e-9);
+        let ended = with(None, 0.4);
+        assert_eq!(ended.early_drag_window_tstar, [0.1, 0.4]);
+        assert!(ended.note.contains("where the run ended"), "{}", ended.note);
+    }
 
     /// A lattice disc of diameter n dx measures n dx across: the
     /// particle-size correction.
