@@ -127,6 +127,19 @@ impl RunData {
     }
 }
 
+/// The time axis of the droplet figures.
+const T_STAR_AXIS: &str = "t / t* after the load,  t* = (d0/u0) √(ρl/ρg)  [–]";
+
+/// The distinct finite values of a summary number over the runs, in
+/// increasing order (values within 1e-6 relative are one).
+fn distinct(runs: &[RunData], key: &str) -> Vec<f64> {
+    let mut v: Vec<f64> = runs.iter().map(|r| r.num(key)).collect();
+    v.retain(|x| x.is_finite());
+    v.sort_by(f64::total_cmp);
+    v.dedup_by(|a, b| (*a - *b).abs() < 1e-6 * b.abs());
+    v
+}
+
 fn hline(label: &str, y: f64, x0: f64, x1: f64, colour: [u8; 3]) -> Series {
     Series {
         label: label.into(),
@@ -223,7 +236,7 @@ pub fn run_report(dir: &Path, reference: Option<&Reference>) -> Result<()> {
     }
     Chart {
         title: format!("{}: We {:.2}, Oh {:.3}", r.name, we, r.num("oh")),
-        x_label: "t / t* after the load,  t* = (d0/u0) √(ρl/ρg)  [–]".into(),
+        x_label: T_STAR_AXIS.into(),
         y_label: "extent / d0  [–]".into(),
         series,
     }
@@ -351,11 +364,7 @@ pub fn compare_report(dirs: &[&Path], out: &Path) -> Result<()> {
         .iter()
         .filter_map(|r| r.curve("t_over_tstar", cross).last().map(|p| p.0))
         .fold(0.0, f64::max);
-    let mut wes: Vec<f64> = runs.iter().map(|r| r.num("we")).collect();
-    wes.retain(|w| w.is_finite());
-    wes.sort_by(f64::total_cmp);
-    wes.dedup_by(|a, b| (*a - *b).abs() < 1e-6 * b.abs());
-    let x_label = "t / t* after the load,  t* = (d0/u0) √(ρl/ρg)  [–]";
+    let wes = distinct(&runs, "we");
     for (file, col, y_label, extreme) in [
         (
             "compare_cross.png",
@@ -399,7 +408,7 @@ pub fn compare_report(dirs: &[&Path], out: &Path) -> Result<()> {
         }
         Chart {
             title: format!("{} runs compared", runs.len()),
-            x_label: x_label.into(),
+            x_label: T_STAR_AXIS.into(),
             y_label,
             series,
         }
@@ -682,10 +691,7 @@ fn two_fluid_figures(runs: &[RunData], plots: &Path) -> Result<()> {
     {
         return Ok(());
     }
-    let mut speeds: Vec<f64> = runs.iter().map(|r| r.num("u0_m_per_s")).collect();
-    speeds.retain(|u| u.is_finite());
-    speeds.sort_by(f64::total_cmp);
-    speeds.dedup_by(|a, b| (*a - *b).abs() < 1e-6 * b.abs());
+    let speeds = distinct(runs, "u0_m_per_s");
     for (k, u0) in speeds.iter().enumerate() {
         let group: Vec<&RunData> = runs
             .iter()
